@@ -1,0 +1,359 @@
+//! Radius compensation (tool path → workpiece path) and the filter that rejects improper
+//! samples before it, as in the paper.
+
+use nalgebra::{Point2, Vector2};
+
+use super::error::{ConfigError, check};
+use super::tracking::TravelDirection;
+
+/// One recorded sample of a tracking run, in the task plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactSample {
+    /// Tool-centre position, m.
+    pub tool_centre_t: Point2<f64>,
+    /// Measured in-plane force on the tool (from the wall into the pocket), N.
+    pub force_t: Vector2<f64>,
+}
+
+impl ContactSample {
+    /// The unit contact normal n̂ = −F/|F|, pointing from the tool centre into the wall, or
+    /// `None` without force.
+    pub fn contact_normal(&self) -> Option<Vector2<f64>> {
+        let magnitude = self.force_t.norm();
+        (magnitude > 0.0 && magnitude.is_finite()).then(|| -self.force_t / magnitude)
+    }
+
+    /// The compensated workpiece point: tool centre + r·n̂, for a tool of radius
+    /// `tool_radius_m`. `None` without force.
+    pub fn compensated_point(&self, tool_radius_m: f64) -> Option<Point2<f64>> {
+        self.contact_normal()
+            .map(|n| self.tool_centre_t + n * tool_radius_m)
+    }
+}
+
+/// Why the filter rejected a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RejectReason {
+    /// The force was below the contact threshold: no wall to compensate toward.
+    NoContact,
+    /// The normal turned faster than any contour the tool can follow allows for the distance
+    /// travelled (e.g. wedged in a sharp corner, or a glitch), and the samples after it do not
+    /// confirm the new direction.
+    NormalJump,
+    /// The tool moved backward along the travel direction.
+    BackwardStep,
+    /// The first sample in contact, not confirmed by the samples after it.
+    Unconfirmed,
+}
+
+impl RejectReason {
+    /// Short name for traces.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NoContact => "no_contact",
+            Self::NormalJump => "normal_jump",
+            Self::BackwardStep => "backward_step",
+            Self::Unconfirmed => "unconfirmed",
+        }
+    }
+}
+
+/// The filter's decision on one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// Kept, unchanged.
+    Kept,
+    /// Rejected, with the reason.
+    Rejected(RejectReason),
+}
+
+/// Parameters of the rejection filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RejectionFilterConfig {
+    /// Travel direction of the run (to tell forward from backward).
+    pub direction: TravelDirection,
+    /// Samples with less in-plane force are not in contact, N. Default 0.5 N.
+    pub contact_threshold_n: f64,
+    /// Smallest radius of curvature of the tool-centre path the filter believes, m: between
+    /// two samples a distance d apart the normal may turn by at most
+    /// d / `min_path_radius_m` + `angle_tolerance_rad`. Default 2 mm.
+    pub min_path_radius_m: f64,
+    /// Allowance for sensor noise on the normal's direction, rad. Default 2°.
+    pub angle_tolerance_rad: f64,
+    /// Allowed backward motion along the travel direction, m. Default 0.05 mm.
+    pub backward_tolerance_m: f64,
+    /// A sample that breaks with the last kept one starts a new stretch if this many
+    /// following samples confirm it, each consistent with the one before. Default 3.
+    pub confirm_samples: usize,
+}
+
+impl Default for RejectionFilterConfig {
+    fn default() -> Self {
+        Self {
+            direction: TravelDirection::CounterClockwise,
+            contact_threshold_n: 0.5,
+            min_path_radius_m: 0.002,
+            angle_tolerance_rad: 2f64.to_radians(),
+            backward_tolerance_m: 0.05e-3,
+            confirm_samples: 3,
+        }
+    }
+}
+
+/// What the filter decided, sample by sample, with the counts.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct FilterReport {
+    /// One verdict per input sample, in order.
+    pub verdicts: Vec<Verdict>,
+    /// Samples kept.
+    pub kept: usize,
+    /// Samples rejected for no contact.
+    pub no_contact: usize,
+    /// Samples rejected for a normal jump.
+    pub normal_jump: usize,
+    /// Samples rejected for a backward step.
+    pub backward_step: usize,
+    /// First contact samples rejected as unconfirmed.
+    pub unconfirmed: usize,
+}
+
+impl FilterReport {
+    /// Samples rejected for any reason.
+    pub fn rejected(&self) -> usize {
+        self.no_contact + self.normal_jump + self.backward_step + self.unconfirmed
+    }
+}
+
+/// Rejects improper samples without changing the ones it keeps.
+///
+/// A sample in contact is kept when it is geometrically consistent with the last kept
+/// sample: its normal has not turned more than the distance between them allows, and it is
+/// not behind it along the travel direction. A sample that breaks with the last kept one is
+/// still kept if the next `confirm_samples` samples follow on from it consistently (the tool
+/// has left a corner and runs along a new wall); otherwise it is rejected. A backward step is
+/// always rejected: the tool must first get ahead of the last kept sample again. An isolated
+/// glitch is therefore dropped while every sample around it survives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RejectionFilter {
+    config: RejectionFilterConfig,
+}
+
+impl RejectionFilter {
+    /// Builds the filter, rejecting invalid parameters.
+    pub fn new(config: RejectionFilterConfig) -> Result<Self, ConfigError> {
+        let positive = |v: f64| v > 0.0;
+        check(
+            "filter.contact_threshold_n",
+            config.contact_threshold_n,
+            positive,
+            "must be > 0",
+        )?;
+        check(
+            "filter.min_path_radius_m",
+            config.min_path_radius_m,
+            positive,
+            "must be > 0",
+        )?;
+        check(
+            "filter.angle_tolerance_rad",
+            config.angle_tolerance_rad,
+            |v| v >= 0.0,
+            "must be >= 0",
+        )?;
+        check(
+            "filter.backward_tolerance_m",
+            config.backward_tolerance_m,
+            |v| v >= 0.0,
+            "must be >= 0",
+        )?;
+        Ok(Self { config })
+    }
+
+    /// Judges every sample of a run.
+    pub fn apply(&self, samples: &[ContactSample]) -> FilterReport {
+        let mut report = FilterReport {
+            verdicts: Vec::with_capacity(samples.len()),
+            ..FilterReport::default()
+        };
+        let mut last_kept: Option<usize> = None;
+        for (i, sample) in samples.iter().enumerate() {
+            let verdict = if !self.in_contact(sample) {
+                Verdict::Rejected(RejectReason::NoContact)
+            } else {
+                let against_last = last_kept.map(|j| self.inconsistency(&samples[j], sample));
+                match against_last {
+                    Some(None) => Verdict::Kept,
+                    Some(Some(RejectReason::BackwardStep)) => {
+                        Verdict::Rejected(RejectReason::BackwardStep)
+                    }
+                    _ if self.confirmed(samples, i) => Verdict::Kept,
+                    Some(Some(reason)) => Verdict::Rejected(reason),
+                    None => Verdict::Rejected(RejectReason::Unconfirmed),
+                }
+            };
+            match verdict {
+                Verdict::Kept => {
+                    report.kept += 1;
+                    last_kept = Some(i);
+                }
+                Verdict::Rejected(RejectReason::NoContact) => report.no_contact += 1,
+                Verdict::Rejected(RejectReason::NormalJump) => report.normal_jump += 1,
+                Verdict::Rejected(RejectReason::BackwardStep) => report.backward_step += 1,
+                Verdict::Rejected(RejectReason::Unconfirmed) => report.unconfirmed += 1,
+            }
+            report.verdicts.push(verdict);
+        }
+        report
+    }
+
+    fn in_contact(&self, sample: &ContactSample) -> bool {
+        sample.force_t.norm() >= self.config.contact_threshold_n
+    }
+
+    /// Why `next` cannot follow `previous` on a contour the tool can trace, if it cannot.
+    fn inconsistency(
+        &self,
+        previous: &ContactSample,
+        next: &ContactSample,
+    ) -> Option<RejectReason> {
+        let (Some(n0), Some(n1)) = (previous.contact_normal(), next.contact_normal()) else {
+            return Some(RejectReason::NoContact);
+        };
+        let travel = next.tool_centre_t - previous.tool_centre_t;
+        let turned = n0.dot(&n1).clamp(-1.0, 1.0).acos();
+        let allowed =
+            travel.norm() / self.config.min_path_radius_m + self.config.angle_tolerance_rad;
+        if turned > allowed {
+            return Some(RejectReason::NormalJump);
+        }
+        // The contact normal points into the wall; the travel tangent is the wall normal
+        // (its opposite) turned for the travel direction.
+        let tangent = self.config.direction.tangent(-n0);
+        if travel.dot(&tangent) < -self.config.backward_tolerance_m {
+            return Some(RejectReason::BackwardStep);
+        }
+        None
+    }
+
+    /// Whether the `confirm_samples` samples after `i` are in contact and each consistent
+    /// with the one before, starting from `i`.
+    fn confirmed(&self, samples: &[ContactSample], i: usize) -> bool {
+        let needed = self.config.confirm_samples;
+        let end = i + needed;
+        if needed == 0 || end >= samples.len() {
+            return needed == 0;
+        }
+        samples[i..=end].windows(2).all(|pair| {
+            self.in_contact(&pair[1]) && self.inconsistency(&pair[0], &pair[1]).is_none()
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    /// Noise-free samples of a tool of radius r running counter-clockwise inside a circular
+    /// wall of radius R centred at `centre`, pressed with force `f`.
+    fn circle_run(
+        centre: Point2<f64>,
+        wall_radius: f64,
+        r: f64,
+        f: f64,
+        n: usize,
+    ) -> Vec<ContactSample> {
+        (0..n)
+            .map(|k| {
+                let angle = TAU * k as f64 / n as f64;
+                let outward = Vector2::new(angle.cos(), angle.sin());
+                ContactSample {
+                    tool_centre_t: centre + outward * (wall_radius - r),
+                    force_t: -outward * f,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn compensation_rebuilds_an_exact_circle() {
+        let centre = Point2::new(0.42, -0.03);
+        let (wall, r) = (0.030, 0.005);
+        for sample in circle_run(centre, wall, r, 5.39, 720) {
+            let point = sample.compensated_point(r).unwrap();
+            assert!(((point - centre).norm() - wall).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn clean_samples_are_all_kept_and_injected_outliers_removed() {
+        let centre = Point2::new(0.0, 0.0);
+        let mut samples = circle_run(centre, 0.030, 0.005, 5.39, 720);
+        let clean = samples.clone();
+        let glitches = [50, 200, 201 + 5, 400, 650];
+        for &k in &glitches {
+            // Turn the force by 40°: a normal no 0.2 mm step can explain.
+            let rotation = nalgebra::Rotation2::new(40f64.to_radians());
+            samples[k].force_t = rotation * samples[k].force_t;
+        }
+        // A 1 mm jump backward along the travel tangent.
+        let outward = (samples[300].tool_centre_t - centre).normalize();
+        samples[300].tool_centre_t -= Vector2::new(-outward.y, outward.x) * 0.001;
+        samples[500].force_t *= 0.01; // below the contact threshold
+
+        let filter = RejectionFilter::new(RejectionFilterConfig::default()).unwrap();
+        let report = filter.apply(&samples);
+        for (k, verdict) in report.verdicts.iter().enumerate() {
+            let corrupted = glitches.contains(&k) || k == 300 || k == 500;
+            assert_eq!(
+                *verdict == Verdict::Kept,
+                !corrupted,
+                "sample {k}: {verdict:?}"
+            );
+            if !corrupted {
+                assert_eq!(samples[k], clean[k]);
+            }
+        }
+        assert_eq!(report.normal_jump, glitches.len());
+        assert_eq!(report.no_contact, 1);
+        assert_eq!(report.backward_step, 1);
+        assert_eq!(report.rejected(), glitches.len() + 2);
+    }
+
+    #[test]
+    fn a_sharp_corner_swing_is_rejected_and_the_new_wall_accepted() {
+        // Along y = 0 (force +y) at 0.1 mm per sample, wedge into the corner at x = 0.1 - r,
+        // swing the normal to -x in place in 10° steps, then run up the wall x = 0.1.
+        let (r, ds) = (0.005, 0.0001);
+        let corner = Point2::new(0.1 - r, r);
+        let mut samples = Vec::new();
+        for k in 0..50 {
+            samples.push(ContactSample {
+                tool_centre_t: corner - Vector2::new((50 - k) as f64 * ds, 0.0),
+                force_t: Vector2::new(0.0, 5.0),
+            });
+        }
+        for k in 1..9 {
+            let angle = std::f64::consts::FRAC_PI_2 * k as f64 / 9.0;
+            samples.push(ContactSample {
+                tool_centre_t: corner,
+                force_t: Vector2::new(-angle.sin(), angle.cos()) * 5.0,
+            });
+        }
+        for k in 0..50 {
+            samples.push(ContactSample {
+                tool_centre_t: corner + Vector2::new(0.0, (k + 1) as f64 * ds),
+                force_t: Vector2::new(-5.0, 0.0),
+            });
+        }
+        let filter = RejectionFilter::new(RejectionFilterConfig::default()).unwrap();
+        let report = filter.apply(&samples);
+        assert!(report.verdicts[..50].iter().all(|v| *v == Verdict::Kept));
+        assert!(
+            report.verdicts[50..58].iter().all(|v| *v != Verdict::Kept),
+            "{:?}",
+            &report.verdicts[50..58]
+        );
+        assert!(report.verdicts[58..].iter().all(|v| *v == Verdict::Kept));
+    }
+}

@@ -1,0 +1,79 @@
+//! Errors raised while configuring the controller.
+
+use thiserror::Error;
+
+/// A controller parameter that cannot be used. Each variant names the offending parameter
+/// so that a scenario loader can point the user at the right key.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ConfigError {
+    /// A parameter is NaN or infinite.
+    #[error("{parameter}: must be a finite number")]
+    NonFinite {
+        /// Dotted name of the parameter.
+        parameter: String,
+    },
+    /// A membership function's breakpoints are not in ascending order.
+    #[error("{set}: breakpoints {breakpoints:?} must be in ascending order (a <= b <= c <= d)")]
+    UnsortedBreakpoints {
+        /// Name of the fuzzy set.
+        set: String,
+        /// The breakpoints as given.
+        breakpoints: [f64; 4],
+    },
+    /// A membership function has zero width.
+    #[error("{set}: the set has zero width (a == d)")]
+    EmptySupport {
+        /// Name of the fuzzy set.
+        set: String,
+    },
+    /// Some input in the universe belongs to no input set.
+    #[error("error sets leave e = {error_n} N uncovered (between {left} and {right})")]
+    Uncovered {
+        /// A force error that no set covers, N.
+        error_n: f64,
+        /// The set on the left of the gap.
+        left: String,
+        /// The set on the right of the gap.
+        right: String,
+    },
+    /// A step set reaches below zero: step sizes are magnitudes.
+    #[error("{set}: step sizes must not be negative (foot at {value} m)")]
+    NegativeStep {
+        /// Name of the step set.
+        set: String,
+        /// The offending breakpoint, m.
+        value: f64,
+    },
+    /// A parameter is outside its allowed range.
+    #[error("{parameter}: {value} is out of range ({expected})")]
+    OutOfRange {
+        /// Dotted name of the parameter.
+        parameter: String,
+        /// The value given.
+        value: f64,
+        /// What the parameter must satisfy.
+        expected: &'static str,
+    },
+}
+
+/// Returns `value` if it is finite and satisfies `ok`, otherwise the matching error.
+pub(crate) fn check(
+    parameter: &str,
+    value: f64,
+    ok: impl Fn(f64) -> bool,
+    expected: &'static str,
+) -> Result<f64, ConfigError> {
+    if !value.is_finite() {
+        return Err(ConfigError::NonFinite {
+            parameter: parameter.to_owned(),
+        });
+    }
+    if !ok(value) {
+        return Err(ConfigError::OutOfRange {
+            parameter: parameter.to_owned(),
+            value,
+            expected,
+        });
+    }
+    Ok(value)
+}

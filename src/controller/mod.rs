@@ -1,0 +1,34 @@
+//! The code that would run on the real arm: the self-tuning fuzzy compliant controller.
+//!
+//! It sees the arm only through [`HardwareInterface`] (read → update → write) and imports
+//! nothing but nalgebra: no simulator, no viewer, no files, no clocks, no randomness. The same
+//! [`TrackingController`] drives the rapier world and could drive a SCORBOT driver unchanged.
+//!
+//! - [`FuzzyStepLaw`]: Table 1 of the paper with exact centre-of-gravity defuzzification;
+//!   [`ConstantStep`] is the paper's constant-step baseline; both behind [`StepLaw`].
+//! - [`TrackingController`]: approach, tracking, recovery, loop closure and safety stops.
+//! - [`ContactSample`] and [`RejectionFilter`]: radius compensation of the recorded tool path
+//!   into the workpiece path, and the filter that drops improper samples first.
+
+mod compensation;
+mod error;
+mod feed;
+mod fuzzy;
+mod interface;
+mod membership;
+mod step_law;
+mod tracking;
+
+pub use compensation::{
+    ContactSample, FilterReport, RejectReason, RejectionFilter, RejectionFilterConfig, Verdict,
+};
+pub use error::ConfigError;
+pub use feed::FeedConfig;
+pub use fuzzy::{ErrorTerm, FuzzySets, FuzzyStepLaw, RULES, StepTerm};
+pub use interface::{CartesianCommand, HardwareInterface, Measurement, Wrench};
+pub use membership::Trapezoid;
+pub use step_law::{ConstantStep, StepLaw};
+pub use tracking::{
+    ControlStep, FinishReason, LoopClosure, Phase, STANDARD_GRAVITY, StopReason, TrackingConfig,
+    TrackingController, TravelDirection,
+};

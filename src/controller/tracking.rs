@@ -1,0 +1,560 @@
+//! The tracking law: find the wall, press on it with the set force, and travel along it until
+//! the loop closes — without knowing the contour.
+
+use nalgebra::{Point2, Vector2, Vector3};
+
+use super::error::{ConfigError, check};
+use super::feed::{Feed, FeedConfig};
+use super::interface::{CartesianCommand, HardwareInterface, Measurement};
+use super::step_law::StepLaw;
+
+/// Which way the tool travels around the pocket, seen from +z of the task frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TravelDirection {
+    /// Counter-clockwise: the wall is on the tool's right.
+    CounterClockwise,
+    /// Clockwise: the wall is on the tool's left.
+    Clockwise,
+}
+
+impl TravelDirection {
+    /// The travel tangent for a wall normal `n` (unit, pointing from the wall into the
+    /// pocket): `n` turned by −90° counter-clockwise, +90° clockwise.
+    pub fn tangent(self, n: Vector2<f64>) -> Vector2<f64> {
+        match self {
+            Self::CounterClockwise => Vector2::new(n.y, -n.x),
+            Self::Clockwise => Vector2::new(-n.y, n.x),
+        }
+    }
+}
+
+/// When the contour counts as traced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopClosure {
+    /// The tool must first get this far from the first contact point before a return counts,
+    /// m. Default 10 mm.
+    pub arm_distance_m: f64,
+    /// The loop closes when the tool comes back within this distance of the first contact
+    /// point, m. Default 1 mm.
+    pub close_distance_m: f64,
+    /// Path length (in contact) required before a return counts, m; an operator who knows the
+    /// part's size may set it to most of the perimeter. Default 0.
+    pub min_travel_m: f64,
+    /// Finish once this much path (in contact) has been travelled, even without a return, m.
+    /// For open runs along a wall. Default: none.
+    pub max_travel_m: Option<f64>,
+}
+
+impl Default for LoopClosure {
+    fn default() -> Self {
+        Self {
+            arm_distance_m: 0.010,
+            close_distance_m: 0.001,
+            min_travel_m: 0.0,
+            max_travel_m: None,
+        }
+    }
+}
+
+/// Every parameter of the tracking law, SI units, task frame T.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingConfig {
+    /// Contact force set point F_set, N. Default 0.55 kgf = 5.3937 N (the paper's).
+    pub setpoint_n: f64,
+    /// Control period, s: each command spans one period. Default 10 ms.
+    pub period_s: f64,
+    /// Travel direction around the pocket. Default counter-clockwise.
+    pub direction: TravelDirection,
+    /// Direction to search for the wall in, in the task plane (normalised on construction).
+    /// Default −y.
+    pub search_direction_t: Vector2<f64>,
+    /// In-plane force at which contact is declared, N. Default 0.5 N (five counts of the
+    /// paper's 0.01 kgf sensor).
+    pub contact_threshold_n: f64,
+    /// In-plane force below which contact counts as lost, N (hysteresis below the threshold).
+    /// Default 0.2 N.
+    pub contact_lost_n: f64,
+    /// Safety stop above this in-plane force, N. Default 20 N.
+    pub max_force_n: f64,
+    /// Safety stop if no wall is found within this distance of the start, m. Default 0.1 m.
+    pub max_approach_distance_m: f64,
+    /// Safety stop if contact stays lost longer than this, s. Default 1 s.
+    pub max_contact_loss_s: f64,
+    /// Safety stop if the tool centre is reported farther than this from where it started, m
+    /// (a wild or corrupt pose). Default 0.5 m.
+    pub max_excursion_m: f64,
+    /// Tangential feed rule.
+    pub feed: FeedConfig,
+    /// When the run is complete.
+    pub loop_closure: LoopClosure,
+}
+
+impl Default for TrackingConfig {
+    fn default() -> Self {
+        Self {
+            setpoint_n: 0.55 * STANDARD_GRAVITY,
+            period_s: 0.010,
+            direction: TravelDirection::CounterClockwise,
+            search_direction_t: Vector2::new(0.0, -1.0),
+            contact_threshold_n: 0.5,
+            contact_lost_n: 0.2,
+            max_force_n: 20.0,
+            max_approach_distance_m: 0.1,
+            max_contact_loss_s: 1.0,
+            max_excursion_m: 0.5,
+            feed: FeedConfig::default(),
+            loop_closure: LoopClosure::default(),
+        }
+    }
+}
+
+/// Standard gravity, m/s²: 1 kgf = 9.80665 N.
+pub const STANDARD_GRAVITY: f64 = 9.806_65;
+
+impl TrackingConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        let positive = |v: f64| v > 0.0;
+        check("setpoint_n", self.setpoint_n, positive, "must be > 0")?;
+        check("period_s", self.period_s, positive, "must be > 0")?;
+        let search = self.search_direction_t;
+        check("search_direction_t.x", search.x, |_| true, "")?;
+        check("search_direction_t.y", search.y, |_| true, "")?;
+        check(
+            "search_direction_t",
+            search.norm(),
+            positive,
+            "must not be zero",
+        )?;
+        check(
+            "contact_threshold_n",
+            self.contact_threshold_n,
+            |v| v > 0.0 && v < self.setpoint_n,
+            "must be > 0 and below the set point",
+        )?;
+        check(
+            "contact_lost_n",
+            self.contact_lost_n,
+            |v| v > 0.0 && v <= self.contact_threshold_n,
+            "must be > 0 and at most contact_threshold_n",
+        )?;
+        check(
+            "max_force_n",
+            self.max_force_n,
+            |v| v > self.setpoint_n,
+            "must be above the set point",
+        )?;
+        check(
+            "max_approach_distance_m",
+            self.max_approach_distance_m,
+            positive,
+            "must be > 0",
+        )?;
+        check(
+            "max_contact_loss_s",
+            self.max_contact_loss_s,
+            positive,
+            "must be > 0",
+        )?;
+        check(
+            "max_excursion_m",
+            self.max_excursion_m,
+            positive,
+            "must be > 0",
+        )?;
+        self.feed.validate()?;
+        let closure = &self.loop_closure;
+        check(
+            "loop_closure.close_distance_m",
+            closure.close_distance_m,
+            positive,
+            "must be > 0",
+        )?;
+        check(
+            "loop_closure.arm_distance_m",
+            closure.arm_distance_m,
+            |v| v > closure.close_distance_m,
+            "must exceed close_distance_m",
+        )?;
+        check(
+            "loop_closure.min_travel_m",
+            closure.min_travel_m,
+            |v| v >= 0.0,
+            "must be >= 0",
+        )?;
+        if let Some(max_travel) = closure.max_travel_m {
+            check(
+                "loop_closure.max_travel_m",
+                max_travel,
+                positive,
+                "must be > 0",
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Why the run ended well.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FinishReason {
+    /// Back at the first contact point after going round.
+    LoopClosed,
+    /// The configured path length was travelled.
+    TravelDone,
+}
+
+/// Why the controller stopped the arm. A stop is latched: every later command is zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StopReason {
+    /// The in-plane force exceeded the limit.
+    OverForce {
+        /// The force read, N.
+        force_n: f64,
+    },
+    /// The reading held a NaN or an infinity.
+    NonFiniteInput,
+    /// The time stamp did not increase.
+    TimeNotIncreasing {
+        /// The time stamp read, s.
+        time_s: f64,
+    },
+    /// The tool centre was reported implausibly far from its start.
+    OutOfWorkspace {
+        /// Distance from the start, m.
+        distance_m: f64,
+    },
+    /// No wall within the approach distance.
+    NoContactFound {
+        /// Distance searched, m.
+        distance_m: f64,
+    },
+    /// Contact lost for longer than allowed.
+    ContactLost {
+        /// How long it has been lost, s.
+        duration_s: f64,
+    },
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::OverForce { force_n } => write!(f, "over-force: {force_n:.3} N"),
+            Self::NonFiniteInput => write!(f, "non-finite value in the reading"),
+            Self::TimeNotIncreasing { time_s } => {
+                write!(f, "time stamp {time_s} s did not increase")
+            }
+            Self::OutOfWorkspace { distance_m } => {
+                write!(f, "tool reported {:.1} mm from its start", distance_m * 1e3)
+            }
+            Self::NoContactFound { distance_m } => {
+                write!(f, "no wall found within {:.1} mm", distance_m * 1e3)
+            }
+            Self::ContactLost { duration_s } => {
+                write!(f, "contact lost for {duration_s:.3} s")
+            }
+        }
+    }
+}
+
+/// What the controller is doing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Phase {
+    /// Moving along the search direction with large steps until contact.
+    Approach,
+    /// In contact: pressing with the set force and feeding along the wall.
+    Tracking,
+    /// Contact lost: moving back toward the last known wall, feed stopped.
+    Recovering {
+        /// When contact was lost, s.
+        since_s: f64,
+    },
+    /// Done; commands are zero.
+    Finished(FinishReason),
+    /// Safety stop; commands are zero.
+    Stopped(StopReason),
+}
+
+impl Phase {
+    /// Short name for traces: approach, tracking, recovering, finished, stopped.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Approach => "approach",
+            Self::Tracking => "tracking",
+            Self::Recovering { .. } => "recovering",
+            Self::Finished(_) => "finished",
+            Self::Stopped(_) => "stopped",
+        }
+    }
+
+    /// Whether the run is over (finished or stopped).
+    pub fn is_terminal(&self) -> bool {
+        matches!(self, Self::Finished(_) | Self::Stopped(_))
+    }
+}
+
+/// Everything one update decided, for the hardware (the command) and for traces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlStep {
+    /// Time stamp of the measurement this step answers, s.
+    pub time_s: f64,
+    /// Phase after this update.
+    pub phase: Phase,
+    /// In-plane magnitude of the measured force, N.
+    pub force_n: f64,
+    /// Force error e = F_set − |F|, N.
+    pub error_n: f64,
+    /// Signed normal step of this period, m; positive is toward the wall.
+    pub normal_step_m: f64,
+    /// Tangential feed speed of this period, m/s.
+    pub feed_m_s: f64,
+    /// Latest wall normal estimate (unit, from the wall into the pocket, task plane), or zero
+    /// before the first contact.
+    pub wall_normal_t: Vector2<f64>,
+    /// Path length travelled in contact so far, m.
+    pub travelled_m: f64,
+    /// The command sent for the next period.
+    pub command: CartesianCommand,
+}
+
+/// The compliant contour-tracking controller.
+///
+/// | input (per period, [`Measurement`]) | unit | frame |
+/// |---|---|---|
+/// | time stamp | s | — |
+/// | tool-centre position | m | T |
+/// | sensor wrench, rotated by the sensor pose | N | S → T |
+///
+/// | output ([`ControlStep`]) | unit | frame |
+/// |---|---|---|
+/// | tool-centre displacement over the next period (z = 0) | m | T |
+/// | phase, error, normal step, feed, wall normal | N, m, m/s | T |
+///
+/// The law, in contact: the wall normal n̂ is the direction of the in-plane force (the paper
+/// ignores friction, so the force is normal to the wall); the normal correction is
+/// `−n̂ · step(e)` (toward the wall when the force is too low, away when too high); the feed is
+/// `t̂ · v · period` with t̂ = n̂ turned by ∓90° for the travel direction and v from the
+/// adaptive feed rule. The z component of every command is zero: the tool keeps its height.
+///
+/// `update` is deterministic, allocates nothing and reads no clock: time comes in with the
+/// measurement.
+#[derive(Debug, Clone)]
+pub struct TrackingController {
+    config: TrackingConfig,
+    search_t: Vector2<f64>,
+    step_law: StepLaw,
+    feed: Feed,
+    phase: Phase,
+    start_t: Option<Point2<f64>>,
+    first_contact_t: Option<Point2<f64>>,
+    last_position_t: Option<Point2<f64>>,
+    last_time_s: Option<f64>,
+    wall_normal_t: Vector2<f64>,
+    travelled_m: f64,
+    armed: bool,
+}
+
+impl TrackingController {
+    /// Builds the controller, rejecting invalid parameters with an error naming them.
+    pub fn new(config: TrackingConfig, step_law: StepLaw) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(Self {
+            search_t: config.search_direction_t.normalize(),
+            feed: Feed::new(config.feed),
+            config,
+            step_law,
+            phase: Phase::Approach,
+            start_t: None,
+            first_contact_t: None,
+            last_position_t: None,
+            last_time_s: None,
+            wall_normal_t: Vector2::zeros(),
+            travelled_m: 0.0,
+            armed: false,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &TrackingConfig {
+        &self.config
+    }
+
+    /// The normal step law in force.
+    pub fn step_law(&self) -> &StepLaw {
+        &self.step_law
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Where contact was first made (tool centre, task plane), once it has been.
+    pub fn first_contact_t(&self) -> Option<Point2<f64>> {
+        self.first_contact_t
+    }
+
+    /// One read → update → write cycle on `hardware`; returns what was read and decided.
+    pub fn cycle<H: HardwareInterface>(
+        &mut self,
+        hardware: &mut H,
+    ) -> Result<(Measurement, ControlStep), H::Error> {
+        let measurement = hardware.read()?;
+        let step = self.update(&measurement);
+        hardware.write(&step.command)?;
+        Ok((measurement, step))
+    }
+
+    /// Decides the command for the next period from one measurement.
+    pub fn update(&mut self, measurement: &Measurement) -> ControlStep {
+        let time_s = measurement.time_s;
+        if self.phase.is_terminal() {
+            return self.hold(time_s, 0.0);
+        }
+        if !measurement.is_finite() {
+            let last_good_time_s = self.last_time_s.unwrap_or(0.0);
+            return self.stop(last_good_time_s, 0.0, StopReason::NonFiniteInput);
+        }
+        if self.last_time_s.is_some_and(|last| time_s <= last) {
+            return self.stop(time_s, 0.0, StopReason::TimeNotIncreasing { time_s });
+        }
+        self.last_time_s = Some(time_s);
+
+        let position = measurement.tool_centre_t.xy();
+        let start = *self.start_t.get_or_insert(position);
+        let excursion = (position - start).norm();
+        if excursion > self.config.max_excursion_m {
+            return self.stop(
+                time_s,
+                0.0,
+                StopReason::OutOfWorkspace {
+                    distance_m: excursion,
+                },
+            );
+        }
+        let force_t = measurement.force_t().xy();
+        let force_n = force_t.norm();
+        if force_n > self.config.max_force_n {
+            return self.stop(time_s, force_n, StopReason::OverForce { force_n });
+        }
+        if let (Some(last), Phase::Tracking | Phase::Recovering { .. }) =
+            (self.last_position_t, self.phase)
+        {
+            self.travelled_m += (position - last).norm();
+        }
+        self.last_position_t = Some(position);
+
+        let in_contact = match self.phase {
+            Phase::Tracking => force_n >= self.config.contact_lost_n,
+            _ => force_n >= self.config.contact_threshold_n,
+        };
+        if in_contact {
+            self.wall_normal_t = force_t / force_n;
+            if self.first_contact_t.is_none() {
+                self.first_contact_t = Some(position);
+            }
+            self.phase = Phase::Tracking;
+            if let Some(reason) = self.finish_reason(position) {
+                self.phase = Phase::Finished(reason);
+                return self.hold(time_s, force_n);
+            }
+        } else {
+            match self.phase {
+                Phase::Approach if excursion > self.config.max_approach_distance_m => {
+                    let reason = StopReason::NoContactFound {
+                        distance_m: excursion,
+                    };
+                    return self.stop(time_s, force_n, reason);
+                }
+                Phase::Approach => {}
+                Phase::Recovering { since_s }
+                    if time_s - since_s > self.config.max_contact_loss_s =>
+                {
+                    let reason = StopReason::ContactLost {
+                        duration_s: time_s - since_s,
+                    };
+                    return self.stop(time_s, force_n, reason);
+                }
+                Phase::Recovering { .. } => {}
+                _ => self.phase = Phase::Recovering { since_s: time_s },
+            }
+        }
+
+        let error_n = self.config.setpoint_n - force_n;
+        let normal_step_m = self.step_law.step_m(error_n);
+        let (displacement, feed_m_s) = match self.phase {
+            Phase::Tracking => {
+                let feed = self.feed.update(error_n, self.config.period_s);
+                let tangent = self.config.direction.tangent(self.wall_normal_t);
+                let d = -self.wall_normal_t * normal_step_m + tangent * feed * self.config.period_s;
+                (d, feed)
+            }
+            Phase::Recovering { .. } => {
+                self.feed.halt();
+                (-self.wall_normal_t * normal_step_m, 0.0)
+            }
+            _ => {
+                self.feed.halt();
+                (self.search_t * normal_step_m, 0.0)
+            }
+        };
+        ControlStep {
+            time_s,
+            phase: self.phase,
+            force_n,
+            error_n,
+            normal_step_m,
+            feed_m_s,
+            wall_normal_t: self.wall_normal_t,
+            travelled_m: self.travelled_m,
+            command: CartesianCommand {
+                displacement_t: Vector3::new(displacement.x, displacement.y, 0.0),
+                duration_s: self.config.period_s,
+            },
+        }
+    }
+
+    /// Whether the run is complete at `position` (in contact).
+    fn finish_reason(&mut self, position: Point2<f64>) -> Option<FinishReason> {
+        let closure = &self.config.loop_closure;
+        if closure
+            .max_travel_m
+            .is_some_and(|max| self.travelled_m >= max)
+        {
+            return Some(FinishReason::TravelDone);
+        }
+        let first = self.first_contact_t?;
+        let distance = (position - first).norm();
+        if distance > closure.arm_distance_m {
+            self.armed = true;
+        }
+        let closed = self.armed
+            && self.travelled_m >= closure.min_travel_m
+            && distance <= closure.close_distance_m;
+        closed.then_some(FinishReason::LoopClosed)
+    }
+
+    fn stop(&mut self, time_s: f64, force_n: f64, reason: StopReason) -> ControlStep {
+        self.phase = Phase::Stopped(reason);
+        self.hold(time_s, force_n)
+    }
+
+    /// A zero command in the current (terminal) phase.
+    fn hold(&mut self, time_s: f64, force_n: f64) -> ControlStep {
+        self.feed.halt();
+        let error_n = if force_n.is_finite() {
+            self.config.setpoint_n - force_n
+        } else {
+            0.0
+        };
+        ControlStep {
+            time_s,
+            phase: self.phase,
+            force_n,
+            error_n,
+            normal_step_m: 0.0,
+            feed_m_s: 0.0,
+            wall_normal_t: self.wall_normal_t,
+            travelled_m: self.travelled_m,
+            command: CartesianCommand::hold(self.config.period_s),
+        }
+    }
+}

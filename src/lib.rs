@@ -1,0 +1,9 @@
+//! scorbot-sim: a physics testbed for force-controlled contour tracking with a SCORBOT-ER VII
+//! arm, after "Application of the force control on the working path tracking".
+//!
+//! SI units inside (m, N, s, rad). See the README for the architecture.
+#![warn(missing_docs)]
+
+pub mod controller;
+pub mod plant;
+pub mod runner;

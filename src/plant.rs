@@ -1,0 +1,89 @@
+//! The ideal plant: a kinematic tool pressed against an exact wall through a linear spring,
+//! F = k·X — the paper's own contact model (Eq. 7), with a perfect servo and a perfect
+//! sensor.
+//!
+//! It implements the controller's [`HardwareInterface`], like ros2_control's mock hardware:
+//! the controller can be exercised, tuned and tested on it with no physics engine at all, and
+//! its results are the reference the rapier world must approach.
+
+use std::convert::Infallible;
+
+use nalgebra::{Isometry3, Point2, Point3, Vector2, Vector3};
+
+use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
+
+/// An exact wall in the task plane, as seen by a spherical tool.
+pub trait Wall {
+    /// The summed penetration of a ball (centre, radius, task plane, m) into the wall:
+    /// Σ depth·n̂ over the ball's contacts, with n̂ the unit normal from the wall into the
+    /// pocket and depth = radius − distance. Zero when the ball is clear of the wall.
+    fn penetration(&self, centre: Point2<f64>, radius: f64) -> Vector2<f64>;
+}
+
+/// A kinematic spherical tool whose centre moves exactly as commanded, sensing
+/// F = k · penetration.
+///
+/// Time advances by each command's duration; the tool runs in the task plane z = 0, and the
+/// sensor frame is aligned with the task frame, so the reported wrench is already in T.
+#[derive(Debug, Clone)]
+pub struct SpringWallPlant<W> {
+    wall: W,
+    stiffness_n_per_m: f64,
+    tool_radius_m: f64,
+    time_s: f64,
+    tool_centre_t: Point2<f64>,
+}
+
+impl<W: Wall> SpringWallPlant<W> {
+    /// A tool of `tool_radius_m` starting at `start_t` (task plane, m), against `wall`
+    /// through a contact of stiffness `stiffness_n_per_m`.
+    pub fn new(wall: W, stiffness_n_per_m: f64, tool_radius_m: f64, start_t: Point2<f64>) -> Self {
+        Self {
+            wall,
+            stiffness_n_per_m,
+            tool_radius_m,
+            time_s: 0.0,
+            tool_centre_t: start_t,
+        }
+    }
+
+    /// The wall.
+    pub fn wall(&self) -> &W {
+        &self.wall
+    }
+
+    /// The true tool-centre position, m.
+    pub fn tool_centre_t(&self) -> Point2<f64> {
+        self.tool_centre_t
+    }
+
+    /// The true contact force on the tool, from the wall into the pocket, N.
+    pub fn contact_force_t(&self) -> Vector2<f64> {
+        self.wall
+            .penetration(self.tool_centre_t, self.tool_radius_m)
+            * self.stiffness_n_per_m
+    }
+}
+
+impl<W: Wall> HardwareInterface for SpringWallPlant<W> {
+    type Error = Infallible;
+
+    fn read(&mut self) -> Result<Measurement, Infallible> {
+        let force = self.contact_force_t();
+        Ok(Measurement {
+            time_s: self.time_s,
+            tool_centre_t: Point3::new(self.tool_centre_t.x, self.tool_centre_t.y, 0.0),
+            pose_t_s: Isometry3::identity(),
+            wrench_s: Wrench {
+                force: Vector3::new(force.x, force.y, 0.0),
+                torque: Vector3::zeros(),
+            },
+        })
+    }
+
+    fn write(&mut self, command: &CartesianCommand) -> Result<(), Infallible> {
+        self.tool_centre_t += command.displacement_t.xy();
+        self.time_s += command.duration_s;
+        Ok(())
+    }
+}
