@@ -7,3 +7,4 @@
 pub mod controller;
 pub mod plant;
 pub mod runner;
+pub mod workpiece;
