@@ -4,7 +4,10 @@
 //! SI units inside (m, N, s, rad). See the README for the architecture.
 #![warn(missing_docs)]
 
+pub mod cli;
 pub mod controller;
 pub mod plant;
+pub mod report;
 pub mod runner;
+pub mod scenario;
 pub mod workpiece;

@@ -87,3 +87,13 @@ impl<W: Wall> HardwareInterface for SpringWallPlant<W> {
         Ok(())
     }
 }
+
+impl Wall for crate::workpiece::Contour {
+    /// Sums the ball's exact contacts with the wall (every local minimum of the distance
+    /// closer than the radius), so a ball in a sharp concave corner is pushed by both walls.
+    fn penetration(&self, centre: Point2<f64>, radius: f64) -> Vector2<f64> {
+        let mut contacts = Vec::with_capacity(4);
+        self.ball_contacts(centre, radius, &mut contacts);
+        contacts.iter().map(|c| c.normal * c.depth).sum()
+    }
+}

@@ -151,7 +151,8 @@ fn lost_contact_recovers_toward_the_last_wall_then_stops_after_the_timeout() {
 #[test]
 fn invalid_parameters_name_themselves() {
     let law = || StepLaw::Constant(ConstantStep::new(1e-5).unwrap());
-    let cases: [(fn(&mut TrackingConfig), &str); 4] = [
+    type Mutation = fn(&mut TrackingConfig);
+    let cases: [(Mutation, &str); 4] = [
         (|c| c.setpoint_n = -1.0, "setpoint_n"),
         (|c| c.period_s = f64::NAN, "period_s"),
         (|c| c.contact_threshold_n = 100.0, "contact_threshold_n"),

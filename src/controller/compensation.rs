@@ -22,12 +22,29 @@ impl ContactSample {
         let magnitude = self.force_t.norm();
         (magnitude > 0.0 && magnitude.is_finite()).then(|| -self.force_t / magnitude)
     }
+}
 
-    /// The compensated workpiece point: tool centre + r·n̂, for a tool of radius
-    /// `tool_radius_m`. `None` without force.
-    pub fn compensated_point(&self, tool_radius_m: f64) -> Option<Point2<f64>> {
-        self.contact_normal()
-            .map(|n| self.tool_centre_t + n * tool_radius_m)
+/// Radius compensation: the wall point a sample touched, from the measured tool-centre
+/// position and the force.
+///
+/// contact = p + (r − c·|F|)·n̂, with p the measured tool centre, n̂ = −F/|F| the contact
+/// normal, r the probe radius and c the calibrated compliance between the measured position
+/// and the contact: a compliant element of stiffness k (a sensor flexure, a soft tool) lets
+/// the measured position sit |F|/k closer to the wall than the probe's true centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RadiusCompensation {
+    /// Probe radius r, m.
+    pub tool_radius_m: f64,
+    /// Compliance c between the measured position and the contact, m/N (1/k; 0 when rigid).
+    pub compliance_m_per_n: f64,
+}
+
+impl RadiusCompensation {
+    /// The compensated workpiece point of `sample`, or `None` without force.
+    pub fn contact_point(&self, sample: &ContactSample) -> Option<Point2<f64>> {
+        let normal = sample.contact_normal()?;
+        let reach = self.tool_radius_m - self.compliance_m_per_n * sample.force_t.norm();
+        Some(sample.tool_centre_t + normal * reach)
     }
 }
 
@@ -279,10 +296,37 @@ mod tests {
     fn compensation_rebuilds_an_exact_circle() {
         let centre = Point2::new(0.42, -0.03);
         let (wall, r) = (0.030, 0.005);
+        let rigid = RadiusCompensation {
+            tool_radius_m: r,
+            compliance_m_per_n: 0.0,
+        };
         for sample in circle_run(centre, wall, r, 5.39, 720) {
-            let point = sample.compensated_point(r).unwrap();
+            let point = rigid.contact_point(&sample).unwrap();
             assert!(((point - centre).norm() - wall).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn compensation_removes_a_known_compliance() {
+        // Through a 5 kN/m flexure, the measured centre sits F/k = 1.078 mm deeper than the
+        // probe's: a circle of radius R - r + F/k.
+        let centre = Point2::new(0.0, 0.0);
+        let (wall, r, k, f) = (0.030, 0.005, 5000.0, 5.39);
+        let compliant = RadiusCompensation {
+            tool_radius_m: r,
+            compliance_m_per_n: 1.0 / k,
+        };
+        for sample in circle_run(centre, wall + f / k, r, f, 360) {
+            let point = compliant.contact_point(&sample).unwrap();
+            assert!(((point - centre).norm() - wall).abs() < 1e-9);
+        }
+        assert_eq!(
+            compliant.contact_point(&ContactSample {
+                tool_centre_t: centre,
+                force_t: Vector2::zeros(),
+            }),
+            None
+        );
     }
 
     #[test]

@@ -20,7 +20,8 @@ mod step_law;
 mod tracking;
 
 pub use compensation::{
-    ContactSample, FilterReport, RejectReason, RejectionFilter, RejectionFilterConfig, Verdict,
+    ContactSample, FilterReport, RadiusCompensation, RejectReason, RejectionFilter,
+    RejectionFilterConfig, Verdict,
 };
 pub use error::ConfigError;
 pub use feed::FeedConfig;

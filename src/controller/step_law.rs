@@ -25,6 +25,10 @@ impl ConstantStep {
 /// The law that turns the force error e = F_set − |F| (N) into a signed normal step (m per
 /// control period): positive means toward the wall.
 #[derive(Debug, Clone, PartialEq)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "one law per controller, built once; boxing would only add an indirection to update()"
+)]
 pub enum StepLaw {
     /// Self-tuning: the magnitude comes from fuzzy inference on e.
     Fuzzy(FuzzyStepLaw),

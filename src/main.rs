@@ -1,0 +1,5 @@
+//! The `scorbot-sim` binary: see `scorbot-sim --help`.
+
+fn main() -> std::process::ExitCode {
+    scorbot_sim::cli::main()
+}

@@ -1,0 +1,362 @@
+//! The `[controller]` table: the tracking law's parameters in the units an engineer writes
+//! (kgf, N, mm, ms, Hz), converted to the controller's SI configuration.
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{
+    ConfigError, ConstantStep, FeedConfig, FuzzySets, FuzzyStepLaw, LoopClosure, STANDARD_GRAVITY,
+    StepLaw, TrackingConfig, TrackingController, Trapezoid, TravelDirection,
+};
+
+/// Which normal step law drives the contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LawKind {
+    /// The self-tuning fuzzy law (Table 1).
+    #[default]
+    Fuzzy,
+    /// The paper's constant-step baseline.
+    Constant,
+}
+
+/// Travel direction, as written in a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DirectionSpec {
+    /// Counter-clockwise seen from above: the wall on the tool's right.
+    #[default]
+    CounterClockwise,
+    /// Clockwise seen from above: the wall on the tool's left.
+    Clockwise,
+}
+
+impl From<DirectionSpec> for TravelDirection {
+    fn from(spec: DirectionSpec) -> Self {
+        match spec {
+            DirectionSpec::CounterClockwise => Self::CounterClockwise,
+            DirectionSpec::Clockwise => Self::Clockwise,
+        }
+    }
+}
+
+/// `[controller]`: every field is optional; the defaults are the paper's set-up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSpec {
+    /// `fuzzy` or `constant`. Default `fuzzy`.
+    pub law: LawKind,
+    /// Contact force set point, kgf. Default 0.55 (the paper's).
+    pub setpoint_kgf: f64,
+    /// Control rate, Hz. Default 100.
+    pub rate_hz: f64,
+    /// `counter_clockwise` or `clockwise`. Default `counter_clockwise`.
+    pub direction: DirectionSpec,
+    /// Direction to search for the wall in, workpiece plane (any length). Default `[0, -1]`.
+    pub search_direction: [f64; 2],
+    /// Step of the constant-step law, mm per control period. Default 0.02.
+    pub constant_step_mm: f64,
+    /// Force at which contact is declared, N. Default 0.5.
+    pub contact_threshold_n: f64,
+    /// Force below which contact counts as lost, N. Default 0.2.
+    pub contact_lost_n: f64,
+    /// Safety stop above this force, N. Default 20.
+    pub max_force_n: f64,
+    /// Safety stop if no wall within this distance, mm. Default 100.
+    pub max_approach_distance_mm: f64,
+    /// Safety stop if contact stays lost this long, s. Default 1.
+    pub max_contact_loss_s: f64,
+    /// Safety stop if the tool is reported this far from its start, mm. Default 500.
+    pub max_excursion_mm: f64,
+    /// The adaptive feed.
+    pub feed: FeedSpec,
+    /// When the run is complete.
+    pub loop_closure: LoopClosureSpec,
+    /// The fuzzy sets.
+    pub fuzzy: FuzzySetsSpec,
+}
+
+impl Default for ControllerSpec {
+    fn default() -> Self {
+        let c = TrackingConfig::default();
+        Self {
+            law: LawKind::Fuzzy,
+            setpoint_kgf: c.setpoint_n / STANDARD_GRAVITY,
+            rate_hz: 1.0 / c.period_s,
+            direction: DirectionSpec::CounterClockwise,
+            search_direction: [c.search_direction_t.x, c.search_direction_t.y],
+            constant_step_mm: 0.02,
+            contact_threshold_n: c.contact_threshold_n,
+            contact_lost_n: c.contact_lost_n,
+            max_force_n: c.max_force_n,
+            max_approach_distance_mm: c.max_approach_distance_m * 1e3,
+            max_contact_loss_s: c.max_contact_loss_s,
+            max_excursion_mm: c.max_excursion_m * 1e3,
+            feed: FeedSpec::default(),
+            loop_closure: LoopClosureSpec::default(),
+            fuzzy: FuzzySetsSpec::default(),
+        }
+    }
+}
+
+/// `[controller.feed]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeedSpec {
+    /// Full feed on a steady contact, mm/s. Default 10.
+    pub max_speed_mm_s: f64,
+    /// Force error at which the feed stops, N. Default 2.5.
+    pub slowdown_error_n: f64,
+    /// Feed smoothing time constant, ms. Default 50.
+    pub smoothing_ms: f64,
+}
+
+impl Default for FeedSpec {
+    fn default() -> Self {
+        let f = FeedConfig::default();
+        Self {
+            max_speed_mm_s: f.max_speed_m_s * 1e3,
+            slowdown_error_n: f.slowdown_error_n,
+            smoothing_ms: f.smoothing_s * 1e3,
+        }
+    }
+}
+
+/// `[controller.loop_closure]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopClosureSpec {
+    /// Distance from the first contact that arms the closure test, mm. Default 10.
+    pub arm_distance_mm: f64,
+    /// Return distance that closes the loop, mm. Default 1.
+    pub close_distance_mm: f64,
+    /// Path length required before a return counts, mm. Default 0.
+    pub min_travel_mm: f64,
+    /// Finish after this much path even without a return, mm. Default: none.
+    pub max_travel_mm: Option<f64>,
+}
+
+impl Default for LoopClosureSpec {
+    fn default() -> Self {
+        let l = LoopClosure::default();
+        Self {
+            arm_distance_mm: l.arm_distance_m * 1e3,
+            close_distance_mm: l.close_distance_m * 1e3,
+            min_travel_mm: l.min_travel_m * 1e3,
+            max_travel_mm: l.max_travel_m.map(|m| m * 1e3),
+        }
+    }
+}
+
+/// `[controller.fuzzy]`: each set as its trapezoid breakpoints `[a, b, c, d]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FuzzySetsSpec {
+    /// Half-width of the error universe, N.
+    pub error_universe_n: f64,
+    /// NB, N.
+    pub nb_n: [f64; 4],
+    /// NM, N.
+    pub nm_n: [f64; 4],
+    /// ZO, N.
+    pub zo_n: [f64; 4],
+    /// PM, N.
+    pub pm_n: [f64; 4],
+    /// PB, N.
+    pub pb_n: [f64; 4],
+    /// S, mm per control period.
+    pub s_mm: [f64; 4],
+    /// M, mm per control period.
+    pub m_mm: [f64; 4],
+    /// B, mm per control period.
+    pub b_mm: [f64; 4],
+}
+
+impl Default for FuzzySetsSpec {
+    fn default() -> Self {
+        let sets = FuzzySets::default();
+        let mm = |t: &Trapezoid| t.breakpoints_x().map(|x| x * 1e3);
+        let [nb, nm, zo, pm, pb] = sets.error_sets_n.map(|t| t.breakpoints_x());
+        let [s, m, b] = &sets.step_sets_m;
+        Self {
+            error_universe_n: sets.error_universe_n,
+            nb_n: nb,
+            nm_n: nm,
+            zo_n: zo,
+            pm_n: pm,
+            pb_n: pb,
+            s_mm: mm(s),
+            m_mm: mm(m),
+            b_mm: mm(b),
+        }
+    }
+}
+
+impl FuzzySetsSpec {
+    /// The sets in SI units.
+    pub fn to_sets(&self) -> FuzzySets {
+        let trapezoid = |[a, b, c, d]: [f64; 4]| Trapezoid::new(a, b, c, d);
+        let metres = |v: [f64; 4]| trapezoid(v.map(|x| x * 1e-3));
+        FuzzySets {
+            error_universe_n: self.error_universe_n,
+            error_sets_n: [self.nb_n, self.nm_n, self.zo_n, self.pm_n, self.pb_n].map(trapezoid),
+            step_sets_m: [self.s_mm, self.m_mm, self.b_mm].map(metres),
+        }
+    }
+}
+
+/// A controller parameter the scenario got wrong: the key (relative to `[controller]`) and
+/// what is wrong with it, in the key's own unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerSpecError {
+    /// Dotted key, e.g. `feed.max_speed_mm_s`.
+    pub key: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl ControllerSpec {
+    /// The step law this spec selects.
+    pub fn step_law(&self) -> Result<StepLaw, ControllerSpecError> {
+        match self.law {
+            LawKind::Fuzzy => FuzzyStepLaw::new(self.fuzzy.to_sets())
+                .map(StepLaw::Fuzzy)
+                .map_err(translate),
+            LawKind::Constant => ConstantStep::new(self.constant_step_mm * 1e-3)
+                .map(StepLaw::Constant)
+                .map_err(translate),
+        }
+    }
+
+    /// The tracking configuration in SI units.
+    pub fn tracking_config(&self) -> TrackingConfig {
+        let [sx, sy] = self.search_direction;
+        TrackingConfig {
+            setpoint_n: self.setpoint_kgf * STANDARD_GRAVITY,
+            period_s: 1.0 / self.rate_hz,
+            direction: self.direction.into(),
+            search_direction_t: Vector2::new(sx, sy),
+            contact_threshold_n: self.contact_threshold_n,
+            contact_lost_n: self.contact_lost_n,
+            max_force_n: self.max_force_n,
+            max_approach_distance_m: self.max_approach_distance_mm * 1e-3,
+            max_contact_loss_s: self.max_contact_loss_s,
+            max_excursion_m: self.max_excursion_mm * 1e-3,
+            feed: FeedConfig {
+                max_speed_m_s: self.feed.max_speed_mm_s * 1e-3,
+                slowdown_error_n: self.feed.slowdown_error_n,
+                smoothing_s: self.feed.smoothing_ms * 1e-3,
+            },
+            loop_closure: LoopClosure {
+                arm_distance_m: self.loop_closure.arm_distance_mm * 1e-3,
+                close_distance_m: self.loop_closure.close_distance_mm * 1e-3,
+                min_travel_m: self.loop_closure.min_travel_mm * 1e-3,
+                max_travel_m: self.loop_closure.max_travel_mm.map(|v| v * 1e-3),
+            },
+        }
+    }
+
+    /// Builds the controller, with errors that name the scenario key.
+    pub fn build(&self) -> Result<TrackingController, ControllerSpecError> {
+        TrackingController::new(self.tracking_config(), self.step_law()?).map_err(translate)
+    }
+}
+
+/// How a controller parameter is written in a scenario: its key and the factor from the SI
+/// value to the key's unit (`None` for the control period, written as a rate).
+fn scenario_key(parameter: &str) -> (String, Option<f64>) {
+    let known: &[(&str, &str, f64)] = &[
+        ("setpoint_n", "setpoint_kgf", 1.0 / STANDARD_GRAVITY),
+        ("search_direction_t", "search_direction", 1.0),
+        ("search_direction_t.x", "search_direction[0]", 1.0),
+        ("search_direction_t.y", "search_direction[1]", 1.0),
+        ("constant_step_m", "constant_step_mm", 1e3),
+        ("max_approach_distance_m", "max_approach_distance_mm", 1e3),
+        ("max_excursion_m", "max_excursion_mm", 1e3),
+        ("feed.max_speed_m_s", "feed.max_speed_mm_s", 1e3),
+        ("feed.smoothing_s", "feed.smoothing_ms", 1e3),
+        (
+            "loop_closure.arm_distance_m",
+            "loop_closure.arm_distance_mm",
+            1e3,
+        ),
+        (
+            "loop_closure.close_distance_m",
+            "loop_closure.close_distance_mm",
+            1e3,
+        ),
+        (
+            "loop_closure.min_travel_m",
+            "loop_closure.min_travel_mm",
+            1e3,
+        ),
+        (
+            "loop_closure.max_travel_m",
+            "loop_closure.max_travel_mm",
+            1e3,
+        ),
+        ("error_universe_n", "fuzzy.error_universe_n", 1.0),
+    ];
+    if parameter == "period_s" {
+        return ("rate_hz".to_owned(), None);
+    }
+    if let Some((_, key, factor)) = known.iter().find(|(p, _, _)| *p == parameter) {
+        return ((*key).to_owned(), Some(*factor));
+    }
+    // Fuzzy sets are named by their term, possibly with a breakpoint index: `PM`, `ZO[1]`.
+    let (term, index) = match parameter.split_once('[') {
+        Some((term, rest)) => (term, Some(rest.trim_end_matches(']'))),
+        None => (parameter, None),
+    };
+    let set_key = match term {
+        "NB" | "NM" | "ZO" | "PM" | "PB" => Some((format!("fuzzy.{}_n", term.to_lowercase()), 1.0)),
+        "S" | "M" | "B" => Some((format!("fuzzy.{}_mm", term.to_lowercase()), 1e3)),
+        _ => None,
+    };
+    match (set_key, index) {
+        (Some((key, factor)), Some(i)) => (format!("{key}[{i}]"), Some(factor)),
+        (Some((key, factor)), None) => (key, Some(factor)),
+        (None, _) => (parameter.to_owned(), Some(1.0)),
+    }
+}
+
+/// Restates a controller error in the scenario's keys and units.
+fn translate(error: ConfigError) -> ControllerSpecError {
+    let restate = |parameter: &str, message: String| {
+        let (key, _) = scenario_key(parameter);
+        ControllerSpecError { key, message }
+    };
+    match &error {
+        ConfigError::NonFinite { parameter } => {
+            restate(parameter, "must be a finite number".into())
+        }
+        ConfigError::OutOfRange {
+            parameter,
+            value,
+            expected,
+        } => {
+            let (key, factor) = scenario_key(parameter);
+            let shown = match factor {
+                Some(f) => value * f,
+                None => 1.0 / value,
+            };
+            ControllerSpecError {
+                key,
+                message: format!("{shown} is out of range ({expected})"),
+            }
+        }
+        ConfigError::UnsortedBreakpoints { set, .. }
+        | ConfigError::EmptySupport { set }
+        | ConfigError::NegativeStep { set, .. } => {
+            let text = error.to_string();
+            let message = text
+                .split_once(": ")
+                .map_or(text.clone(), |(_, m)| m.to_owned());
+            restate(set, message)
+        }
+        ConfigError::Uncovered { .. } => ControllerSpecError {
+            key: "fuzzy".to_owned(),
+            message: error.to_string(),
+        },
+    }
+}

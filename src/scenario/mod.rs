@@ -1,0 +1,223 @@
+//! Scenario files: the TOML schema (the *model* of a run: what the world is and how the
+//! controller is set), its defaults, and validation with one-line errors that name the file
+//! and the key.
+//!
+//! Keys carry their unit when it is not SI-obvious (`radius_mm`, `setpoint_kgf`,
+//! `rate_hz`); values are converted to SI on loading. Unknown keys are rejected.
+
+mod controller_spec;
+mod error;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Point2;
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{
+    RadiusCompensation, RejectionFilter, RejectionFilterConfig, TrackingController,
+};
+use crate::workpiece::{Workpiece, WorkpieceSpec};
+
+pub use controller_spec::{
+    ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec, FuzzySetsSpec, LawKind,
+    LoopClosureSpec,
+};
+pub use error::ScenarioError;
+
+/// A scenario file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Short name, used for the output folder (`runs/<name>/`).
+    pub name: String,
+    /// What the scenario replays.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random stream of the run (sensor noise). Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    /// The part and where it sits.
+    pub workpiece: WorkpieceSpec,
+    /// The probe.
+    #[serde(default)]
+    pub tool: ToolSpec,
+    /// The tracking controller.
+    #[serde(default)]
+    pub controller: ControllerSpec,
+    /// The ideal spring plant's contact.
+    #[serde(default)]
+    pub plant: PlantSpec,
+    /// Start and limits of the run.
+    #[serde(default)]
+    pub run: RunSpec,
+}
+
+/// `[tool]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ToolSpec {
+    /// Radius of the spherical probe, mm. Default 5 (the paper's).
+    pub radius_mm: f64,
+}
+
+impl Default for ToolSpec {
+    fn default() -> Self {
+        Self { radius_mm: 5.0 }
+    }
+}
+
+/// `[plant]`: the ideal plant's contact model F = k·X.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantSpec {
+    /// Contact stiffness k, N/mm. Default 5 (a 5 kN/m sensor flexure).
+    pub stiffness_n_per_mm: f64,
+}
+
+impl Default for PlantSpec {
+    fn default() -> Self {
+        Self {
+            stiffness_n_per_mm: 5.0,
+        }
+    }
+}
+
+/// `[run]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSpec {
+    /// Tool-centre start, workpiece frame, mm: in free space inside the pocket.
+    /// Default `[60, 25]`.
+    pub start_mm: [f64; 2],
+    /// The run ends (not completed) after this much simulated time, s. Default 300.
+    pub max_duration_s: f64,
+}
+
+impl Default for RunSpec {
+    fn default() -> Self {
+        Self {
+            start_mm: [60.0, 25.0],
+            max_duration_s: 300.0,
+        }
+    }
+}
+
+/// A validated scenario, in SI units: everything a run needs, and nothing it does.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// The file as written (after defaults), for reports and the controller.
+    pub spec: ScenarioSpec,
+    /// The part, validated, with its exact geometry.
+    pub workpiece: Workpiece,
+    /// Probe radius, m.
+    pub tool_radius_m: f64,
+    /// Ideal-plant contact stiffness, N/m.
+    pub stiffness_n_per_m: f64,
+    /// Tool-centre start, workpiece frame, m.
+    pub start_t: Point2<f64>,
+    /// Simulated-time limit, s.
+    pub max_duration_s: f64,
+    /// The controller as the scenario sets it, before its first update (clone it per run).
+    pub controller: TrackingController,
+    /// The rejection filter for the recorded path, set for the controller's direction and
+    /// contact threshold.
+    pub filter: RejectionFilter,
+    /// Radius compensation of the recorded path: the probe radius, and the plant's compliance
+    /// 1/k as an operator would calibrate it.
+    pub compensation: RadiusCompensation,
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_toml(path, &text)
+    }
+
+    /// Parses and validates scenario text; `path` names it in errors.
+    pub fn from_toml(path: &Path, text: &str) -> Result<Self, ScenarioError> {
+        let spec: ScenarioSpec =
+            toml::from_str(text).map_err(|e| ScenarioError::parse(path, text, &e))?;
+        Self::from_spec(path, spec)
+    }
+
+    /// Validates a parsed scenario.
+    pub fn from_spec(path: &Path, spec: ScenarioSpec) -> Result<Self, ScenarioError> {
+        let invalid = |key: &str, message: String| ScenarioError::Invalid {
+            path: path.to_owned(),
+            key: key.to_owned(),
+            message,
+        };
+        let positive = |key: &str, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(value)
+            } else {
+                Err(invalid(key, format!("{value} must be a finite number > 0")))
+            }
+        };
+        let tool_radius_m = positive("tool.radius_mm", spec.tool.radius_mm)? * 1e-3;
+        let stiffness_n_per_m =
+            positive("plant.stiffness_n_per_mm", spec.plant.stiffness_n_per_mm)? * 1e3;
+        let max_duration_s = positive("run.max_duration_s", spec.run.max_duration_s)?;
+        let [sx, sy] = spec.run.start_mm;
+        if !(sx.is_finite() && sy.is_finite()) {
+            return Err(invalid("run.start_mm", "must be finite numbers".into()));
+        }
+        let controller = spec
+            .controller
+            .build()
+            .map_err(|e| invalid(&format!("controller.{}", e.key), e.message))?;
+        let filter = RejectionFilter::new(RejectionFilterConfig {
+            direction: controller.config().direction,
+            contact_threshold_n: controller.config().contact_threshold_n,
+            ..RejectionFilterConfig::default()
+        })
+        .map_err(|e| invalid("controller.contact_threshold_n", e.to_string()))?;
+        let workpiece = spec.workpiece.build(tool_radius_m).map_err(|e| {
+            let field = e.field_path();
+            let text = e.to_string();
+            let message = text
+                .strip_prefix(&format!("{field}: "))
+                .unwrap_or(&text)
+                .to_owned();
+            invalid(&format!("workpiece.{field}"), message)
+        })?;
+        let start_t = Point2::new(sx, sy) * 1e-3;
+        let clearance = -workpiece.contour().signed_distance(start_t);
+        if clearance < tool_radius_m {
+            return Err(invalid(
+                "run.start_mm",
+                format!(
+                    "the tool must start in free space inside the pocket, {:.3} mm clear of the wall; it is {:.3} mm from it",
+                    tool_radius_m * 1e3,
+                    clearance * 1e3
+                ),
+            ));
+        }
+        Ok(Self {
+            path: path.to_owned(),
+            spec,
+            workpiece,
+            tool_radius_m,
+            stiffness_n_per_m,
+            start_t,
+            max_duration_s,
+            controller,
+            filter,
+            compensation: RadiusCompensation {
+                tool_radius_m,
+                compliance_m_per_n: 1.0 / stiffness_n_per_m,
+            },
+        })
+    }
+
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+}
