@@ -183,6 +183,13 @@ fn a_concave_arc_tighter_than_the_tool_names_the_segment() {
 }
 
 #[test]
+fn a_tool_running_above_the_wall_is_bad_input() {
+    let text = format!("{MINIMAL}[tool]\ncentre_height_mm = 25.0\n");
+    let (output, path) = run_text("tool_height", &text);
+    assert_bad_input(&output, &path, "tool.centre_height_mm");
+}
+
+#[test]
 fn a_start_outside_the_pocket_is_bad_input() {
     let text = format!("{MINIMAL}[run]\nstart_mm = [100.0, 80.0]\n");
     let (output, path) = run_text("start_outside", &text);

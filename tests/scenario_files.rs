@@ -51,6 +51,7 @@ fn defaults_fill_every_optional_table() {
     assert!((config.setpoint_n - 0.55 * 9.80665).abs() < 1e-12);
     assert_eq!(config.period_s, 0.01);
     assert_eq!(scenario.tool_radius_m, 0.005);
+    assert_eq!(scenario.tool_centre_height_m, 0.010);
     assert_eq!(scenario.stiffness_n_per_m, 5000.0);
     assert_eq!(scenario.max_duration_s, 300.0);
     assert_eq!(scenario.workpiece.contour().features().len(), 5);

@@ -58,11 +58,18 @@ pub struct ScenarioSpec {
 pub struct ToolSpec {
     /// Radius of the spherical probe, mm. Default 5 (the paper's).
     pub radius_mm: f64,
+    /// Height at which the tool runs: the probe centre above the pocket floor, mm. It must
+    /// keep the probe off the floor (above its radius) and below the top of the wall.
+    /// Default 10.
+    pub centre_height_mm: f64,
 }
 
 impl Default for ToolSpec {
     fn default() -> Self {
-        Self { radius_mm: 5.0 }
+        Self {
+            radius_mm: 5.0,
+            centre_height_mm: 10.0,
+        }
     }
 }
 
@@ -113,6 +120,8 @@ pub struct Scenario {
     pub workpiece: Workpiece,
     /// Probe radius, m.
     pub tool_radius_m: f64,
+    /// Probe-centre height above the pocket floor, m.
+    pub tool_centre_height_m: f64,
     /// Ideal-plant contact stiffness, N/m.
     pub stiffness_n_per_m: f64,
     /// Tool-centre start, workpiece frame, m.
@@ -187,6 +196,20 @@ impl Scenario {
                 .to_owned();
             invalid(&format!("workpiece.{field}"), message)
         })?;
+        let tool_centre_height_m =
+            positive("tool.centre_height_mm", spec.tool.centre_height_mm)? * 1e-3;
+        if tool_centre_height_m <= tool_radius_m || tool_centre_height_m >= workpiece.wall_height()
+        {
+            return Err(invalid(
+                "tool.centre_height_mm",
+                format!(
+                    "{} mm must lie between the probe radius ({} mm, clear of the floor) and the wall height ({} mm)",
+                    spec.tool.centre_height_mm,
+                    spec.tool.radius_mm,
+                    workpiece.wall_height() * 1e3
+                ),
+            ));
+        }
         let start_t = Point2::new(sx, sy) * 1e-3;
         let clearance = -workpiece.contour().signed_distance(start_t);
         if clearance < tool_radius_m {
@@ -204,6 +227,7 @@ impl Scenario {
             spec,
             workpiece,
             tool_radius_m,
+            tool_centre_height_m,
             stiffness_n_per_m,
             start_t,
             max_duration_s,
