@@ -8,6 +8,7 @@ pub mod cli;
 pub mod controller;
 pub mod plant;
 pub mod report;
+pub mod robot;
 pub mod runner;
 pub mod scenario;
 pub mod workpiece;

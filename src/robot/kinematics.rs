@@ -1,0 +1,126 @@
+//! Forward kinematics and the tool-centre Jacobian, composing the URDF joint transforms.
+
+use nalgebra::{Isometry3, Matrix3x5, Point3, Unit, Vector3};
+
+use super::model::{ArmModel, FixedJoint, JOINT_COUNT, LINK_COUNT, RevoluteJoint};
+
+/// Index of the flange link (child of `wrist_roll`) in the chain's link list.
+const FLANGE: usize = JOINT_COUNT;
+/// Index of the sensor link `ft_sensor` (frame S).
+const SENSOR: usize = JOINT_COUNT + 1;
+/// Index of the tool-centre link `tool_centre` (frame C).
+const TOOL_CENTRE: usize = LINK_COUNT - 1;
+
+/// Where the end of the arm is for one joint configuration; every pose is in the base frame
+/// (see [`ArmModel`]), translations in m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmPose {
+    /// The flange frame (`flange` link, child of `wrist_roll`; z along the tool axis).
+    pub flange: Isometry3<f64>,
+    /// The sensor frame S (`ft_sensor` link: origin on the measuring face, z along the tool
+    /// axis, away from the flange). The wrist wrench is measured in this frame.
+    pub sensor: Isometry3<f64>,
+    /// The tool-centre frame C (`tool_centre` link: the probe centre, axes = sensor axes).
+    pub tool_centre: Isometry3<f64>,
+}
+
+impl ArmPose {
+    /// The tool (approach) axis: z of frame C in the base frame, pointing from the flange
+    /// towards the tool tip.
+    pub fn tool_axis(&self) -> Unit<Vector3<f64>> {
+        Unit::new_unchecked(self.tool_centre.rotation * Vector3::z())
+    }
+}
+
+/// The pose of one link frame in the base frame, for rendering.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkPose<'a> {
+    /// URDF link name.
+    pub name: &'a str,
+    /// Pose of the link frame in the base frame (translation in m).
+    pub pose: Isometry3<f64>,
+}
+
+/// Link frames and world axis lines of the revolute joints at one configuration.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ChainState {
+    /// Link poses in the base frame: base link, the five revolute children, the three fixed
+    /// children.
+    pub(super) links: [Isometry3<f64>; LINK_COUNT],
+    /// For each revolute joint, a point of its axis and its direction, base frame.
+    pub(super) axes: [(Point3<f64>, Unit<Vector3<f64>>); JOINT_COUNT],
+}
+
+/// Composes the chain's transforms at joint angles `q` (rad).
+pub(super) fn chain_state(
+    joints: &[RevoluteJoint; JOINT_COUNT],
+    fixed: &[FixedJoint; 3],
+    q: &[f64; JOINT_COUNT],
+) -> ChainState {
+    let mut links = [Isometry3::identity(); LINK_COUNT];
+    let mut axes = [(Point3::origin(), Vector3::z_axis()); JOINT_COUNT];
+    let mut pose = Isometry3::identity();
+    for (i, (joint, &angle)) in joints.iter().zip(q).enumerate() {
+        let frame = pose * joint.origin;
+        axes[i] = (
+            Point3::from(frame.translation.vector),
+            frame.rotation * joint.axis,
+        );
+        pose *= joint.transform(angle);
+        links[i + 1] = pose;
+    }
+    for (i, joint) in fixed.iter().enumerate() {
+        pose *= joint.origin;
+        links[JOINT_COUNT + 1 + i] = pose;
+    }
+    ChainState { links, axes }
+}
+
+impl ArmModel {
+    /// Forward kinematics: the flange, sensor (S) and tool-centre (C) frames in the base frame
+    /// at joint angles `q` (rad, [`JOINT_NAMES`](super::JOINT_NAMES) order). Angles outside
+    /// the joint limits are composed all the same; non-finite angles give non-finite poses.
+    pub fn fk(&self, q: &[f64; JOINT_COUNT]) -> ArmPose {
+        let links = self.state(q).links;
+        ArmPose {
+            flange: links[FLANGE],
+            sensor: links[SENSOR],
+            tool_centre: links[TOOL_CENTRE],
+        }
+    }
+
+    /// Every link frame of the chain in the base frame at joint angles `q` (rad), base link
+    /// first, then the child of each joint in chain order (`body`, `upper_arm`, `forearm`,
+    /// `wrist`, `flange`, `ft_sensor`, `tool`, `tool_centre` in this project's URDF).
+    pub fn link_poses(&self, q: &[f64; JOINT_COUNT]) -> [LinkPose<'_>; LINK_COUNT] {
+        let links = self.state(q).links;
+        let names = std::iter::once(self.base_link())
+            .chain(self.joints().iter().map(|j| j.child_link.as_str()))
+            .chain(self.fixed_joints().iter().map(|j| j.child_link.as_str()));
+        let mut out = [LinkPose {
+            name: self.base_link(),
+            pose: Isometry3::identity(),
+        }; LINK_COUNT];
+        for ((slot, name), pose) in out.iter_mut().zip(names).zip(links) {
+            *slot = LinkPose { name, pose };
+        }
+        out
+    }
+
+    /// Linear velocity of the tool centre C in the base frame per unit joint rate, at `q`
+    /// (rad): column `i` is ∂p_C/∂q_i in m/rad, so v_C = J · q̇. Analytic: column `i` is
+    /// ω_i × (p_C − p_i) for the axis direction ω_i through the point p_i of joint `i`.
+    pub fn tool_centre_jacobian(&self, q: &[f64; JOINT_COUNT]) -> Matrix3x5<f64> {
+        let state = self.state(q);
+        let centre = Point3::from(state.links[TOOL_CENTRE].translation.vector);
+        let mut jacobian = Matrix3x5::zeros();
+        for (i, (point, axis)) in state.axes.iter().enumerate() {
+            jacobian.set_column(i, &axis.cross(&(centre - point)));
+        }
+        jacobian
+    }
+
+    fn state(&self, q: &[f64; JOINT_COUNT]) -> ChainState {
+        chain_state(self.joints(), self.fixed_joints(), q)
+    }
+}
