@@ -11,4 +11,5 @@ pub mod report;
 pub mod robot;
 pub mod runner;
 pub mod scenario;
+pub mod sensor;
 pub mod workpiece;
