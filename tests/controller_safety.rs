@@ -29,16 +29,22 @@ fn assert_zero_command(step: &scorbot_sim::controller::ControlStep) {
 }
 
 #[test]
-fn approach_moves_along_the_search_direction_with_the_big_step() {
+fn approach_ramps_up_along_the_search_direction_toward_the_big_step() {
     let mut c = controller();
     let step = c.update(&reading(0.0, 0.0, 0.0, Vector3::zeros()));
     assert_eq!(step.phase, Phase::Approach);
     let law = FuzzyStepLaw::new(FuzzySets::default()).unwrap();
-    let expected = law.step_m(TrackingConfig::default().setpoint_n);
-    assert!(expected > 3e-4, "the approach uses the B set: {expected}");
-    assert_eq!(
-        step.command.displacement_t,
-        Vector3::new(0.0, -expected, 0.0)
+    let big = law.step_m(TrackingConfig::default().setpoint_n);
+    assert!(big > 3e-4, "the approach uses the B set: {big}");
+    // The approach speed ramps up through a first-order lag: the first period moves
+    // T/(τ + T) of the big step.
+    let config = TrackingConfig::default();
+    let fraction = config.period_s / (config.approach_smoothing_s + config.period_s);
+    let expected = big * fraction;
+    let d = step.command.displacement_t;
+    assert!(
+        (d - Vector3::new(0.0, -expected, 0.0)).norm() < 1e-15,
+        "{d}"
     );
 }
 

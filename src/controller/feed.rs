@@ -78,8 +78,7 @@ impl Feed {
     /// `error_n`, and returns it, m/s.
     pub fn update(&mut self, error_n: f64, period_s: f64) -> f64 {
         let target = self.config.target_speed_m_s(error_n);
-        let alpha = period_s / (self.config.smoothing_s + period_s);
-        self.speed_m_s += alpha * (target - self.speed_m_s);
+        self.speed_m_s = first_order(self.speed_m_s, target, period_s, self.config.smoothing_s);
         self.speed_m_s
     }
 
@@ -87,6 +86,12 @@ impl Feed {
     pub fn halt(&mut self) {
         self.speed_m_s = 0.0;
     }
+}
+
+/// One period of a first-order lag of time constant `tau_s` from `value` toward `target`
+/// (backward Euler: `value + T/(τ + T) · (target − value)`; τ = 0 jumps to the target).
+pub(crate) fn first_order(value: f64, target: f64, period_s: f64, tau_s: f64) -> f64 {
+    value + period_s / (tau_s + period_s) * (target - value)
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 use nalgebra::{Point2, Vector2, Vector3};
 
 use super::error::{ConfigError, check};
-use super::feed::{Feed, FeedConfig};
+use super::feed::{Feed, FeedConfig, first_order};
 use super::interface::{CartesianCommand, HardwareInterface, Measurement};
 use super::step_law::StepLaw;
 
@@ -83,6 +83,10 @@ pub struct TrackingConfig {
     /// Safety stop if the tool centre is reported farther than this from where it started, m
     /// (a wild or corrupt pose). Default 0.5 m.
     pub max_excursion_m: f64,
+    /// Time constant of the approach speed's first-order ramp, s: the arm accelerates
+    /// smoothly toward the search speed instead of jumping to it, so the tool's own inertia
+    /// does not show up on the sensor as a contact. Default 50 ms.
+    pub approach_smoothing_s: f64,
     /// Tangential feed rule.
     pub feed: FeedConfig,
     /// When the run is complete.
@@ -102,6 +106,7 @@ impl Default for TrackingConfig {
             max_approach_distance_m: 0.1,
             max_contact_loss_s: 1.0,
             max_excursion_m: 0.5,
+            approach_smoothing_s: 0.050,
             feed: FeedConfig::default(),
             loop_closure: LoopClosure::default(),
         }
@@ -348,6 +353,7 @@ pub struct TrackingController {
     last_position_t: Option<Point2<f64>>,
     last_time_s: Option<f64>,
     wall_normal_t: Vector2<f64>,
+    approach_speed_m_s: f64,
     travelled_m: f64,
     armed: bool,
 }
@@ -367,6 +373,7 @@ impl TrackingController {
             last_position_t: None,
             last_time_s: None,
             wall_normal_t: Vector2::zeros(),
+            approach_speed_m_s: 0.0,
             travelled_m: 0.0,
             armed: false,
         })
@@ -479,21 +486,29 @@ impl TrackingController {
         }
 
         let error_n = self.config.setpoint_n - force_n;
-        let normal_step_m = self.step_law.step_m(error_n);
-        let (displacement, feed_m_s) = match self.phase {
+        let law_step_m = self.step_law.step_m(error_n);
+        let period = self.config.period_s;
+        let (displacement, normal_step_m, feed_m_s) = match self.phase {
             Phase::Tracking => {
-                let feed = self.feed.update(error_n, self.config.period_s);
+                let feed = self.feed.update(error_n, period);
                 let tangent = self.config.direction.tangent(self.wall_normal_t);
-                let d = -self.wall_normal_t * normal_step_m + tangent * feed * self.config.period_s;
-                (d, feed)
+                let d = -self.wall_normal_t * law_step_m + tangent * feed * period;
+                (d, law_step_m, feed)
             }
             Phase::Recovering { .. } => {
                 self.feed.halt();
-                (-self.wall_normal_t * normal_step_m, 0.0)
+                (-self.wall_normal_t * law_step_m, law_step_m, 0.0)
             }
             _ => {
                 self.feed.halt();
-                (self.search_t * normal_step_m, 0.0)
+                self.approach_speed_m_s = first_order(
+                    self.approach_speed_m_s,
+                    law_step_m / period,
+                    period,
+                    self.config.approach_smoothing_s,
+                );
+                let step = self.approach_speed_m_s * period;
+                (self.search_t * step, step, 0.0)
             }
         };
         ControlStep {

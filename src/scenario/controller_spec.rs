@@ -68,6 +68,8 @@ pub struct ControllerSpec {
     pub max_contact_loss_s: f64,
     /// Safety stop if the tool is reported this far from its start, mm. Default 500.
     pub max_excursion_mm: f64,
+    /// Time constant of the approach speed's ramp, ms. Default 50.
+    pub approach_smoothing_ms: f64,
     /// The adaptive feed.
     pub feed: FeedSpec,
     /// When the run is complete.
@@ -92,6 +94,7 @@ impl Default for ControllerSpec {
             max_approach_distance_mm: c.max_approach_distance_m * 1e3,
             max_contact_loss_s: c.max_contact_loss_s,
             max_excursion_mm: c.max_excursion_m * 1e3,
+            approach_smoothing_ms: c.approach_smoothing_s * 1e3,
             feed: FeedSpec::default(),
             loop_closure: LoopClosureSpec::default(),
             fuzzy: FuzzySetsSpec::default(),
@@ -242,6 +245,7 @@ impl ControllerSpec {
             max_approach_distance_m: self.max_approach_distance_mm * 1e-3,
             max_contact_loss_s: self.max_contact_loss_s,
             max_excursion_m: self.max_excursion_mm * 1e-3,
+            approach_smoothing_s: self.approach_smoothing_ms * 1e-3,
             feed: FeedConfig {
                 max_speed_m_s: self.feed.max_speed_mm_s * 1e-3,
                 slowdown_error_n: self.feed.slowdown_error_n,
@@ -273,6 +277,7 @@ fn scenario_key(parameter: &str) -> (String, Option<f64>) {
         ("constant_step_m", "constant_step_mm", 1e3),
         ("max_approach_distance_m", "max_approach_distance_mm", 1e3),
         ("max_excursion_m", "max_excursion_mm", 1e3),
+        ("approach_smoothing_s", "approach_smoothing_ms", 1e3),
         ("feed.max_speed_m_s", "feed.max_speed_mm_s", 1e3),
         ("feed.smoothing_s", "feed.smoothing_ms", 1e3),
         (
