@@ -13,3 +13,4 @@ pub mod runner;
 pub mod scenario;
 pub mod sensor;
 pub mod workpiece;
+pub mod world;

@@ -57,13 +57,11 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Run { scenario } => match Scenario::load(&scenario) {
-            Ok(scenario) => {
-                if run::run(&scenario) {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::from(EXIT_RUN_FAILED)
-                }
-            }
+            Ok(scenario) => match run::run(&scenario) {
+                Ok(true) => ExitCode::SUCCESS,
+                Ok(false) => ExitCode::from(EXIT_RUN_FAILED),
+                Err(error) => bad_input(&format!("{}: {error}", scenario.path.display())),
+            },
             Err(error) => bad_input(&error),
         },
         Command::ControllerCurve { scenario, format } => {

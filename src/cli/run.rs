@@ -1,21 +1,40 @@
-//! `scorbot-sim run`: one scenario on the ideal spring plant, scored against the exact
-//! contour.
+//! `scorbot-sim run`: one scenario on its plant, scored against the exact contour.
+
+use nalgebra::Point3;
 
 use crate::plant::SpringWallPlant;
 use crate::report::{self, Metrics};
-use crate::runner;
-use crate::scenario::Scenario;
+use crate::runner::{self, RunRecord};
+use crate::scenario::{PlantKind, Scenario, SensorKind};
+use crate::sensor::SensorConfig;
+use crate::world::{World, WorldConfig, WorldError};
 
-/// Runs `scenario`, prints its summary, and returns whether it met its goal.
-pub fn run(scenario: &Scenario) -> bool {
+/// Runs `scenario`, prints its summary, and returns whether it met its goal; an error if
+/// the world could not be built from the scenario.
+pub fn run(scenario: &Scenario) -> Result<bool, WorldError> {
     let mut controller = scenario.controller.clone();
-    let mut plant = SpringWallPlant::new(
-        scenario.workpiece.contour().clone(),
-        scenario.stiffness_n_per_m,
-        scenario.tool_radius_m,
-        scenario.start_t,
-    );
-    let record = runner::run(&mut controller, &mut plant, scenario.max_duration_s);
+    let (record, plant_name) = match scenario.spec.plant.kind {
+        PlantKind::Ideal => {
+            let mut plant = SpringWallPlant::new(
+                scenario.workpiece.contour().clone(),
+                scenario.stiffness_n_per_m,
+                scenario.tool_radius_m,
+                scenario.start_t,
+            );
+            let record = runner::run(&mut controller, &mut plant, scenario.max_duration_s);
+            (record, "ideal spring plant")
+        }
+        PlantKind::Rapier => {
+            let mut world = World::new(
+                world_config(scenario),
+                &scenario.workpiece,
+                start_point(scenario),
+            )?;
+            let record: RunRecord =
+                runner::run(&mut controller, &mut world, scenario.max_duration_s);
+            (record, "rapier world")
+        }
+    };
     let metrics = report::compute(
         &record,
         &scenario.workpiece,
@@ -24,15 +43,42 @@ pub fn run(scenario: &Scenario) -> bool {
     );
     print!(
         "{}",
-        summary(scenario, controller.step_law().name(), &metrics)
+        summary(scenario, controller.step_law().name(), plant_name, &metrics)
     );
-    metrics.completed
+    Ok(metrics.completed)
+}
+
+/// The world as the scenario sets it.
+fn world_config(scenario: &Scenario) -> WorldConfig {
+    let plant = &scenario.spec.plant;
+    let period = scenario.controller.config().period_s;
+    WorldConfig {
+        urdf_path: plant.urdf.clone(),
+        physics_step_s: scenario.physics_step_s,
+        flexure_stiffness_n_per_m: scenario.stiffness_n_per_m,
+        flexure_damping_ratio: 0.7,
+        sensor: match plant.sensor {
+            SensorKind::Realistic => SensorConfig::default(),
+            SensorKind::Ideal => SensorConfig::ideal(1.0 / scenario.physics_step_s.min(period)),
+        },
+        seed: scenario.spec.seed,
+        settle_s: 1.0,
+    }
+}
+
+/// The tool-centre start in the task frame, at the scenario's tool height.
+fn start_point(scenario: &Scenario) -> Point3<f64> {
+    Point3::new(
+        scenario.start_t.x,
+        scenario.start_t.y,
+        scenario.tool_centre_height_m,
+    )
 }
 
 /// A short, human-readable summary of a run.
-fn summary(scenario: &Scenario, law: &str, m: &Metrics) -> String {
+fn summary(scenario: &Scenario, law: &str, plant: &str, m: &Metrics) -> String {
     let mut text = format!(
-        "scenario {} ({law} law, ideal spring plant k = {:.0} N/m)\n",
+        "scenario {} ({law} law, {plant}, k = {:.0} N/m)\n",
         scenario.name(),
         scenario.stiffness_n_per_m
     );

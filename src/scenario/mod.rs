@@ -73,18 +73,54 @@ impl Default for ToolSpec {
     }
 }
 
-/// `[plant]`: the ideal plant's contact model F = k·X.
+/// Which plant the controller drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKind {
+    /// The rapier world: the arm from its URDF, servos, the sensor flexure, the wall.
+    #[default]
+    Rapier,
+    /// The ideal spring plant: a kinematic tool and F = k·X against the exact wall.
+    Ideal,
+}
+
+/// Which sensor signal chain the rapier world uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorKind {
+    /// Bias, drift, amplifier low-pass, 1 kHz sampling, noise, saturation, 0.01 kgf
+    /// quantisation, tare (the defaults of `sensor::SensorConfig`).
+    #[default]
+    Realistic,
+    /// The flexure's force exactly, every physics step.
+    Ideal,
+}
+
+/// `[plant]`: what the controller drives.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantSpec {
-    /// Contact stiffness k, N/mm. Default 5 (a 5 kN/m sensor flexure).
+    /// `rapier` or `ideal`. Default `rapier`.
+    pub kind: PlantKind,
+    /// The compliance in the loop, N/mm: the sensor flexure in the rapier world, the contact
+    /// in the ideal plant. Default 5 (5 kN/m).
     pub stiffness_n_per_mm: f64,
+    /// The arm's URDF, relative to the working directory. Default `assets/scorbot_er7.urdf`.
+    pub urdf: PathBuf,
+    /// Physics step of the rapier world, ms. Default 1.
+    pub physics_step_ms: f64,
+    /// `realistic` or `ideal`. Default `realistic`.
+    pub sensor: SensorKind,
 }
 
 impl Default for PlantSpec {
     fn default() -> Self {
         Self {
+            kind: PlantKind::Rapier,
             stiffness_n_per_mm: 5.0,
+            urdf: PathBuf::from("assets/scorbot_er7.urdf"),
+            physics_step_ms: 1.0,
+            sensor: SensorKind::Realistic,
         }
     }
 }
@@ -122,8 +158,10 @@ pub struct Scenario {
     pub tool_radius_m: f64,
     /// Probe-centre height above the pocket floor, m.
     pub tool_centre_height_m: f64,
-    /// Ideal-plant contact stiffness, N/m.
+    /// Stiffness of the compliance in the loop (flexure or ideal contact), N/m.
     pub stiffness_n_per_m: f64,
+    /// Physics step of the rapier world, s.
+    pub physics_step_s: f64,
     /// Tool-centre start, workpiece frame, m.
     pub start_t: Point2<f64>,
     /// Simulated-time limit, s.
@@ -173,6 +211,7 @@ impl Scenario {
         let stiffness_n_per_m =
             positive("plant.stiffness_n_per_mm", spec.plant.stiffness_n_per_mm)? * 1e3;
         let max_duration_s = positive("run.max_duration_s", spec.run.max_duration_s)?;
+        let physics_step_s = positive("plant.physics_step_ms", spec.plant.physics_step_ms)? * 1e-3;
         let [sx, sy] = spec.run.start_mm;
         if !(sx.is_finite() && sy.is_finite()) {
             return Err(invalid("run.start_mm", "must be finite numbers".into()));
@@ -229,6 +268,7 @@ impl Scenario {
             tool_radius_m,
             tool_centre_height_m,
             stiffness_n_per_m,
+            physics_step_s,
             start_t,
             max_duration_s,
             controller,

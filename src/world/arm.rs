@@ -1,0 +1,355 @@
+//! The rapier side of the world: bodies, joints, servos, the flexure, stepping.
+
+use nalgebra::{Isometry3, Vector3};
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+
+use super::convert;
+use super::{WorldConfig, WorldError, tool_groups, workpiece_groups};
+use crate::controller::Wrench;
+use crate::robot::ArmModel;
+use crate::workpiece::Workpiece;
+
+/// Joint servo gains (stiffness N·m/rad, damping N·m·s/rad) per axis, base … roll: chosen
+/// for about 50–200 Hz joint bandwidth with the URDF inertias, as a stiff harmonic-drive
+/// servo. The URDF effort is the torque limit.
+const SERVO_STIFFNESS: [f64; 5] = [2.0e5, 2.0e5, 1.0e5, 2.0e4, 2.0e3];
+const SERVO_DAMPING: [f64; 5] = [1.5e3, 1.0e3, 4.0e2, 30.0, 1.0];
+/// Integral time of the servos' integral action, s: removes the gravity sag.
+const SERVO_INTEGRAL_TIME_S: f64 = 0.1;
+
+/// Handles and state of the simulated arm.
+pub struct Arm {
+    pipeline: PhysicsPipeline,
+    parameters: IntegrationParameters,
+    islands: IslandManager,
+    broad_phase: DefaultBroadPhase,
+    narrow_phase: NarrowPhase,
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    soft_bodies: SoftBodySet,
+    ccd: CCDSolver,
+    /// The five servoed links, base … roll.
+    joint_bodies: [RigidBodyHandle; 5],
+    effort: [f64; 5],
+    integral: [f64; 5],
+    sensor_body: RigidBodyHandle,
+    tool_body: RigidBodyHandle,
+    tool_collider: ColliderHandle,
+    wall_collider: Option<ColliderHandle>,
+    flexure_stiffness: f64,
+    /// Tool-centre offset in the tool/sensor frame, m.
+    sensor_to_tool_centre: Vector3<f64>,
+}
+
+impl Arm {
+    /// Loads the URDF into rapier with its joints at `q0`, the tool split off onto the
+    /// flexure.
+    pub fn build(
+        config: &WorldConfig,
+        model: &ArmModel,
+        q0: &[f64; 5],
+    ) -> Result<Self, WorldError> {
+        let rapier_error = |message: String| WorldError::RapierUrdf {
+            path: config.urdf_path.clone(),
+            message,
+        };
+        let mut robot = rapier3d_urdf::urdf_rs::read_file(&config.urdf_path)
+            .map_err(|e| rapier_error(e.to_string()))?;
+        // The tool hangs on the flexure, not on a fixed joint.
+        robot.joints.retain(|j| j.name != "tool_mount");
+        let options = UrdfLoaderOptions {
+            make_roots_fixed: true,
+            ..UrdfLoaderOptions::default()
+        };
+        let mesh_dir = config
+            .urdf_path
+            .parent()
+            .unwrap_or(std::path::Path::new("."));
+        let urdf_robot = UrdfRobot::from_robot(&robot, options, mesh_dir);
+        let link_names: Vec<String> = urdf_robot
+            .links
+            .iter()
+            .map(|l| robot.links[l.urdf_link_index].name.clone())
+            .collect();
+
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let handles = urdf_robot.insert_using_multibody_joints(
+            &mut bodies,
+            &mut colliders,
+            &mut multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+        let body_of = |name: &str| {
+            link_names
+                .iter()
+                .position(|n| n == name)
+                .map(|i| handles.links[i].body)
+                .ok_or_else(|| rapier_error(format!("link `{name}` was not loaded")))
+        };
+        let joint_bodies = [
+            body_of(&model.joints()[0].child_link)?,
+            body_of(&model.joints()[1].child_link)?,
+            body_of(&model.joints()[2].child_link)?,
+            body_of(&model.joints()[3].child_link)?,
+            body_of(&model.joints()[4].child_link)?,
+        ];
+        let sensor_body = body_of("ft_sensor")?;
+        let tool_body = body_of("tool")?;
+        let tool_index = link_names.iter().position(|n| n == "tool").unwrap_or(0);
+
+        // A servoed arm never sleeps: a sleeping island would ignore new motor targets.
+        for link in &handles.links {
+            if let Some(body) = bodies.get_mut(link.body) {
+                *body.activation_mut() = RigidBodyActivation::cannot_sleep();
+            }
+        }
+        // Only the probe touches anything, and only the workpiece.
+        for link in &handles.links {
+            for collider in &link.colliders {
+                if let Some(c) = colliders.get_mut(collider.handle) {
+                    c.set_collision_groups(InteractionGroups::none());
+                }
+            }
+        }
+        let tool_collider = handles.links[tool_index]
+            .colliders
+            .first()
+            .map(|c| c.handle)
+            .ok_or_else(|| rapier_error("link `tool` has no collision shape".to_owned()))?;
+        if let Some(c) = colliders.get_mut(tool_collider) {
+            c.set_collision_groups(tool_groups());
+        }
+
+        let effort = std::array::from_fn(|i| model.joints()[i].limits.effort);
+        let mut arm = Self {
+            pipeline: PhysicsPipeline::new(),
+            parameters: IntegrationParameters {
+                dt: config.physics_step_s as Real,
+                contact_softness: SpringCoefficients::new(600.0, 1.0),
+                static_contact_softness: SpringCoefficients::new(600.0, 1.0),
+                contact_recycling: false,
+                normalized_prediction_distance: 0.0005,
+                ..IntegrationParameters::default()
+            },
+            islands: IslandManager::new(),
+            broad_phase: DefaultBroadPhase::new(),
+            narrow_phase: NarrowPhase::new(),
+            bodies,
+            colliders,
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints,
+            soft_bodies: SoftBodySet::new(),
+            ccd: CCDSolver::new(),
+            joint_bodies,
+            effort,
+            integral: [0.0; 5],
+            sensor_body,
+            tool_body,
+            tool_collider,
+            wall_collider: None,
+            flexure_stiffness: config.flexure_stiffness_n_per_m,
+            sensor_to_tool_centre: (model.flange_to_sensor().inverse()
+                * model.flange_to_tool_centre())
+            .translation
+            .vector,
+        };
+        arm.set_configuration(model, q0);
+        arm.add_flexure(config);
+        Ok(arm)
+    }
+
+    /// Places the joints at `q` (rapier has no initial-configuration API: displace the
+    /// coordinates, rerun forward kinematics, move the bodies), and the tool on the sensor.
+    fn set_configuration(&mut self, model: &ArmModel, q: &[f64; 5]) {
+        let Some(link) = self
+            .multibody_joints
+            .rigid_body_link(self.joint_bodies[0])
+            .copied()
+        else {
+            return;
+        };
+        let assembly: Vec<usize> = self
+            .joint_bodies
+            .iter()
+            .filter_map(|b| self.multibody_joints.rigid_body_link(*b))
+            .filter_map(|l| self.multibody_joints.get_multibody(l.multibody)?.link(l.id))
+            .map(|l| l.assembly_id())
+            .collect();
+        if let Some(multibody) = self.multibody_joints.get_multibody_mut(link.multibody) {
+            let mut displacement: Vec<Real> = vec![0.0; multibody.ndofs()];
+            for (dof, angle) in assembly.iter().zip(q) {
+                displacement[*dof] = *angle as Real;
+            }
+            multibody.apply_displacements(&displacement);
+            multibody.generalized_velocity_mut().fill(0.0);
+            multibody.forward_kinematics(&self.bodies, true);
+            multibody.update_rigid_bodies(&mut self.bodies, true);
+        }
+        let sensor_pose = convert::pose(&model.fk(q).sensor);
+        if let Some(tool) = self.bodies.get_mut(self.tool_body) {
+            tool.set_body_type(RigidBodyType::Dynamic, true);
+            *tool.activation_mut() = RigidBodyActivation::cannot_sleep();
+            tool.set_position(sensor_pose, true);
+        }
+    }
+
+    /// The flexure: three linear springs of stiffness k (rotations locked) between the
+    /// sensor face and the tool, critically-ish damped with the tool's mass.
+    fn add_flexure(&mut self, config: &WorldConfig) {
+        let k = config.flexure_stiffness_n_per_m;
+        let mass = self
+            .bodies
+            .get(self.tool_body)
+            .map_or(0.1, |b| b.mass() as f64);
+        let c = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
+        let mut builder = GenericJointBuilder::new(JointAxesMask::ANG_AXES).contacts_enabled(false);
+        for axis in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ] {
+            builder = builder
+                .set_motor(axis, 0.0, 0.0, k as Real, c as Real)
+                .motor_model(axis, MotorModel::ForceBased);
+        }
+        self.impulse_joints
+            .insert(self.sensor_body, self.tool_body, builder.build(), true);
+    }
+
+    /// Adds the workpiece wall as a fixed collider at `base_from_task`.
+    pub fn add_workpiece(
+        &mut self,
+        workpiece: &Workpiece,
+        base_from_task: Isometry3<f64>,
+    ) -> Result<(), WorldError> {
+        let shape = workpiece.wall_collider_shape()?;
+        let collider = ColliderBuilder::new(shape)
+            .position(convert::pose(&base_from_task))
+            .collision_groups(workpiece_groups())
+            .friction(0.0)
+            .build();
+        self.wall_collider = Some(self.colliders.insert(collider));
+        if let Some(tool) = self.colliders.get_mut(self.tool_collider) {
+            tool.set_friction(0.0);
+        }
+        Ok(())
+    }
+
+    /// The joint angles (ideal encoders), rad.
+    pub fn joint_angles(&self) -> [f64; 5] {
+        std::array::from_fn(|i| {
+            self.multibody_joints
+                .rigid_body_link(self.joint_bodies[i])
+                .and_then(|l| self.multibody_joints.get_multibody(l.multibody)?.link(l.id))
+                .map_or(f64::NAN, |link| link.joint().coords()[3] as f64)
+        })
+    }
+
+    /// Sets each servo's target angle and rate for the next step, with integral action.
+    pub fn set_targets(&mut self, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
+        let measured = self.joint_angles();
+        for i in 0..5 {
+            self.integral[i] += (q[i] - measured[i]) * dt / SERVO_INTEGRAL_TIME_S;
+            let target = q[i] + self.integral[i];
+            let Some(link) = self
+                .multibody_joints
+                .rigid_body_link(self.joint_bodies[i])
+                .copied()
+            else {
+                continue;
+            };
+            let Some(link) = self
+                .multibody_joints
+                .get_multibody_mut(link.multibody)
+                .and_then(|m| m.link_mut(link.id))
+            else {
+                continue;
+            };
+            link.joint
+                .data
+                .set_motor(
+                    JointAxis::AngX,
+                    target as Real,
+                    rate[i] as Real,
+                    SERVO_STIFFNESS[i] as Real,
+                    SERVO_DAMPING[i] as Real,
+                )
+                .set_motor_model(JointAxis::AngX, MotorModel::ForceBased)
+                .set_motor_max_force(JointAxis::AngX, self.effort[i] as Real);
+        }
+    }
+
+    /// One physics step.
+    pub fn step(&mut self, dt: f64) {
+        self.parameters.dt = dt as Real;
+        self.pipeline.step(
+            Vector::new(0.0, 0.0, -9.81),
+            &self.parameters,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+    }
+
+    /// The wrench the tool applies to the sensor through the flexure, in the sensor frame
+    /// about its origin: k times the deflection (what a strain gauge sees); the torque is the
+    /// lever to the probe centre, through which a frictionless contact force acts, crossed
+    /// with that force.
+    pub fn flexure_wrench_s(&self) -> Wrench {
+        let (Some(sensor), Some(tool)) = (
+            self.bodies.get(self.sensor_body),
+            self.bodies.get(self.tool_body),
+        ) else {
+            return Wrench::default();
+        };
+        let sensor_pose = convert::isometry(sensor.position());
+        let tool_origin = convert::point(tool.position().translation);
+        let deflection = sensor_pose.inverse_transform_point(&tool_origin).coords;
+        let force = deflection * self.flexure_stiffness;
+        Wrench {
+            force,
+            torque: self.sensor_to_tool_centre.cross(&force),
+        }
+    }
+
+    /// The contact force the wall exerts on the tool, base frame, N, from the solver's
+    /// impulses over the last step.
+    pub fn contact_force_b(&self, dt: f64) -> Vector3<f64> {
+        let Some(wall) = self.wall_collider else {
+            return Vector3::zeros();
+        };
+        let Some(pair) = self.narrow_phase.contact_pair(self.tool_collider, wall) else {
+            return Vector3::zeros();
+        };
+        let impulse = convert::vector(pair.total_impulse()) / dt;
+        // The impulse acts on collider2 along +normal.
+        if pair.collider2 == self.tool_collider {
+            impulse
+        } else {
+            -impulse
+        }
+    }
+
+    /// Whether the tool body's state is finite.
+    pub fn is_finite(&self) -> bool {
+        self.bodies.get(self.tool_body).is_some_and(|b| {
+            let t = b.translation();
+            let v = b.linvel();
+            t.x.is_finite()
+                && t.y.is_finite()
+                && t.z.is_finite()
+                && v.x.is_finite()
+                && v.y.is_finite()
+                && v.z.is_finite()
+        })
+    }
+}

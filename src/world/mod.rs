@@ -1,0 +1,254 @@
+//! The rapier world: the SCORBOT-ER VII multibody loaded from its URDF, servoed joint by
+//! joint; the tool on a compliant sensor element at the wrist; the workpiece wall; and the
+//! simulated wrist sensor. It implements the controller's [`HardwareInterface`], so the
+//! controller drives it exactly as it would drive the real arm.
+//!
+//! One control period (`write`): the Cartesian command is ramped across the period; at every
+//! physics step the ramped tool-centre target goes through the closed-form inverse kinematics
+//! to joint targets (with their rate as velocity feed-forward), the joint servos track them,
+//! rapier steps, and the sensor's signal chain samples the physical wrench. `read` reports
+//! the encoder-based tool pose and the sensor reading, in the task frame.
+//!
+//! Where F = kX comes from: the tool is its own dynamic body, joined to the `ft_sensor` link
+//! by a three-axis linear spring of stiffness k with locked rotations — a strain-gauge
+//! flexure. The sensor measures k times its deflection, in the sensor frame. The contact
+//! itself is made stiff (600 Hz contact softness), so the flexure is the softest element
+//! in the loop.
+
+mod arm;
+mod convert;
+
+use std::path::PathBuf;
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use rapier3d::prelude::*;
+use thiserror::Error;
+
+use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
+use crate::robot::{ArmModel, IkError, UrdfError};
+use crate::sensor::{SensorConfig, WrenchSensor};
+use crate::workpiece::{
+    TOOL_COLLISION_GROUP, WORKPIECE_COLLISION_GROUP, Workpiece, WorkpieceError,
+};
+use arm::Arm;
+
+/// Everything that sets up the world, SI units.
+#[derive(Debug, Clone)]
+pub struct WorldConfig {
+    /// The arm's URDF.
+    pub urdf_path: PathBuf,
+    /// Physics step, s. Default 1 ms.
+    pub physics_step_s: f64,
+    /// Stiffness of the sensor flexure (per axis), N/m. Default 5 kN/m.
+    pub flexure_stiffness_n_per_m: f64,
+    /// Damping ratio of the flexure with the tool's mass. Default 0.7.
+    pub flexure_damping_ratio: f64,
+    /// The sensor's signal chain.
+    pub sensor: SensorConfig,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+    /// Time the arm holds still at the start before the tare, s. Default 0.3 s.
+    pub settle_s: f64,
+}
+
+/// What can go wrong in the world.
+#[derive(Debug, Error)]
+pub enum WorldError {
+    /// The URDF could not be used.
+    #[error(transparent)]
+    Urdf(#[from] UrdfError),
+    /// The URDF could not be loaded into rapier.
+    #[error("{}: rapier cannot load it: {message}", path.display())]
+    RapierUrdf {
+        /// The URDF file.
+        path: PathBuf,
+        /// rapier3d-urdf's message.
+        message: String,
+    },
+    /// The workpiece could not be built.
+    #[error("workpiece: {0}")]
+    Workpiece(#[from] WorkpieceError),
+    /// A tool-centre target the arm cannot reach.
+    #[error("t = {time_s:.3} s: target out of reach: {error}")]
+    Unreachable {
+        /// Simulated time, s.
+        time_s: f64,
+        /// Why.
+        error: IkError,
+    },
+    /// The physics produced NaN or infinity.
+    #[error("t = {time_s:.3} s: the physics state is not finite")]
+    NonFinite {
+        /// Simulated time, s.
+        time_s: f64,
+    },
+    /// A sensor parameter is invalid.
+    #[error("sensor: {0}")]
+    Sensor(#[from] crate::sensor::SensorConfigError),
+}
+
+/// The simulated rig: arm, tool, sensor and workpiece.
+pub struct World {
+    config: WorldConfig,
+    model: ArmModel,
+    arm: Arm,
+    sensor: WrenchSensor,
+    base_from_task: Isometry3<f64>,
+    /// Commanded tool-centre position, base frame, m.
+    target_b: Point3<f64>,
+    /// Time since the run started (after settling and tare), s.
+    time_s: f64,
+    physics_steps: u64,
+}
+
+impl World {
+    /// Builds the world with the tool centre at `start_t` (task frame, m) and lets it settle,
+    /// then tares the sensor as an operator would.
+    pub fn new(
+        config: WorldConfig,
+        workpiece: &Workpiece,
+        start_t: Point3<f64>,
+    ) -> Result<Self, WorldError> {
+        config.sensor.validate()?;
+        let model = ArmModel::from_urdf_file(&config.urdf_path)?;
+        let base_from_task = workpiece.base_from_workpiece();
+        let target_b = base_from_task * start_t;
+        let q0 = model
+            .ik_tool_down(target_b, 0.0, crate::robot::Elbow::Up)
+            .map_err(|error| WorldError::Unreachable { time_s: 0.0, error })?;
+        let mut arm = Arm::build(&config, &model, &q0)?;
+        arm.add_workpiece(workpiece, base_from_task)?;
+        let sensor = WrenchSensor::new(config.sensor, config.seed)?;
+        let mut world = Self {
+            config,
+            model,
+            arm,
+            sensor,
+            base_from_task,
+            target_b,
+            time_s: 0.0,
+            physics_steps: 0,
+        };
+        world.settle_and_tare(&q0)?;
+        Ok(world)
+    }
+
+    /// The sensor's reading before tare (what its ADC holds), sensor frame, about its origin.
+    pub fn raw_wrench_s(&self) -> Wrench {
+        self.sensor.raw_reading()
+    }
+
+    /// Physics steps taken since the run started.
+    pub fn physics_steps(&self) -> u64 {
+        self.physics_steps
+    }
+
+    /// The true force the wall exerts on the tool (from the solver's contact impulses),
+    /// task frame, N — the ground truth the sensor reading is compared with.
+    pub fn contact_force_t(&self) -> Vector3<f64> {
+        self.base_from_task
+            .inverse_transform_vector(&self.arm.contact_force_b(self.config.physics_step_s))
+    }
+
+    fn settle_and_tare(&mut self, q0: &[f64; 5]) -> Result<(), WorldError> {
+        let dt = self.config.physics_step_s;
+        let steps = (self.config.settle_s / dt).round().max(1.0) as usize;
+        let mut sum = Wrench::default();
+        let averaged = steps / 3 + 1;
+        for i in 0..steps {
+            self.arm.set_targets(q0, &[0.0; 5], dt);
+            self.arm.step(dt);
+            let t = (i + 1) as f64 * dt;
+            self.sensor.step(t, dt, &self.arm.flexure_wrench_s());
+            if i + averaged >= steps {
+                let raw = self.sensor.raw_reading();
+                sum.force += raw.force;
+                sum.torque += raw.torque;
+            }
+            if !self.arm.is_finite() {
+                return Err(WorldError::NonFinite { time_s: t });
+            }
+        }
+        let n = averaged as f64;
+        self.sensor.tare(&Wrench {
+            force: sum.force / n,
+            torque: sum.torque / n,
+        });
+        Ok(())
+    }
+}
+
+impl HardwareInterface for World {
+    type Error = WorldError;
+
+    fn read(&mut self) -> Result<Measurement, WorldError> {
+        let q = self.arm.joint_angles();
+        let pose = self.model.fk(&q);
+        let task_from_base = self.base_from_task.inverse();
+        Ok(Measurement {
+            time_s: self.time_s,
+            tool_centre_t: task_from_base * Point3::from(pose.tool_centre.translation.vector),
+            pose_t_s: task_from_base * pose.sensor,
+            wrench_s: self.sensor.reading(),
+        })
+    }
+
+    fn write(&mut self, command: &CartesianCommand) -> Result<(), WorldError> {
+        let dt = self.config.physics_step_s;
+        let steps = (command.duration_s / dt).round().max(1.0) as usize;
+        let start = self.target_b;
+        let delta_b = self
+            .base_from_task
+            .transform_vector(&command.displacement_t);
+        let mut previous = self.ik(start)?;
+        for i in 1..=steps {
+            let target = start + delta_b * (i as f64 / steps as f64);
+            let q = self.ik(target)?;
+            let rate: [f64; 5] = std::array::from_fn(|j| (q[j] - previous[j]) / dt);
+            self.arm.set_targets(&q, &rate, dt);
+            self.arm.step(dt);
+            self.time_s += dt;
+            self.physics_steps += 1;
+            // The sensor's clock started at power-up, before the settling.
+            let sensor_time = self.config.settle_s + self.time_s;
+            self.sensor
+                .step(sensor_time, dt, &self.arm.flexure_wrench_s());
+            if !self.arm.is_finite() {
+                return Err(WorldError::NonFinite {
+                    time_s: self.time_s,
+                });
+            }
+            previous = q;
+        }
+        self.target_b = start + delta_b;
+        Ok(())
+    }
+}
+
+impl World {
+    fn ik(&self, target_b: Point3<f64>) -> Result<[f64; 5], WorldError> {
+        self.model
+            .ik_tool_down(target_b, 0.0, crate::robot::Elbow::Up)
+            .map_err(|error| WorldError::Unreachable {
+                time_s: self.time_s,
+                error,
+            })
+    }
+}
+
+/// Collision groups: the tool's probe against the workpiece, and nothing else.
+fn tool_groups() -> InteractionGroups {
+    InteractionGroups::new(
+        Group::from_bits_truncate(TOOL_COLLISION_GROUP),
+        Group::from_bits_truncate(WORKPIECE_COLLISION_GROUP),
+        InteractionTestMode::And,
+    )
+}
+
+fn workpiece_groups() -> InteractionGroups {
+    InteractionGroups::new(
+        Group::from_bits_truncate(WORKPIECE_COLLISION_GROUP),
+        Group::from_bits_truncate(TOOL_COLLISION_GROUP),
+        InteractionTestMode::And,
+    )
+}

@@ -1,0 +1,168 @@
+//! The rapier world: the sensor reads what the physics does, in the right frame and sign,
+//! the loop closes on the paper's part, and runs are deterministic.
+
+use std::path::Path;
+
+use nalgebra::{Point3, Vector3};
+use scorbot_sim::controller::HardwareInterface;
+use scorbot_sim::scenario::Scenario;
+use scorbot_sim::sensor::SensorConfig;
+use scorbot_sim::world::{World, WorldConfig};
+
+const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scorbot_er7.urdf");
+
+fn scenario() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
+    Scenario::load(&path).unwrap()
+}
+
+fn world(scenario: &Scenario, sensor: SensorConfig) -> World {
+    let config = WorldConfig {
+        urdf_path: URDF.into(),
+        physics_step_s: 0.001,
+        flexure_stiffness_n_per_m: 5000.0,
+        flexure_damping_ratio: 0.7,
+        sensor,
+        seed: 3,
+        settle_s: 1.0,
+    };
+    let start = Point3::new(
+        scenario.start_t.x,
+        scenario.start_t.y,
+        scenario.tool_centre_height_m,
+    );
+    World::new(config, &scenario.workpiece, start).unwrap()
+}
+
+/// The probe's mass, read from the URDF independently of the loader.
+fn tool_mass() -> f64 {
+    let robot = urdf_rs::read_file(URDF).unwrap();
+    robot
+        .links
+        .iter()
+        .find(|l| l.name == "tool")
+        .unwrap()
+        .inertial
+        .mass
+        .value
+}
+
+#[test]
+fn the_tool_weight_shows_before_the_tare_and_vanishes_after() {
+    let scenario = scenario();
+    let mut world = world(&scenario, SensorConfig::ideal(1000.0));
+    // Tool pointing down: the sensor's z axis is the tool axis, pointing down, so the
+    // weight pulls along +z_S.
+    let raw = world.raw_wrench_s().force;
+    let weight = tool_mass() * 9.81;
+    assert!(
+        (raw - Vector3::new(0.0, 0.0, weight)).norm() < 0.01 * weight,
+        "raw {raw}, weight {weight} N"
+    );
+    let tared = world.read().unwrap().wrench_s.force;
+    assert!(tared.norm() < 0.01 * weight, "after tare {tared}");
+}
+
+/// Presses the tool on one wall of the pocket, searching from `start_mm` along `search`,
+/// with the feed all but stopped, and returns the mean sensor reading rotated into the task
+/// frame and the mean contact force from the solver over the last 100 periods.
+fn static_push(start_mm: [f64; 2], search: [f64; 2]) -> (Vector3<f64>, Vector3<f64>) {
+    let text = format!(
+        "name = \"push\"\n[workpiece]\nbuiltin = \"paper_fig8\"\norigin_mm = [420.0, -60.0]\n\
+         [controller]\nsearch_direction = [{}, {}]\n[controller.feed]\nmax_speed_mm_s = 1e-6\n\
+         [run]\nstart_mm = [{}, {}]\n",
+        search[0], search[1], start_mm[0], start_mm[1]
+    );
+    let scenario = Scenario::from_toml(Path::new("push.toml"), &text).unwrap();
+    let mut world = world(&scenario, SensorConfig::ideal(1000.0));
+    let mut controller = scenario.controller.clone();
+    let (mut reading, mut contact) = (Vector3::zeros(), Vector3::zeros());
+    for period in 0..400 {
+        let (measurement, step) = controller.cycle(&mut world).unwrap();
+        assert!(!step.phase.is_terminal(), "{:?}", step.phase);
+        if period >= 300 {
+            reading += measurement.force_t() / 100.0;
+            contact += world.contact_force_t() / 100.0;
+        }
+    }
+    (reading, contact)
+}
+
+#[test]
+fn a_static_push_reads_as_itself_in_the_task_frame_along_each_axis() {
+    // Bottom wall pushes +y, left wall +x, right wall -x, the top of the notch -y.
+    let cases = [
+        ([60.0, 25.0], [0.0, -1.0], Vector3::y()),
+        ([60.0, 25.0], [-1.0, 0.0], Vector3::x()),
+        ([100.0, 25.0], [1.0, 0.0], -Vector3::x()),
+        ([100.0, 25.0], [0.0, 1.0], -Vector3::y()),
+    ];
+    for (start, search, direction) in cases {
+        let (reading, contact) = static_push(start, search);
+        assert!(
+            contact.dot(&direction) > 5.0,
+            "{direction:?}: contact {contact}"
+        );
+        let error = (reading - contact).norm() / contact.norm();
+        assert!(
+            error < 0.01,
+            "{direction:?}: reading {reading} vs contact {contact}"
+        );
+        assert!(
+            (reading.normalize() - direction).norm() < 0.01,
+            "{direction:?}: reading {reading}"
+        );
+    }
+}
+
+#[test]
+fn paper_fig8_closes_the_loop_with_the_force_in_its_band() {
+    let scenario = scenario();
+    let mut world = world(&scenario, SensorConfig::default());
+    let mut controller = scenario.controller.clone();
+    let record = scorbot_sim::runner::run(&mut controller, &mut world, scenario.max_duration_s);
+    let metrics = scorbot_sim::report::compute(
+        &record,
+        &scenario.workpiece,
+        &scenario.filter,
+        &scenario.compensation,
+    );
+    assert!(metrics.completed, "{:?}", metrics.stop_reason);
+    // Bands: the realistic sensor alone contributes about 0.035 N RMS (0.02 N noise and the
+    // 0.098 N quantisation step, whose error is uniform: 0.098 / sqrt(12) = 0.028 N).
+    assert!(
+        metrics.force.rms_error_n < 0.1,
+        "force RMS {}",
+        metrics.force.rms_error_n
+    );
+    assert!(
+        metrics.force.max_abs_error_n < 0.5,
+        "force max {}",
+        metrics.force.max_abs_error_n
+    );
+    assert!(
+        metrics.path.rms_error_mm < 0.05,
+        "path RMS {} mm",
+        metrics.path.rms_error_mm
+    );
+    assert!(metrics.contact_loss.count == 0);
+    for feature in ["A", "B", "C", "D", "E"] {
+        assert!(
+            metrics.features.contains_key(feature),
+            "feature {feature} not visited"
+        );
+    }
+}
+
+#[test]
+fn the_same_scenario_and_seed_give_the_same_trace_bit_for_bit() {
+    let scenario = scenario();
+    let trace = || {
+        let mut world = world(&scenario, SensorConfig::default());
+        let mut controller = scenario.controller.clone();
+        scorbot_sim::runner::run(&mut controller, &mut world, 3.0).rows
+    };
+    let (a, b) = (trace(), trace());
+    assert!(a.len() > 250);
+    assert_eq!(a, b);
+}
