@@ -7,9 +7,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::Point3;
 use scorbot_sim::scenario::Scenario;
-use scorbot_sim::sensor::SensorConfig;
 use scorbot_sim::world::{World, WorldConfig};
 
 fn closed_loop(c: &mut Criterion) {
@@ -17,18 +15,9 @@ fn closed_loop(c: &mut Criterion) {
     let scenario = Scenario::load(&path).unwrap();
     let config = WorldConfig {
         urdf_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf"),
-        physics_step_s: 0.001,
-        flexure_stiffness_n_per_m: scenario.stiffness_n_per_m,
-        flexure_damping_ratio: 0.7,
-        sensor: SensorConfig::default(),
-        seed: scenario.spec.seed,
-        settle_s: 1.0,
+        ..scenario.world_config()
     };
-    let start = Point3::new(
-        scenario.start_t.x,
-        scenario.start_t.y,
-        scenario.tool_centre_height_m,
-    );
+    let start = scenario.tool_start_t();
     let mut group = c.benchmark_group("world");
     group.sample_size(10);
     group.bench_function("fig08_first_5_s_closed_loop", |b| {

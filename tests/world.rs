@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use scorbot_sim::controller::HardwareInterface;
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::sensor::SensorConfig;
@@ -19,19 +19,11 @@ fn scenario() -> Scenario {
 fn world(scenario: &Scenario, sensor: SensorConfig) -> World {
     let config = WorldConfig {
         urdf_path: URDF.into(),
-        physics_step_s: 0.001,
-        flexure_stiffness_n_per_m: 5000.0,
-        flexure_damping_ratio: 0.7,
         sensor,
         seed: 3,
-        settle_s: 1.0,
+        ..scenario.world_config()
     };
-    let start = Point3::new(
-        scenario.start_t.x,
-        scenario.start_t.y,
-        scenario.tool_centre_height_m,
-    );
-    World::new(config, &scenario.workpiece, start).unwrap()
+    World::new(config, &scenario.workpiece, scenario.tool_start_t()).unwrap()
 }
 
 /// The probe's mass, read from the URDF independently of the loader.

@@ -1,13 +1,10 @@
 //! `scorbot-sim run`: one scenario on its plant, scored against the exact contour.
 
-use nalgebra::Point3;
-
 use crate::plant::SpringWallPlant;
 use crate::report::{self, Metrics};
 use crate::runner::{self, RunRecord};
-use crate::scenario::{PlantKind, Scenario, SensorKind};
-use crate::sensor::SensorConfig;
-use crate::world::{World, WorldConfig, WorldError};
+use crate::scenario::{PlantKind, Scenario};
+use crate::world::{World, WorldError};
 
 /// Runs `scenario`, prints its summary, and returns whether it met its goal; an error if
 /// the world could not be built from the scenario.
@@ -26,9 +23,9 @@ pub fn run(scenario: &Scenario) -> Result<bool, WorldError> {
         }
         PlantKind::Rapier => {
             let mut world = World::new(
-                world_config(scenario),
+                scenario.world_config(),
                 &scenario.workpiece,
-                start_point(scenario),
+                scenario.tool_start_t(),
             )?;
             let record: RunRecord =
                 runner::run(&mut controller, &mut world, scenario.max_duration_s);
@@ -46,33 +43,6 @@ pub fn run(scenario: &Scenario) -> Result<bool, WorldError> {
         summary(scenario, controller.step_law().name(), plant_name, &metrics)
     );
     Ok(metrics.completed)
-}
-
-/// The world as the scenario sets it.
-fn world_config(scenario: &Scenario) -> WorldConfig {
-    let plant = &scenario.spec.plant;
-    let period = scenario.controller.config().period_s;
-    WorldConfig {
-        urdf_path: plant.urdf.clone(),
-        physics_step_s: scenario.physics_step_s,
-        flexure_stiffness_n_per_m: scenario.stiffness_n_per_m,
-        flexure_damping_ratio: 0.7,
-        sensor: match plant.sensor {
-            SensorKind::Realistic => SensorConfig::default(),
-            SensorKind::Ideal => SensorConfig::ideal(1.0 / scenario.physics_step_s.min(period)),
-        },
-        seed: scenario.spec.seed,
-        settle_s: 1.0,
-    }
-}
-
-/// The tool-centre start in the task frame, at the scenario's tool height.
-fn start_point(scenario: &Scenario) -> Point3<f64> {
-    Point3::new(
-        scenario.start_t.x,
-        scenario.start_t.y,
-        scenario.tool_centre_height_m,
-    )
 }
 
 /// A short, human-readable summary of a run.

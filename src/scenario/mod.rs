@@ -10,13 +10,15 @@ mod error;
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::Point2;
+use nalgebra::{Point2, Point3};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
     RadiusCompensation, RejectionFilter, RejectionFilterConfig, TrackingController,
 };
+use crate::sensor::SensorConfig;
 use crate::workpiece::{Workpiece, WorkpieceSpec};
+use crate::world::WorldConfig;
 
 pub use controller_spec::{
     ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec, FuzzySetsSpec, LawKind,
@@ -283,5 +285,31 @@ impl Scenario {
     /// The scenario's name.
     pub fn name(&self) -> &str {
         &self.spec.name
+    }
+
+    /// The rapier world as the scenario sets it: the URDF, the physics step, the flexure of
+    /// the scenario's stiffness (ζ 0.7), the sensor chain (the realistic defaults, or ideal and
+    /// sampled at the faster of the physics and control rates), the seed, and 1 s of settling
+    /// before the tare.
+    pub fn world_config(&self) -> WorldConfig {
+        let plant = &self.spec.plant;
+        let period = self.controller.config().period_s;
+        WorldConfig {
+            urdf_path: plant.urdf.clone(),
+            physics_step_s: self.physics_step_s,
+            flexure_stiffness_n_per_m: self.stiffness_n_per_m,
+            flexure_damping_ratio: 0.7,
+            sensor: match plant.sensor {
+                SensorKind::Realistic => SensorConfig::default(),
+                SensorKind::Ideal => SensorConfig::ideal(1.0 / self.physics_step_s.min(period)),
+            },
+            seed: self.spec.seed,
+            settle_s: 1.0,
+        }
+    }
+
+    /// The tool-centre start in the task frame, at the scenario's tool height, m.
+    pub fn tool_start_t(&self) -> Point3<f64> {
+        Point3::new(self.start_t.x, self.start_t.y, self.tool_centre_height_m)
     }
 }
