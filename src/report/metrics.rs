@@ -181,15 +181,22 @@ pub fn compute(
         .iter()
         .filter(|r| r.phase == Phase::Tracking)
         .collect();
-    let feature_of = |p| contour.feature_near(p, window);
+    // Where each in-contact period is along the wall: the arc length of the tool centre's
+    // closest wall point, computed once and used for every per-feature and corner test.
+    let arc_lengths: Vec<f64> = tracking
+        .iter()
+        .map(|r| contour.closest_point(r.tool_centre_t).s)
+        .collect();
+    let feature_at = |s| contour.feature_at(s, window);
 
     let force = ForceStats::from_forces(setpoint, tracking.iter().map(|r| r.force_t.norm()));
     let walls = ForceStats::from_forces(
         setpoint,
         tracking
             .iter()
-            .filter(|r| feature_of(r.tool_centre_t).is_none())
-            .map(|r| r.force_t.norm()),
+            .zip(&arc_lengths)
+            .filter(|(_, s)| feature_at(**s).is_none())
+            .map(|(r, _)| r.force_t.norm()),
     );
 
     let mut contact_loss = ContactLoss::default();
@@ -219,8 +226,7 @@ pub fn compute(
         .filter_map(|(index, _)| contour.segment_span(index).map(|(start, _)| start))
         .collect();
     let perimeter = contour.perimeter();
-    let near_sharp_corner = |p| {
-        let s = contour.closest_point(p).s;
+    let near_sharp_corner = |s: f64| {
         sharp_corners.iter().any(|&corner| {
             let d = (s - corner).rem_euclid(perimeter);
             d.min(perimeter - d) <= window
@@ -247,8 +253,13 @@ pub fn compute(
         .map(|f| (f.name.clone(), (Vec::new(), 0.0)))
         .collect();
     let (mut sum_sq, mut count, mut sum_sq_away, mut count_away) = (0.0, 0usize, 0.0, 0usize);
-    for ((sample, verdict), row) in samples.iter().zip(&report.verdicts).zip(&tracking) {
-        let feature = feature_of(row.tool_centre_t);
+    for (((sample, verdict), row), &s) in samples
+        .iter()
+        .zip(&report.verdicts)
+        .zip(&tracking)
+        .zip(&arc_lengths)
+    {
+        let feature = feature_at(s);
         let error_mm = match (verdict, compensation.contact_point(sample)) {
             (Verdict::Kept, Some(point)) => Some(contour.closest_point(point).distance * 1e3),
             _ => None,
@@ -265,7 +276,7 @@ pub fn compute(
         sum_sq += e * e;
         count += 1;
         path.max_error_mm = path.max_error_mm.max(e);
-        if !near_sharp_corner(row.tool_centre_t) {
+        if !near_sharp_corner(s) {
             sum_sq_away += e * e;
             count_away += 1;
             path.max_error_away_from_sharp_corners_mm =
