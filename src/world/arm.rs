@@ -17,6 +17,11 @@ const SERVO_STIFFNESS: [f64; 5] = [2.0e5, 2.0e5, 1.0e5, 2.0e4, 2.0e3];
 const SERVO_DAMPING: [f64; 5] = [1.5e3, 1.0e3, 4.0e2, 30.0, 1.0];
 /// Integral time of the servos' integral action, s: removes the gravity sag.
 const SERVO_INTEGRAL_TIME_S: f64 = 0.1;
+/// Natural frequency of rapier's contact softness (ζ = 1), Hz. The probe settles into the
+/// wall until this soft constraint balances the load: at 600 Hz that was 17.5 µm at 5.4 N,
+/// a bias in the compensated path; at 2400 Hz it is about 1 µm, with the force no noisier
+/// (fig07: 1200–3600 Hz all give 0.052 ± 0.001 N RMS; 6000 Hz adds solver jitter, 0.065 N).
+const CONTACT_SOFTNESS_HZ: Real = 2400.0;
 
 /// Handles and state of the simulated arm.
 pub struct Arm {
@@ -31,6 +36,8 @@ pub struct Arm {
     multibody_joints: MultibodyJointSet,
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
+    /// Every URDF link by name, with its body (the tool's is the flexure-borne probe).
+    links: Vec<(String, RigidBodyHandle)>,
     /// The five servoed links, base … roll.
     joint_bodies: [RigidBodyHandle; 5],
     effort: [f64; 5],
@@ -101,6 +108,11 @@ impl Arm {
         let sensor_body = body_of("ft_sensor")?;
         let tool_body = body_of("tool")?;
         let tool_index = link_names.iter().position(|n| n == "tool").unwrap_or(0);
+        let links = link_names
+            .iter()
+            .zip(&handles.links)
+            .map(|(name, link)| (name.clone(), link.body))
+            .collect();
 
         // A servoed arm never sleeps: a sleeping island would ignore new motor targets.
         for link in &handles.links {
@@ -130,8 +142,9 @@ impl Arm {
             pipeline: PhysicsPipeline::new(),
             parameters: IntegrationParameters {
                 dt: config.physics_step_s as Real,
-                contact_softness: SpringCoefficients::new(600.0, 1.0),
-                static_contact_softness: SpringCoefficients::new(600.0, 1.0),
+                num_solver_iterations: config.solver_substeps.max(1),
+                contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
+                static_contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
                 contact_recycling: false,
                 normalized_prediction_distance: 0.0005,
                 ..IntegrationParameters::default()
@@ -145,6 +158,7 @@ impl Arm {
             multibody_joints,
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
+            links,
             joint_bodies,
             effort,
             integral: [0.0; 5],
@@ -161,6 +175,14 @@ impl Arm {
         arm.set_configuration(model, q0);
         arm.add_flexure(config);
         Ok(arm)
+    }
+
+    /// The pose of every URDF link frame as simulated, base frame, by link name.
+    pub fn link_poses_b(&self) -> impl Iterator<Item = (&str, Isometry3<f64>)> {
+        self.links.iter().filter_map(|(name, handle)| {
+            let body = self.bodies.get(*handle)?;
+            Some((name.as_str(), convert::isometry(body.position())))
+        })
     }
 
     /// Places the joints at `q` (rapier has no initial-configuration API: displace the

@@ -12,7 +12,7 @@
 //! Where F = kX comes from: the tool is its own dynamic body, joined to the `ft_sensor` link
 //! by a three-axis linear spring of stiffness k with locked rotations — a strain-gauge
 //! flexure. The sensor measures k times its deflection, in the sensor frame. The contact
-//! itself is made stiff (600 Hz contact softness), so the flexure is the softest element
+//! itself is made stiff (2400 Hz contact softness), so the flexure is the softest element
 //! in the loop.
 
 mod arm;
@@ -39,6 +39,9 @@ pub struct WorldConfig {
     pub urdf_path: PathBuf,
     /// Physics step, s. Default 1 ms.
     pub physics_step_s: f64,
+    /// Solver substeps per physics step (rapier's `num_solver_iterations`), 1 to
+    /// [`Self::MAX_SOLVER_SUBSTEPS`].
+    pub solver_substeps: usize,
     /// Stiffness of the sensor flexure (per axis), N/m. Default 5 kN/m.
     pub flexure_stiffness_n_per_m: f64,
     /// Damping ratio of the flexure with the tool's mass. Default 0.7.
@@ -49,6 +52,13 @@ pub struct WorldConfig {
     pub seed: u64,
     /// Time the arm holds still at the start before the tare, s. Default 0.3 s.
     pub settle_s: f64,
+}
+
+impl WorldConfig {
+    /// The default solver substeps per physics step.
+    pub const DEFAULT_SOLVER_SUBSTEPS: usize = 4;
+    /// The most solver substeps a scenario may ask for.
+    pub const MAX_SOLVER_SUBSTEPS: usize = 64;
 }
 
 /// What can go wrong in the world.
@@ -73,6 +83,14 @@ pub enum WorldError {
     Unreachable {
         /// Simulated time, s.
         time_s: f64,
+        /// Why.
+        error: IkError,
+    },
+    /// A point of the workpiece's ideal tool path the arm cannot reach with the tool down.
+    #[error("the tool path leaves the arm's reach at ({:.1}, {:.1}) mm (workpiece frame): {error}", point_t.x * 1e3, point_t.y * 1e3)]
+    PathOutOfReach {
+        /// The first unreachable point, workpiece frame, m.
+        point_t: Point3<f64>,
         /// Why.
         error: IkError,
     },
@@ -112,6 +130,7 @@ impl World {
         config.sensor.validate()?;
         let model = ArmModel::from_urdf_file(&config.urdf_path)?;
         let base_from_task = workpiece.base_from_workpiece();
+        check_reach(&model, workpiece, base_from_task, start_t.z)?;
         let target_b = base_from_task * start_t;
         let q0 = model
             .ik_tool_down(target_b, 0.0, crate::robot::Elbow::Up)
@@ -136,6 +155,17 @@ impl World {
     /// The sensor's reading before tare (what its ADC holds), sensor frame, about its origin.
     pub fn raw_wrench_s(&self) -> Wrench {
         self.sensor.raw_reading()
+    }
+
+    /// The pose of every URDF link frame as simulated, base frame (m), by link name: what a
+    /// viewer draws.
+    pub fn link_poses_b(&self) -> impl Iterator<Item = (&str, Isometry3<f64>)> {
+        self.arm.link_poses_b()
+    }
+
+    /// The workpiece frame in the robot base frame.
+    pub fn base_from_task(&self) -> Isometry3<f64> {
+        self.base_from_task
     }
 
     /// Physics steps taken since the run started.
@@ -234,6 +264,30 @@ impl World {
                 error,
             })
     }
+}
+
+/// Spacing of the tool-path points [`check_reach`] tries, m.
+const REACH_CHECK_STEP_M: f64 = 1e-3;
+
+/// Fails with the first point of the workpiece's ideal tool path, at tool-centre height
+/// `height_m`, that the arm cannot reach with the tool down: a part out of reach is an error
+/// before the run, not a stop half-way round.
+fn check_reach(
+    model: &ArmModel,
+    workpiece: &Workpiece,
+    base_from_task: Isometry3<f64>,
+    height_m: f64,
+) -> Result<(), WorldError> {
+    let path = workpiece.tool_path();
+    let count = (path.perimeter() / REACH_CHECK_STEP_M).ceil() as usize;
+    for i in 0..count {
+        let p = path.point_at(i as f64 * REACH_CHECK_STEP_M).position;
+        let point_t = Point3::new(p.x, p.y, height_m);
+        model
+            .ik_tool_down(base_from_task * point_t, 0.0, crate::robot::Elbow::Up)
+            .map_err(|error| WorldError::PathOutOfReach { point_t, error })?;
+    }
+    Ok(())
 }
 
 /// Collision groups: the tool's probe against the workpiece, and nothing else.
