@@ -7,6 +7,8 @@
 
 mod controller_spec;
 mod error;
+mod report_spec;
+mod sensor_spec;
 
 use std::path::{Path, PathBuf};
 
@@ -25,6 +27,8 @@ pub use controller_spec::{
     LoopClosureSpec,
 };
 pub use error::ScenarioError;
+pub use report_spec::{FigureKind, ReportSpec};
+pub use sensor_spec::SensorSpec;
 
 /// A scenario file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,9 +53,15 @@ pub struct ScenarioSpec {
     /// The ideal spring plant's contact.
     #[serde(default)]
     pub plant: PlantSpec,
+    /// The wrist sensor's signal chain (with `plant.sensor = "realistic"`).
+    #[serde(default)]
+    pub sensor: SensorSpec,
     /// Start and limits of the run.
     #[serde(default)]
     pub run: RunSpec,
+    /// What the report shows.
+    #[serde(default)]
+    pub report: ReportSpec,
 }
 
 /// `[tool]`.
@@ -91,7 +101,7 @@ pub enum PlantKind {
 #[serde(rename_all = "snake_case")]
 pub enum SensorKind {
     /// Bias, drift, amplifier low-pass, 1 kHz sampling, noise, saturation, 0.01 kgf
-    /// quantisation, tare (the defaults of `sensor::SensorConfig`).
+    /// quantisation, tare, as the `[sensor]` table sets them.
     #[default]
     Realistic,
     /// The flexure's force exactly, every physics step.
@@ -111,6 +121,8 @@ pub struct PlantSpec {
     pub urdf: PathBuf,
     /// Physics step of the rapier world, ms. Default 1.
     pub physics_step_ms: f64,
+    /// Solver substeps per physics step (rapier's `num_solver_iterations`). Default 4.
+    pub solver_substeps: usize,
     /// `realistic` or `ideal`. Default `realistic`.
     pub sensor: SensorKind,
 }
@@ -122,6 +134,7 @@ impl Default for PlantSpec {
             stiffness_n_per_mm: 5.0,
             urdf: PathBuf::from("assets/scorbot_er7.urdf"),
             physics_step_ms: 1.0,
+            solver_substeps: WorldConfig::DEFAULT_SOLVER_SUBSTEPS,
             sensor: SensorKind::Realistic,
         }
     }
@@ -170,6 +183,10 @@ pub struct Scenario {
     pub max_duration_s: f64,
     /// The controller as the scenario sets it, before its first update (clone it per run).
     pub controller: TrackingController,
+    /// With `report.compare_laws`: the same settings with the other step law.
+    pub compared_controller: Option<TrackingController>,
+    /// The realistic sensor's signal chain, SI units.
+    pub sensor: SensorConfig,
     /// The rejection filter for the recorded path, set for the controller's direction and
     /// contact threshold.
     pub filter: RejectionFilter,
@@ -214,6 +231,20 @@ impl Scenario {
             positive("plant.stiffness_n_per_mm", spec.plant.stiffness_n_per_mm)? * 1e3;
         let max_duration_s = positive("run.max_duration_s", spec.run.max_duration_s)?;
         let physics_step_s = positive("plant.physics_step_ms", spec.plant.physics_step_ms)? * 1e-3;
+        if !(1..=WorldConfig::MAX_SOLVER_SUBSTEPS).contains(&spec.plant.solver_substeps) {
+            return Err(invalid(
+                "plant.solver_substeps",
+                format!(
+                    "{} must be between 1 and {}",
+                    spec.plant.solver_substeps,
+                    WorldConfig::MAX_SOLVER_SUBSTEPS
+                ),
+            ));
+        }
+        let sensor = spec
+            .sensor
+            .to_config()
+            .map_err(|(key, message)| invalid(&key, message))?;
         let [sx, sy] = spec.run.start_mm;
         if !(sx.is_finite() && sy.is_finite()) {
             return Err(invalid("run.start_mm", "must be finite numbers".into()));
@@ -222,6 +253,22 @@ impl Scenario {
             .controller
             .build()
             .map_err(|e| invalid(&format!("controller.{}", e.key), e.message))?;
+        let compared_controller = if spec.report.compare_laws {
+            let other = ControllerSpec {
+                law: match spec.controller.law {
+                    LawKind::Fuzzy => LawKind::Constant,
+                    LawKind::Constant => LawKind::Fuzzy,
+                },
+                ..spec.controller.clone()
+            };
+            Some(
+                other
+                    .build()
+                    .map_err(|e| invalid(&format!("controller.{}", e.key), e.message))?,
+            )
+        } else {
+            None
+        };
         let filter = RejectionFilter::new(RejectionFilterConfig {
             direction: controller.config().direction,
             contact_threshold_n: controller.config().contact_threshold_n,
@@ -263,6 +310,8 @@ impl Scenario {
                 ),
             ));
         }
+        validate_report(&spec.report, &workpiece)
+            .map_err(|(key, message)| invalid(key, message))?;
         Ok(Self {
             path: path.to_owned(),
             spec,
@@ -274,6 +323,8 @@ impl Scenario {
             start_t,
             max_duration_s,
             controller,
+            compared_controller,
+            sensor,
             filter,
             compensation: RadiusCompensation {
                 tool_radius_m,
@@ -282,13 +333,18 @@ impl Scenario {
         })
     }
 
+    /// Every controller the scenario runs: the configured one, then the compared one.
+    pub fn controllers(&self) -> impl Iterator<Item = &TrackingController> {
+        std::iter::once(&self.controller).chain(&self.compared_controller)
+    }
+
     /// The scenario's name.
     pub fn name(&self) -> &str {
         &self.spec.name
     }
 
     /// The rapier world as the scenario sets it: the URDF, the physics step, the flexure of
-    /// the scenario's stiffness (ζ 0.7), the sensor chain (the realistic defaults, or ideal and
+    /// the scenario's stiffness (ζ 0.7), the sensor chain (the `[sensor]` table's, or ideal and
     /// sampled at the faster of the physics and control rates), the seed, and 1 s of settling
     /// before the tare.
     pub fn world_config(&self) -> WorldConfig {
@@ -297,10 +353,11 @@ impl Scenario {
         WorldConfig {
             urdf_path: plant.urdf.clone(),
             physics_step_s: self.physics_step_s,
+            solver_substeps: plant.solver_substeps,
             flexure_stiffness_n_per_m: self.stiffness_n_per_m,
             flexure_damping_ratio: 0.7,
             sensor: match plant.sensor {
-                SensorKind::Realistic => SensorConfig::default(),
+                SensorKind::Realistic => self.sensor,
                 SensorKind::Ideal => SensorConfig::ideal(1.0 / self.physics_step_s.min(period)),
             },
             seed: self.spec.seed,
@@ -311,5 +368,46 @@ impl Scenario {
     /// The tool-centre start in the task frame, at the scenario's tool height, m.
     pub fn tool_start_t(&self) -> Point3<f64> {
         Point3::new(self.start_t.x, self.start_t.y, self.tool_centre_height_m)
+    }
+}
+
+/// Checks the `[report]` table against the workpiece: the `feature` figure needs a feature
+/// the workpiece has. Returns the offending key and the message.
+fn validate_report(
+    report: &ReportSpec,
+    workpiece: &Workpiece,
+) -> Result<(), (&'static str, String)> {
+    let names: Vec<&str> = workpiece
+        .contour()
+        .features()
+        .iter()
+        .map(|f| f.name.as_str())
+        .collect();
+    if !(report.feature_margin_s.is_finite() && report.feature_margin_s >= 0.0) {
+        return Err((
+            "report.feature_margin_s",
+            format!("{} must be a finite number >= 0", report.feature_margin_s),
+        ));
+    }
+    match (
+        &report.feature,
+        report.figures.contains(&FigureKind::Feature),
+    ) {
+        (Some(feature), _) if !names.contains(&feature.as_str()) => Err((
+            "report.feature",
+            format!(
+                "`{feature}` is not a feature of this workpiece (it has: {})",
+                if names.is_empty() {
+                    "none".to_owned()
+                } else {
+                    names.join(", ")
+                }
+            ),
+        )),
+        (None, true) => Err((
+            "report.feature",
+            "the `feature` figure needs the feature's name".to_owned(),
+        )),
+        _ => Ok(()),
     }
 }
