@@ -27,7 +27,12 @@ fn closed_loop(c: &mut Criterion) {
                 (world, scenario.controller.clone())
             },
             |(mut world, mut controller)| {
-                black_box(scorbot_sim::runner::run(&mut controller, &mut world, 5.0))
+                black_box(scorbot_sim::runner::run(
+                    &mut controller,
+                    &mut world,
+                    5.0,
+                    |_, _| {},
+                ))
             },
             criterion::BatchSize::LargeInput,
         )

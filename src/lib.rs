@@ -6,11 +6,14 @@
 
 pub mod cli;
 pub mod controller;
+pub mod output;
 pub mod plant;
+pub mod replay;
 pub mod report;
 pub mod robot;
 pub mod runner;
 pub mod scenario;
 pub mod sensor;
+pub mod trace;
 pub mod workpiece;
 pub mod world;

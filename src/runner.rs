@@ -1,8 +1,9 @@
 //! The run loop: the one place that does read → update → write, once per control period,
 //! until the controller finishes or stops, the hardware fails, or time runs out. It records
-//! every period for traces and metrics.
+//! every period for traces and metrics, and lets an observer (a live viewer) see each period
+//! and the hardware it ran on.
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::{Point3, Vector3};
 
 use crate::controller::{FinishReason, HardwareInterface, Phase, StopReason, TrackingController};
 
@@ -13,16 +14,23 @@ pub struct TraceRow {
     pub time_s: f64,
     /// Controller phase after the update.
     pub phase: Phase,
-    /// Measured tool-centre position, task plane, m.
-    pub tool_centre_t: Point2<f64>,
-    /// Measured in-plane force, task plane, N.
-    pub force_t: Vector2<f64>,
+    /// Measured tool-centre position, task frame, m.
+    pub tool_centre_t: Point3<f64>,
+    /// Measured force on the tool, task frame, N (the controller uses its in-plane part).
+    pub force_t: Vector3<f64>,
     /// Force error e = F_set − |F|, N.
     pub error_n: f64,
     /// Signed normal step (positive toward the wall), m.
     pub normal_step_m: f64,
     /// Tangential feed, m/s.
     pub feed_m_s: f64,
+}
+
+impl TraceRow {
+    /// The controlled force magnitude: the in-plane part of the measured force, N.
+    pub fn contact_force_n(&self) -> f64 {
+        self.force_t.xy().norm()
+    }
 }
 
 /// How a run ended.
@@ -70,11 +78,12 @@ pub struct RunRecord {
 }
 
 /// Drives `controller` on `hardware` until the run ends or simulated time reaches
-/// `max_duration_s`.
+/// `max_duration_s`, handing every recorded period and the hardware to `observe`.
 pub fn run<H>(
     controller: &mut TrackingController,
     hardware: &mut H,
     max_duration_s: f64,
+    mut observe: impl FnMut(&TraceRow, &H),
 ) -> RunRecord
 where
     H: HardwareInterface,
@@ -87,15 +96,17 @@ where
             Ok(cycle) => cycle,
             Err(error) => break RunEnd::Hardware(error.to_string()),
         };
-        rows.push(TraceRow {
+        let row = TraceRow {
             time_s: step.time_s,
             phase: step.phase,
-            tool_centre_t: measurement.tool_centre_t.xy(),
-            force_t: measurement.force_t().xy(),
+            tool_centre_t: measurement.tool_centre_t,
+            force_t: measurement.force_t(),
             error_n: step.error_n,
             normal_step_m: step.normal_step_m,
             feed_m_s: step.feed_m_s,
-        });
+        };
+        observe(&row, hardware);
+        rows.push(row);
         match step.phase {
             Phase::Finished(reason) => break RunEnd::Finished(reason),
             Phase::Stopped(reason) => break RunEnd::Stopped(reason),

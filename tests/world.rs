@@ -1,13 +1,15 @@
 //! The rapier world: the sensor reads what the physics does, in the right frame and sign,
-//! the loop closes on the paper's part, and runs are deterministic.
+//! the loop closes on the paper's part, runs are deterministic, and a command the arm cannot
+//! follow is an error that says why and when.
 
 use std::path::Path;
 
-use nalgebra::Vector3;
-use scorbot_sim::controller::HardwareInterface;
+use nalgebra::{Point3, Vector3};
+use scorbot_sim::controller::{CartesianCommand, HardwareInterface};
+use scorbot_sim::robot::IkError;
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::sensor::SensorConfig;
-use scorbot_sim::world::{World, WorldConfig};
+use scorbot_sim::world::{World, WorldConfig, WorldError};
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scorbot_er7.urdf");
 
@@ -112,13 +114,14 @@ fn paper_fig8_closes_the_loop_with_the_force_in_its_band() {
     let scenario = scenario();
     let mut world = world(&scenario, SensorConfig::default());
     let mut controller = scenario.controller.clone();
-    let record = scorbot_sim::runner::run(&mut controller, &mut world, scenario.max_duration_s);
-    let metrics = scorbot_sim::report::compute(
-        &record,
-        &scenario.workpiece,
-        &scenario.filter,
-        &scenario.compensation,
+    let record = scorbot_sim::runner::run(
+        &mut controller,
+        &mut world,
+        scenario.max_duration_s,
+        |_, _| {},
     );
+    let path = scorbot_sim::report::judge(&record, &scenario.filter, &scenario.compensation);
+    let metrics = scorbot_sim::report::compute(&record, &path, &scenario.workpiece);
     assert!(metrics.completed, "{:?}", metrics.stop_reason);
     // Bands: the realistic sensor alone contributes about 0.035 N RMS (0.02 N noise and the
     // 0.098 N quantisation step, whose error is uniform: 0.098 / sqrt(12) = 0.028 N).
@@ -152,9 +155,91 @@ fn the_same_scenario_and_seed_give_the_same_trace_bit_for_bit() {
     let trace = || {
         let mut world = world(&scenario, SensorConfig::default());
         let mut controller = scenario.controller.clone();
-        scorbot_sim::runner::run(&mut controller, &mut world, 3.0).rows
+        scorbot_sim::runner::run(&mut controller, &mut world, 3.0, |_, _| {}).rows
     };
     let (a, b) = (trace(), trace());
     assert!(a.len() > 250);
     assert_eq!(a, b);
+}
+
+/// Writes one 10 ms command moving the tool by `displacement_t` (task frame, m).
+fn command(world: &mut World, displacement_t: Vector3<f64>) -> Result<(), WorldError> {
+    world.write(&CartesianCommand {
+        displacement_t,
+        duration_s: 0.01,
+    })
+}
+
+#[test]
+fn a_target_out_of_reach_mid_run_is_an_error_with_its_time() {
+    let scenario = scenario();
+    let mut world = world(&scenario, SensorConfig::default());
+    command(&mut world, Vector3::zeros()).unwrap();
+    let error = command(&mut world, Vector3::new(1.0, 0.0, 0.0)).unwrap_err();
+    match &error {
+        WorldError::Unreachable { time_s, error } => {
+            // Within the failing period: its ramp leaves the reach part-way through.
+            assert!(*time_s > 0.01 - 1e-9 && *time_s < 0.02, "{time_s}");
+            assert!(matches!(error, IkError::Unreachable { .. }), "{error}");
+        }
+        other => panic!("expected Unreachable, got {other}"),
+    }
+    assert!(error.to_string().contains("out of reach"), "{error}");
+}
+
+#[test]
+fn a_target_beyond_a_joint_limit_is_an_error_naming_the_joint() {
+    // Swing the tool round the base axis, 2° per period, at its start radius: every target is
+    // within the arm's reach, until the waist passes its -125° limit.
+    let scenario = scenario();
+    let mut world = world(&scenario, SensorConfig::default());
+    let base_from_task = scenario.workpiece.base_from_workpiece();
+    let start_b = base_from_task * world.read().unwrap().tool_centre_t;
+    let radius = start_b.coords.xy().norm();
+    let mut angle = start_b.y.atan2(start_b.x);
+    let mut previous_b = start_b;
+    let error = loop {
+        angle -= 2f64.to_radians();
+        assert!(angle > -std::f64::consts::PI, "no joint limit met");
+        let target_b = Point3::new(radius * angle.cos(), radius * angle.sin(), start_b.z);
+        let displacement_t = base_from_task.inverse_transform_vector(&(target_b - previous_b));
+        previous_b = target_b;
+        if let Err(error) = command(&mut world, displacement_t) {
+            break error;
+        }
+    };
+    match &error {
+        WorldError::Unreachable {
+            error: IkError::JointLimit { joint, .. },
+            ..
+        } => assert_eq!(*joint, "base", "{error}"),
+        other => panic!("expected a joint limit, got {other}"),
+    }
+    assert!(angle < -125f64.to_radians() + 2f64.to_radians(), "{angle}");
+}
+
+#[test]
+fn a_non_finite_command_is_an_error_not_a_panic() {
+    let scenario = scenario();
+    let mut world = world(&scenario, SensorConfig::default());
+    let error = command(&mut world, Vector3::new(f64::NAN, 0.0, 0.0)).unwrap_err();
+    assert!(
+        matches!(
+            error,
+            WorldError::Unreachable {
+                error: IkError::NonFinite { .. },
+                ..
+            }
+        ),
+        "{error}"
+    );
+    // The world still answers: the failed command moved nothing.
+    let measurement = world.read().unwrap();
+    assert!(
+        measurement
+            .tool_centre_t
+            .coords
+            .iter()
+            .all(|v| v.is_finite())
+    );
 }

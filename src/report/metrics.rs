@@ -14,14 +14,10 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::controller::{
-    ContactSample, Phase, RadiusCompensation, RejectReason, RejectionFilter, Verdict,
-};
-use crate::runner::RunRecord;
+use super::path::{JudgedPath, PathSample, first_contact, loop_start};
+use crate::controller::{Phase, RejectReason};
+use crate::runner::{RunRecord, TraceRow};
 use crate::workpiece::{SegmentKind, Workpiece};
-
-/// Fraction of the set point within which the contact transient counts as settled.
-const SETTLED_FRACTION: f64 = 0.05;
 
 /// Every figure of one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -142,31 +138,20 @@ pub struct FeatureStats {
     pub samples: usize,
 }
 
-/// Scores `record` against the exact geometry of `workpiece`, judging the path samples with
-/// `filter` and rebuilding the wall points with `compensation`.
-pub fn compute(
-    record: &RunRecord,
-    workpiece: &Workpiece,
-    filter: &RejectionFilter,
-    compensation: &RadiusCompensation,
-) -> Metrics {
+/// Scores `record` and its judged path (see [`super::path::judge`]) against the exact
+/// geometry of `workpiece`.
+pub fn compute(record: &RunRecord, path: &JudgedPath, workpiece: &Workpiece) -> Metrics {
     let rows = &record.rows;
     let setpoint = record.setpoint_n;
     let contour = workpiece.contour();
     let window = workpiece.feature_window();
 
-    let first_contact_index = rows.iter().position(|r| r.phase == Phase::Tracking);
-    let settled_index = first_contact_index.and_then(|first| {
-        rows[first..]
-            .iter()
-            .position(|r| (setpoint - r.force_t.norm()).abs() <= SETTLED_FRACTION * setpoint)
-            .map(|offset| first + offset)
-    });
-    let first_contact = first_contact_index.map(|first| {
+    let settled_index = loop_start(rows, setpoint);
+    let first_contact = first_contact(rows).map(|first| {
         let end = settled_index.unwrap_or(rows.len() - 1);
         let peak = rows[first..=end]
             .iter()
-            .map(|r| r.force_t.norm())
+            .map(TraceRow::contact_force_n)
             .fold(0.0, f64::max);
         FirstContact {
             time_s: rows[first].time_s,
@@ -177,26 +162,24 @@ pub fn compute(
     });
 
     let loop_rows = settled_index.map_or(&rows[rows.len()..], |i| &rows[i..]);
-    let tracking: Vec<_> = loop_rows
-        .iter()
-        .filter(|r| r.phase == Phase::Tracking)
-        .collect();
     // Where each in-contact period is along the wall: the arc length of the tool centre's
     // closest wall point, computed once and used for every per-feature and corner test.
-    let arc_lengths: Vec<f64> = tracking
+    let arc_lengths: Vec<f64> = path
+        .samples
         .iter()
-        .map(|r| contour.closest_point(r.tool_centre_t).s)
+        .map(|p| contour.closest_point(rows[p.row].tool_centre_t.xy()).s)
         .collect();
     let feature_at = |s| contour.feature_at(s, window);
+    let force_of = |p: &PathSample| rows[p.row].contact_force_n();
 
-    let force = ForceStats::from_forces(setpoint, tracking.iter().map(|r| r.force_t.norm()));
+    let force = ForceStats::from_forces(setpoint, path.samples.iter().map(force_of));
     let walls = ForceStats::from_forces(
         setpoint,
-        tracking
+        path.samples
             .iter()
             .zip(&arc_lengths)
             .filter(|(_, s)| feature_at(**s).is_none())
-            .map(|(r, _)| r.force_t.norm()),
+            .map(|(p, _)| force_of(p)),
     );
 
     let mut contact_loss = ContactLoss::default();
@@ -209,14 +192,6 @@ pub fn compute(
         }
     }
 
-    let samples: Vec<ContactSample> = tracking
-        .iter()
-        .map(|r| ContactSample {
-            tool_centre_t: r.tool_centre_t,
-            force_t: r.force_t,
-        })
-        .collect();
-    let report = filter.apply(&samples);
     // Arc lengths of every sharp corner, named or not.
     let sharp_corners: Vec<f64> = contour
         .segments()
@@ -233,8 +208,9 @@ pub fn compute(
         })
     };
 
-    let mut path = PathStats {
-        samples: samples.len(),
+    let report = &path.report;
+    let mut stats = PathStats {
+        samples: path.samples.len(),
         rejected: report.rejected(),
         rejected_by_reason: [
             (RejectReason::NoContact, report.no_contact),
@@ -253,21 +229,14 @@ pub fn compute(
         .map(|f| (f.name.clone(), (Vec::new(), 0.0)))
         .collect();
     let (mut sum_sq, mut count, mut sum_sq_away, mut count_away) = (0.0, 0usize, 0.0, 0usize);
-    for (((sample, verdict), row), &s) in samples
-        .iter()
-        .zip(&report.verdicts)
-        .zip(&tracking)
-        .zip(&arc_lengths)
-    {
-        let feature = feature_at(s);
-        let error_mm = match (verdict, compensation.contact_point(sample)) {
-            (Verdict::Kept, Some(point)) => Some(contour.closest_point(point).distance * 1e3),
-            _ => None,
-        };
-        if let Some(feature) = feature
+    for (sample, &s) in path.samples.iter().zip(&arc_lengths) {
+        let error_mm = sample
+            .kept_point()
+            .map(|point| contour.closest_point(point).distance * 1e3);
+        if let Some(feature) = feature_at(s)
             && let Some(entry) = features.get_mut(&feature.name)
         {
-            entry.0.push(row.force_t.norm());
+            entry.0.push(force_of(sample));
             if let Some(e) = error_mm {
                 entry.1 = f64::max(entry.1, e);
             }
@@ -275,19 +244,19 @@ pub fn compute(
         let Some(e) = error_mm else { continue };
         sum_sq += e * e;
         count += 1;
-        path.max_error_mm = path.max_error_mm.max(e);
+        stats.max_error_mm = stats.max_error_mm.max(e);
         if !near_sharp_corner(s) {
             sum_sq_away += e * e;
             count_away += 1;
-            path.max_error_away_from_sharp_corners_mm =
-                path.max_error_away_from_sharp_corners_mm.max(e);
+            stats.max_error_away_from_sharp_corners_mm =
+                stats.max_error_away_from_sharp_corners_mm.max(e);
         }
     }
     if count > 0 {
-        path.rms_error_mm = (sum_sq / count as f64).sqrt();
+        stats.rms_error_mm = (sum_sq / count as f64).sqrt();
     }
     if count_away > 0 {
-        path.rms_error_away_from_sharp_corners_mm = (sum_sq_away / count_away as f64).sqrt();
+        stats.rms_error_away_from_sharp_corners_mm = (sum_sq_away / count_away as f64).sqrt();
     }
 
     let features = features
@@ -316,7 +285,7 @@ pub fn compute(
         force,
         walls,
         contact_loss,
-        path,
+        path: stats,
         features,
     }
 }

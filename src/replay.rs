@@ -1,0 +1,104 @@
+//! Replaying a scenario: build its plant, run each of its controllers to the end, rebuild and
+//! judge the path, score it against the exact contour. The CLI, the suite, the regression
+//! check and the tests all replay through here.
+
+use std::time::Instant;
+
+use nalgebra::Isometry3;
+
+use crate::plant::SpringWallPlant;
+use crate::report::{self, JudgedPath, Metrics};
+use crate::runner::{self, RunRecord, TraceRow};
+use crate::scenario::{PlantKind, Scenario};
+use crate::world::{World, WorldError};
+
+/// Sees a replay as it runs (a live viewer, a progress bar). Every method does nothing by
+/// default.
+pub trait Observer {
+    /// A controller's run starts: `law` is its step law's name, `index` its place in the
+    /// scenario's controllers.
+    fn start_run(&mut self, _index: usize, _law: &'static str) {}
+    /// One control period: the recorded row and every robot link's simulated pose in the
+    /// robot base frame, m (none on the ideal plant).
+    fn period(&mut self, _row: &TraceRow, _links_b: &[(&str, Isometry3<f64>)]) {}
+}
+
+/// An observer that sees nothing.
+impl Observer for () {}
+
+/// One controller's run of a scenario.
+#[derive(Debug, Clone)]
+pub struct LawRun {
+    /// The step law's name.
+    pub law: &'static str,
+    /// Every control period and how it ended.
+    pub record: RunRecord,
+    /// The rebuilt, judged path.
+    pub path: JudgedPath,
+    /// The run's figures against the exact contour.
+    pub metrics: Metrics,
+    /// Physics steps taken (0 on the ideal plant).
+    pub physics_steps: u64,
+    /// Wall-clock time of the run, s (not deterministic; everything else is).
+    pub wall_time_s: f64,
+}
+
+/// Runs every controller of `scenario` on a fresh plant of its kind, in order.
+pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<LawRun>, WorldError> {
+    scenario
+        .controllers()
+        .enumerate()
+        .map(|(index, controller)| {
+            let law = controller.step_law().name();
+            observer.start_run(index, law);
+            let mut controller = controller.clone();
+            let started = Instant::now();
+            let (record, physics_steps) = match scenario.spec.plant.kind {
+                PlantKind::Ideal => {
+                    let mut plant = SpringWallPlant::new(
+                        scenario.workpiece.contour().clone(),
+                        scenario.stiffness_n_per_m,
+                        scenario.tool_radius_m,
+                        scenario.start_t,
+                    );
+                    let record = runner::run(
+                        &mut controller,
+                        &mut plant,
+                        scenario.max_duration_s,
+                        |row, _| observer.period(row, &[]),
+                    );
+                    (record, 0)
+                }
+                PlantKind::Rapier => {
+                    let mut world = World::new(
+                        scenario.world_config(),
+                        &scenario.workpiece,
+                        scenario.tool_start_t(),
+                    )?;
+                    let record = runner::run(
+                        &mut controller,
+                        &mut world,
+                        scenario.max_duration_s,
+                        |row, world| {
+                            let links: Vec<_> = world.link_poses_b().collect();
+                            observer.period(row, &links);
+                        },
+                    );
+                    let steps = world.physics_steps();
+                    (record, steps)
+                }
+            };
+            let wall_time_s = started.elapsed().as_secs_f64();
+            let path = report::judge(&record, &scenario.filter, &scenario.compensation);
+            let metrics = report::compute(&record, &path, &scenario.workpiece);
+            Ok(LawRun {
+                law,
+                record,
+                path,
+                metrics,
+                physics_steps,
+                wall_time_s,
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,92 @@
+//! The rebuilt workpiece path of a run: which periods belong to the loop, and each in-contact
+//! period's compensated wall point with the rejection filter's verdict. Metrics, traces,
+//! figures and the viewer all read the path from here, so they agree sample for sample.
+
+use nalgebra::Point2;
+
+use crate::controller::{
+    ContactSample, FilterReport, Phase, RadiusCompensation, RejectionFilter, Verdict,
+};
+use crate::runner::{RunRecord, TraceRow};
+
+/// Fraction of the set point within which the contact transient counts as settled.
+pub const SETTLED_FRACTION: f64 = 0.05;
+
+/// Index of the first period after first contact whose force error is within
+/// [`SETTLED_FRACTION`] of the set point: where the loop (as the paper's figures show it)
+/// begins. `None` if the run never touched or never settled.
+pub fn loop_start(rows: &[TraceRow], setpoint_n: f64) -> Option<usize> {
+    let first = first_contact(rows)?;
+    rows[first..]
+        .iter()
+        .position(|r| (setpoint_n - r.contact_force_n()).abs() <= SETTLED_FRACTION * setpoint_n)
+        .map(|offset| first + offset)
+}
+
+/// Index of the first period in contact (phase `tracking`), if any.
+pub fn first_contact(rows: &[TraceRow]) -> Option<usize> {
+    rows.iter().position(|r| r.phase == Phase::Tracking)
+}
+
+/// One in-contact period of the loop as the path rebuilding sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathSample {
+    /// Index of the period in the run's rows.
+    pub row: usize,
+    /// The radius-compensated wall point, task plane, m (`None` without force).
+    pub compensated_t: Option<Point2<f64>>,
+    /// The rejection filter's verdict.
+    pub verdict: Verdict,
+}
+
+impl PathSample {
+    /// The compensated point if the filter kept it.
+    pub fn kept_point(&self) -> Option<Point2<f64>> {
+        match self.verdict {
+            Verdict::Kept => self.compensated_t,
+            Verdict::Rejected(_) => None,
+        }
+    }
+}
+
+/// The judged path of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JudgedPath {
+    /// In-contact periods of the loop, in time order.
+    pub samples: Vec<PathSample>,
+    /// The filter's counts.
+    pub report: FilterReport,
+}
+
+/// Rebuilds the wall points of the loop's in-contact periods with `compensation` and judges
+/// them with `filter`.
+pub fn judge(
+    record: &RunRecord,
+    filter: &RejectionFilter,
+    compensation: &RadiusCompensation,
+) -> JudgedPath {
+    let rows = &record.rows;
+    let start = loop_start(rows, record.setpoint_n).unwrap_or(rows.len());
+    let indices: Vec<usize> = (start..rows.len())
+        .filter(|&i| rows[i].phase == Phase::Tracking)
+        .collect();
+    let contact: Vec<ContactSample> = indices
+        .iter()
+        .map(|&i| ContactSample {
+            tool_centre_t: rows[i].tool_centre_t.xy(),
+            force_t: rows[i].force_t.xy(),
+        })
+        .collect();
+    let report = filter.apply(&contact);
+    let samples = indices
+        .iter()
+        .zip(&contact)
+        .zip(&report.verdicts)
+        .map(|((&row, sample), &verdict)| PathSample {
+            row,
+            compensated_t: compensation.contact_point(sample),
+            verdict,
+        })
+        .collect();
+    JudgedPath { samples, report }
+}
