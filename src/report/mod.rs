@@ -1,7 +1,13 @@
-//! Reports of a run: metrics against the exact geometry of the part.
+//! Reports of a run: the judged path and metrics against the exact geometry of the part.
 
+pub mod baseline;
+pub mod figures;
 mod metrics;
+pub mod path;
+mod run_report;
 
 pub use metrics::{
     ContactLoss, FeatureStats, FirstContact, ForceStats, Metrics, PathStats, compute,
 };
+pub use path::{JudgedPath, PathSample, judge};
+pub use run_report::{LawEntry, RunReport};
