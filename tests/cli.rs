@@ -1,18 +1,12 @@
-//! The `scorbot-sim` binary: commands, outputs and exit codes (0 success, 1 run failed,
-//! 2 bad input), with bad input reported on one line naming the file and the key or line.
+//! The `scorbot-sim` binary: commands, outputs and exit codes (0 success, 1 run failed);
+//! bad input (exit 2) has its own catalogue in `bad_input.rs`.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use scorbot_sim::controller::{FuzzySets, FuzzyStepLaw};
 
-fn scorbot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_scorbot-sim"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
+mod common;
+use common::{scorbot, scratch};
 
 fn stdout(output: &Output) -> String {
     String::from_utf8_lossy(&output.stdout).into_owned()
@@ -22,47 +16,53 @@ fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
-/// A scratch directory for one test, emptied first.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// Writes `text` as a scenario file and runs `run` on it.
 fn run_text(test: &str, text: &str) -> (Output, String) {
-    let path = scratch(test).join("scenario.toml");
+    let dir = scratch(test);
+    let path = dir.join("scenario.toml");
     std::fs::write(&path, text).unwrap();
+    let out = dir.join("out");
     let path = path.to_str().unwrap().to_owned();
-    (scorbot(&["run", &path]), path)
-}
-
-fn assert_bad_input(output: &Output, file: &str, needle: &str) {
-    let err = stderr(output);
-    assert_eq!(output.status.code(), Some(2), "stderr: {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "one line expected: {err}"
-    );
-    assert!(err.contains(file), "names the file: {err}");
-    assert!(err.contains(needle), "names {needle:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
+    (
+        scorbot(&["run", &path, "--no-rrd", "--out", out.to_str().unwrap()]),
+        path,
+    )
 }
 
 const MINIMAL: &str =
     "name = \"t\"\n[workpiece]\nbuiltin = \"paper_fig8\"\norigin_mm = [420.0, -60.0]\n";
 
 #[test]
-fn run_replays_fig08_and_closes_the_loop() {
-    let output = scorbot(&["run", "scenarios/fig08_path.toml"]);
+fn run_replays_fig08_closes_the_loop_and_writes_every_output() {
+    let dir = scratch("fig08").join("out");
+    let output = scorbot(&[
+        "run",
+        "scenarios/fig08_path.toml",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     let out = stdout(&output);
     assert_eq!(output.status.code(), Some(0), "{out}{}", stderr(&output));
     assert!(out.contains("completed at t ="), "{out}");
     for feature in ["A", "B", "C", "D", "E"] {
         assert!(out.contains(&format!("feature {feature} ")), "{out}");
     }
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "force.png",
+            "metrics.json",
+            "path.png",
+            "recording.rrd",
+            "trace.csv"
+        ],
+        "every output, and no temporary file left"
+    );
 }
 
 #[test]
@@ -139,59 +139,4 @@ fn controller_curve_follows_the_scenarios_law() {
         let expected = if e == 0.0 { 0.0 } else { 0.05e-3 * e.signum() };
         assert_eq!(d, expected, "at e = {e}");
     }
-}
-
-#[test]
-fn a_missing_scenario_file_is_bad_input() {
-    let output = scorbot(&["run", "scenarios/no_such_file.toml"]);
-    assert_bad_input(&output, "scenarios/no_such_file.toml", "cannot read");
-}
-
-#[test]
-fn malformed_toml_names_the_line() {
-    let (output, path) = run_text("malformed", "name = \"t\"\n[workpiece\n");
-    assert_bad_input(&output, &path, ":2:");
-}
-
-#[test]
-fn an_unknown_key_is_named() {
-    let text = format!("{MINIMAL}[controller]\nsetpoint_n = 5.0\n");
-    let (output, path) = run_text("unknown_key", &text);
-    assert_bad_input(&output, &path, "setpoint_n");
-}
-
-#[test]
-fn a_bad_controller_value_names_its_key() {
-    let text = format!("{MINIMAL}[controller.feed]\nmax_speed_mm_s = -3.0\n");
-    let (output, path) = run_text("bad_feed", &text);
-    assert_bad_input(&output, &path, "controller.feed.max_speed_mm_s");
-    let text = format!("{MINIMAL}[controller.fuzzy]\nzo_n = [0.3, 0.0, 0.0, -0.3]\n");
-    let (output, path) = run_text("bad_set", &text);
-    assert_bad_input(&output, &path, "controller.fuzzy.zo_n");
-}
-
-#[test]
-fn a_concave_arc_tighter_than_the_tool_names_the_segment() {
-    let text = "name = \"t\"\n[workpiece]\norigin_mm = [400.0, 0.0]\nstart_mm = [0.0, 0.0]\nsegments = [\n  { line_mm = 50.0 },\n  { arc_radius_mm = 4.0, sweep_deg = 180.0 },\n  { line_mm = 50.0 },\n  { arc_radius_mm = 4.0, sweep_deg = 180.0 },\n]\n[run]\nstart_mm = [25.0, 4.0]\n";
-    let (output, path) = run_text("tight_arc", text);
-    assert_bad_input(&output, &path, "workpiece.segments[1].arc_radius_mm");
-    assert!(
-        stderr(&output).contains("use at least 5 mm"),
-        "{}",
-        stderr(&output)
-    );
-}
-
-#[test]
-fn a_tool_running_above_the_wall_is_bad_input() {
-    let text = format!("{MINIMAL}[tool]\ncentre_height_mm = 25.0\n");
-    let (output, path) = run_text("tool_height", &text);
-    assert_bad_input(&output, &path, "tool.centre_height_mm");
-}
-
-#[test]
-fn a_start_outside_the_pocket_is_bad_input() {
-    let text = format!("{MINIMAL}[run]\nstart_mm = [100.0, 80.0]\n");
-    let (output, path) = run_text("start_outside", &text);
-    assert_bad_input(&output, &path, "run.start_mm");
 }

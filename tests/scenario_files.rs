@@ -21,7 +21,46 @@ fn every_scenario_file_loads() {
             count += 1;
         }
     }
-    assert!(count >= 2, "{count} scenarios");
+    assert!(count >= 8, "{count} scenarios");
+}
+
+#[test]
+fn every_paper_figure_has_its_scenario() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for name in [
+        "fig07_fuzzy_vs_constant",
+        "fig08_path",
+        "fig09_point_a",
+        "fig10_point_b",
+        "fig11_point_c",
+        "fig12_point_d",
+        "fig13_point_e",
+    ] {
+        let scenario = Scenario::load(&dir.join(format!("{name}.toml")))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(scenario.name(), name);
+    }
+}
+
+#[test]
+fn figures_nine_to_thirteen_window_the_figure_eight_run() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let fig08 = Scenario::load(&dir.join("fig08_path.toml")).unwrap();
+    for (name, feature) in [
+        ("fig09_point_a", "A"),
+        ("fig10_point_b", "B"),
+        ("fig11_point_c", "C"),
+        ("fig12_point_d", "D"),
+        ("fig13_point_e", "E"),
+    ] {
+        let scenario = Scenario::load(&dir.join(format!("{name}.toml"))).unwrap();
+        assert_eq!(scenario.spec.report.feature.as_deref(), Some(feature));
+        let mut same = scenario.spec.clone();
+        same.name = fig08.spec.name.clone();
+        same.description = fig08.spec.description.clone();
+        same.report = fig08.spec.report.clone();
+        assert_eq!(same, fig08.spec, "{name} replays the fig08 run");
+    }
 }
 
 #[test]

@@ -1,9 +1,13 @@
 //! The `scorbot-sim` command line: argument parsing and wiring only.
 
+mod check;
 mod curve;
+mod outputs;
+mod parallel;
 mod run;
+mod suite;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -11,10 +15,18 @@ use clap::{Parser, Subcommand};
 use crate::controller::{FuzzySets, FuzzyStepLaw, StepLaw, TrackingConfig};
 use crate::scenario::Scenario;
 use curve::CurveFormat;
+use outputs::Viewer;
+use suite::SuiteOutcome;
 
 const EXAMPLES: &str = "\
 Examples:
   scorbot-sim run scenarios/fig08_path.toml
+  scorbot-sim run scenarios/fig07_fuzzy_vs_constant.toml --out /tmp/fig07 --seed 3
+  scorbot-sim run scenarios/fig08_path.toml --spawn
+  scorbot-sim suite
+  scorbot-sim check
+  scorbot-sim check --update scenarios/fig08_path.toml
+  rerun runs/fig08_path/recording.rrd
   scorbot-sim controller-curve --format json > curve.json
   scorbot-sim controller-curve --scenario scenarios/fig08_path.toml
 
@@ -31,10 +43,53 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run one scenario and print its metrics against the exact contour.
+    /// Run one scenario: write trace.csv, metrics.json, its figures (PNG) and
+    /// recording.rrd into the output folder, and print its metrics.
     Run {
         /// The scenario file (TOML).
         scenario: PathBuf,
+        /// Output folder. Default: runs/<scenario name>/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seed of the run's random streams, instead of the scenario's.
+        #[arg(long)]
+        seed: Option<u64>,
+        #[command(flatten)]
+        viewer: ViewerArgs,
+    },
+    /// Run every scenario of a folder in parallel, each into <out>/<scenario name>/, and print
+    /// one table of results.
+    Suite {
+        /// The folder of scenario files.
+        #[arg(default_value = "scenarios")]
+        dir: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "runs")]
+        out: PathBuf,
+        /// Worker threads. Default: the available cores.
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Do not write recording.rrd files.
+        #[arg(long)]
+        no_rrd: bool,
+    },
+    /// Replay scenarios and compare their contact force and key metrics with the committed
+    /// baselines (exit 1 on a regression); with --update, rewrite the baselines instead.
+    Check {
+        /// Scenario files. Default: every scenarios/*.toml.
+        scenarios: Vec<PathBuf>,
+        /// Rewrite the baselines from today's replays.
+        #[arg(long)]
+        update: bool,
+        /// The folder of baselines.
+        #[arg(long, default_value = "baselines")]
+        baselines: PathBuf,
+        /// Where figures of regressions go.
+        #[arg(long, default_value = "runs/check")]
+        out: PathBuf,
+        /// Worker threads. Default: the available cores.
+        #[arg(long)]
+        jobs: Option<usize>,
     },
     /// Print the normal step law's transfer curve, e(k) in N → Δx in m, and its fuzzy sets.
     ControllerCurve {
@@ -47,6 +102,33 @@ enum Command {
     },
 }
 
+/// Where `run` sends its recording.
+#[derive(Debug, clap::Args)]
+#[group(multiple = false)]
+struct ViewerArgs {
+    /// Spawn the rerun viewer and stream the run to it live (instead of recording.rrd).
+    #[arg(long)]
+    spawn: bool,
+    /// Stream the run to a running rerun viewer at this URL (instead of recording.rrd),
+    /// e.g. rerun+http://127.0.0.1:9876/proxy.
+    #[arg(long, value_name = "URL")]
+    connect: Option<String>,
+    /// Write no recording at all.
+    #[arg(long)]
+    no_rrd: bool,
+}
+
+impl ViewerArgs {
+    fn viewer(&self) -> Viewer {
+        match (&self.connect, self.spawn, self.no_rrd) {
+            (Some(url), _, _) => Viewer::Connect(url.clone()),
+            (None, true, _) => Viewer::Spawn,
+            (None, false, true) => Viewer::None,
+            (None, false, false) => Viewer::File,
+        }
+    }
+}
+
 /// Exit code for a run that ended in a safety stop or missed its goal.
 const EXIT_RUN_FAILED: u8 = 1;
 /// Exit code for bad input.
@@ -56,14 +138,69 @@ const EXIT_BAD_INPUT: u8 = 2;
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario } => match Scenario::load(&scenario) {
-            Ok(scenario) => match run::run(&scenario) {
+        Command::Run {
+            scenario,
+            out,
+            seed,
+            viewer,
+        } => {
+            let mut scenario = match Scenario::load(&scenario) {
+                Ok(scenario) => scenario,
+                Err(error) => return bad_input(&error),
+            };
+            if let Some(seed) = seed {
+                scenario.spec.seed = seed;
+            }
+            let dir = out.unwrap_or_else(|| Path::new("runs").join(scenario.name()));
+            match run::run(&scenario, &dir, &viewer.viewer()) {
                 Ok(true) => ExitCode::SUCCESS,
                 Ok(false) => ExitCode::from(EXIT_RUN_FAILED),
-                Err(error) => bad_input(&format!("{}: {error}", scenario.path.display())),
-            },
-            Err(error) => bad_input(&error),
-        },
+                Err(error) => bad_input(&error),
+            }
+        }
+        Command::Suite {
+            dir,
+            out,
+            jobs,
+            no_rrd,
+        } => {
+            let jobs = jobs.unwrap_or_else(available_cores);
+            let viewer = if no_rrd { Viewer::None } else { Viewer::File };
+            match suite::suite(&dir, &out, &viewer, jobs) {
+                Ok(SuiteOutcome::AllCompleted) => ExitCode::SUCCESS,
+                Ok(SuiteOutcome::SomeFailed) => ExitCode::from(EXIT_RUN_FAILED),
+                Ok(SuiteOutcome::SomeBadInput) => ExitCode::from(EXIT_BAD_INPUT),
+                Err(error) => bad_input(&format!("{}: cannot list: {error}", dir.display())),
+            }
+        }
+        Command::Check {
+            scenarios,
+            update,
+            baselines,
+            out,
+            jobs,
+        } => {
+            let scenarios = if scenarios.is_empty() {
+                match suite::scenario_files(Path::new("scenarios")) {
+                    Ok(files) => files,
+                    Err(error) => return bad_input(&format!("scenarios: cannot list: {error}")),
+                }
+            } else {
+                scenarios
+            };
+            let request = check::CheckRequest {
+                scenarios,
+                baselines,
+                out,
+                update,
+                jobs: jobs.unwrap_or_else(available_cores),
+            };
+            match check::check(&request) {
+                check::CheckOutcome::Passed => ExitCode::SUCCESS,
+                check::CheckOutcome::Regressed => ExitCode::from(EXIT_RUN_FAILED),
+                check::CheckOutcome::BadInput => ExitCode::from(EXIT_BAD_INPUT),
+            }
+        }
         Command::ControllerCurve { scenario, format } => {
             let (law, setpoint_n) = match scenario {
                 Some(path) => match Scenario::load(&path) {
@@ -89,6 +226,10 @@ pub fn main() -> ExitCode {
             }
         }
     }
+}
+
+fn available_cores() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
 }
 
 fn bad_input(error: &dyn std::fmt::Display) -> ExitCode {

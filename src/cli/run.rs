@@ -1,55 +1,50 @@
-//! `scorbot-sim run`: one scenario on its plant, scored against the exact contour.
+//! `scorbot-sim run`: one scenario on its plant, scored against the exact contour, its
+//! outputs written into a folder.
 
-use crate::plant::SpringWallPlant;
-use crate::report::{self, Metrics};
-use crate::runner::{self, RunRecord};
-use crate::scenario::{PlantKind, Scenario};
-use crate::world::{World, WorldError};
+use std::path::Path;
 
-/// Runs `scenario`, prints its summary, and returns whether it met its goal; an error if
-/// the world could not be built from the scenario.
-pub fn run(scenario: &Scenario) -> Result<bool, WorldError> {
-    let mut controller = scenario.controller.clone();
-    let (record, plant_name) = match scenario.spec.plant.kind {
-        PlantKind::Ideal => {
-            let mut plant = SpringWallPlant::new(
-                scenario.workpiece.contour().clone(),
-                scenario.stiffness_n_per_m,
-                scenario.tool_radius_m,
-                scenario.start_t,
-            );
-            let record = runner::run(&mut controller, &mut plant, scenario.max_duration_s);
-            (record, "ideal spring plant")
-        }
-        PlantKind::Rapier => {
-            let mut world = World::new(
-                scenario.world_config(),
-                &scenario.workpiece,
-                scenario.tool_start_t(),
-            )?;
-            let record: RunRecord =
-                runner::run(&mut controller, &mut world, scenario.max_duration_s);
-            (record, "rapier world")
-        }
-    };
-    let metrics = report::compute(
-        &record,
-        &scenario.workpiece,
-        &scenario.filter,
-        &scenario.compensation,
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::outputs::{self, ReplayError, Viewer};
+use crate::replay::LawRun;
+use crate::scenario::Scenario;
+
+/// Runs `scenario` into `dir`, prints each run's summary and the files written, and returns
+/// whether every run met its goal.
+pub fn run(scenario: &Scenario, dir: &Path, viewer: &Viewer) -> Result<bool, ReplayError> {
+    let progress = ProgressBar::new_spinner().with_style(
+        ProgressStyle::with_template("{spinner} {prefix} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
     );
-    print!(
-        "{}",
-        summary(scenario, controller.step_law().name(), plant_name, &metrics)
-    );
-    Ok(metrics.completed)
+    progress.set_prefix(scenario.name().to_owned());
+    let replayed = outputs::replay_into(scenario, dir, viewer, &progress);
+    progress.finish_and_clear();
+    let replayed = replayed?;
+    for run in &replayed.runs {
+        print!("{}", summary(scenario, run));
+    }
+    println!("  outputs in {}:", dir.display());
+    for file in &replayed.files {
+        let name = file.file_name().map_or_else(
+            || file.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        println!("    {name}");
+    }
+    Ok(replayed.runs.iter().all(|r| r.metrics.completed))
 }
 
 /// A short, human-readable summary of a run.
-fn summary(scenario: &Scenario, law: &str, plant: &str, m: &Metrics) -> String {
+fn summary(scenario: &Scenario, run: &LawRun) -> String {
+    let m = &run.metrics;
+    let plant = match scenario.spec.plant.kind {
+        crate::scenario::PlantKind::Ideal => "ideal spring plant",
+        crate::scenario::PlantKind::Rapier => "rapier world",
+    };
     let mut text = format!(
-        "scenario {} ({law} law, {plant}, k = {:.0} N/m)\n",
+        "scenario {} ({} law, {plant}, k = {:.0} N/m)\n",
         scenario.name(),
+        run.law,
         scenario.stiffness_n_per_m
     );
     let outcome = match &m.stop_reason {
@@ -57,8 +52,12 @@ fn summary(scenario: &Scenario, law: &str, plant: &str, m: &Metrics) -> String {
         Some(reason) => format!("NOT completed: {reason}"),
     };
     text += &format!(
-        "  outcome           {outcome} at t = {:.2} s ({} periods)\n",
-        m.sim_time_s, m.control_periods
+        "  outcome           {outcome} at t = {:.2} s ({} periods, {} physics steps, {:.2} s wall, {:.0}x real time)\n",
+        m.sim_time_s,
+        m.control_periods,
+        run.physics_steps,
+        run.wall_time_s,
+        m.sim_time_s / run.wall_time_s.max(f64::MIN_POSITIVE)
     );
     if let Some(fc) = &m.first_contact {
         text += &format!(

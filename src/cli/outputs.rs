@@ -1,0 +1,171 @@
+//! Replaying one scenario into its output folder: `trace.csv`, `metrics.json`, the figures
+//! and (optionally) `recording.rrd` or a live viewer. Shared by `run` and `suite`.
+
+use std::path::{Path, PathBuf};
+
+use indicatif::ProgressBar;
+use nalgebra::Isometry3;
+use thiserror::Error;
+
+use crate::output::{self, OutputError};
+use crate::replay::{self, LawRun, Observer};
+use crate::report::RunReport;
+use crate::report::figures::{self, FigureError};
+use crate::runner::TraceRow;
+use crate::scenario::Scenario;
+use crate::trace::csv as trace_csv;
+use crate::trace::recording::{Recorder, RecordingError, RecordingTarget};
+use crate::world::WorldError;
+
+/// Where the run's recording goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Viewer {
+    /// `recording.rrd` in the output folder.
+    File,
+    /// Spawn a viewer and stream to it live.
+    Spawn,
+    /// Stream to a running viewer at this URL.
+    Connect(String),
+    /// No recording.
+    None,
+}
+
+/// Why a replay could not produce its outputs. Every variant is bad input or an unusable
+/// environment (exit code 2); a run that merely misses its goal is not an error.
+#[derive(Debug, Error)]
+pub enum ReplayError {
+    /// The world could not be built or broke down.
+    #[error("{}: {}{source}", scenario.display(), scenario_key(source).map_or_else(String::new, |k| format!("{k}: ")))]
+    World {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// What went wrong.
+        source: Box<WorldError>,
+    },
+    /// An output file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+    /// The recording could not be opened or written.
+    #[error("{}: {}{source}", scenario.display(), if matches!(source, RecordingError::Urdf { .. }) { "plant.urdf: " } else { "" })]
+    Recording {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// What went wrong.
+        source: RecordingError,
+    },
+}
+
+/// The scenario key behind a world error, where one is to blame.
+fn scenario_key(error: &WorldError) -> Option<&'static str> {
+    match error {
+        WorldError::Urdf(_) | WorldError::RapierUrdf { .. } => Some("plant.urdf"),
+        WorldError::PathOutOfReach { .. } => Some("workpiece.origin_mm"),
+        WorldError::Unreachable { time_s, .. } if *time_s == 0.0 => Some("run.start_mm"),
+        WorldError::Sensor(_) => Some("sensor"),
+        WorldError::Workpiece(_)
+        | WorldError::Unreachable { .. }
+        | WorldError::NonFinite { .. } => None,
+    }
+}
+
+/// What a replay wrote.
+#[derive(Debug)]
+pub struct Replayed {
+    /// Every controller's run.
+    pub runs: Vec<LawRun>,
+    /// The files written, in the order written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Replays `scenario` into `dir` (created if needed), showing progress on `progress`.
+pub fn replay_into(
+    scenario: &Scenario,
+    dir: &Path,
+    viewer: &Viewer,
+    progress: &ProgressBar,
+) -> Result<Replayed, ReplayError> {
+    output::create_dir(dir)?;
+    let recording_path = dir.join("recording.rrd");
+    let recording_error = |source| ReplayError::Recording {
+        scenario: scenario.path.clone(),
+        source,
+    };
+    let target = match viewer {
+        Viewer::File => Some(RecordingTarget::File(recording_path.clone())),
+        Viewer::Spawn => Some(RecordingTarget::Spawn),
+        Viewer::Connect(url) => Some(RecordingTarget::Connect(url.clone())),
+        Viewer::None => None,
+    };
+    let recorder = target
+        .map(|target| Recorder::new(scenario, target))
+        .transpose()
+        .map_err(recording_error)?;
+    let mut observer = Observers {
+        recorder,
+        progress,
+        law: "",
+        periods: 0,
+    };
+    let runs = replay::replay(scenario, &mut observer).map_err(|source| ReplayError::World {
+        scenario: scenario.path.clone(),
+        source: Box::new(source),
+    })?;
+    let mut files = Vec::new();
+    let trace = dir.join("trace.csv");
+    trace_csv::write(&trace, &runs)?;
+    files.push(trace);
+    if let Some(report) = RunReport::new(scenario, &runs) {
+        let metrics = dir.join("metrics.json");
+        report.write(&metrics)?;
+        files.push(metrics);
+    }
+    files.extend(figures::draw(scenario, &runs, dir)?);
+    if let Some(recorder) = observer.recorder {
+        recorder.finish(&runs).map_err(recording_error)?;
+        if *viewer == Viewer::File {
+            files.push(recording_path);
+        }
+    }
+    Ok(Replayed { runs, files })
+}
+
+/// The recorder (if any) and the progress line, seeing the replay together.
+struct Observers<'a> {
+    recorder: Option<Recorder>,
+    progress: &'a ProgressBar,
+    law: &'static str,
+    periods: u64,
+}
+
+/// Periods between two progress updates.
+const PROGRESS_EVERY: u64 = 25;
+
+impl Observer for Observers<'_> {
+    fn start_run(&mut self, index: usize, law: &'static str) {
+        self.law = law;
+        self.periods = 0;
+        if let Some(recorder) = &mut self.recorder {
+            recorder.start_run(index, law);
+        }
+    }
+
+    fn period(&mut self, row: &TraceRow, links_b: &[(&str, Isometry3<f64>)]) {
+        if let Some(recorder) = &mut self.recorder {
+            recorder.period(row, links_b);
+        }
+        if self.periods.is_multiple_of(PROGRESS_EVERY) {
+            self.progress.set_message(format!(
+                "{} law: t = {:.1} s, {}, {:.3} N",
+                self.law,
+                row.time_s,
+                row.phase.name(),
+                row.contact_force_n()
+            ));
+            self.progress.tick();
+        }
+        self.periods += 1;
+    }
+}

@@ -1,0 +1,210 @@
+//! What a replay writes: `trace.csv` (one row per control period, the documented columns),
+//! `metrics.json` (every documented field), the law comparison of Fig. 7, and the suite's
+//! table over every scenario.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use scorbot_sim::trace::csv::COLUMNS;
+use serde_json::Value;
+
+mod common;
+use common::{scorbot, scratch};
+
+/// Runs `scenario` (a path relative to the crate) into a scratch folder without a recording.
+fn run(scenario: &str, test: &str) -> (Output, PathBuf) {
+    let dir = scratch(test);
+    let output = scorbot(&["run", scenario, "--no-rrd", "--out", dir.to_str().unwrap()]);
+    (output, dir)
+}
+
+fn metrics(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap()
+}
+
+/// The value at a dotted path, e.g. `force.rms_error_n`.
+fn at<'a>(value: &'a Value, path: &str) -> &'a Value {
+    path.split('.').fold(value, |v, key| &v[key])
+}
+
+#[test]
+fn metrics_json_has_every_documented_field_and_trace_csv_every_period() {
+    let (output, dir) = run("scenarios/fig08_path.toml", "fig08");
+    assert_eq!(output.status.code(), Some(0), "{output:?}");
+    let m = metrics(&dir);
+    for field in [
+        "scenario",
+        "controller",
+        "completed",
+        "stop_reason",
+        "sim_time_s",
+        "wall_time_s",
+        "physics_steps",
+        "force_setpoint_n",
+        "force.rms_error_n",
+        "force.max_abs_error_n",
+        "force.mean_n",
+        "contact_loss.count",
+        "contact_loss.total_s",
+        "path.rms_error_mm",
+        "path.max_error_mm",
+        "path.samples",
+        "path.rejected",
+    ] {
+        let value = at(&m, field);
+        assert!(
+            !value.is_null() || field == "stop_reason",
+            "metrics.json lacks {field}: {m}"
+        );
+    }
+    assert_eq!(m["scenario"], "fig08_path");
+    assert_eq!(m["controller"], "fuzzy");
+    assert_eq!(m["completed"], true);
+    for feature in ["A", "B", "C", "D", "E"] {
+        for field in [
+            "peak_force_n",
+            "min_force_n",
+            "rms_error_n",
+            "path_max_error_mm",
+        ] {
+            assert!(
+                m["features"][feature][field].is_number(),
+                "features.{feature}.{field}: {m}"
+            );
+        }
+    }
+    // Every period reads, updates and writes one 10 ms command, run as ten 1 ms physics
+    // steps (the last period's zero command included).
+    let periods = m["control_periods"].as_u64().unwrap();
+    let steps = m["physics_steps"].as_u64().unwrap();
+    assert_eq!(steps, periods * 10, "{periods} periods, {steps} steps");
+
+    let mut reader = csv::Reader::from_path(dir.join("trace.csv")).unwrap();
+    assert_eq!(
+        reader.headers().unwrap().iter().collect::<Vec<_>>(),
+        COLUMNS
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len() as u64, periods);
+    let number = |row: &csv::StringRecord, column: &str| -> f64 {
+        let index = COLUMNS.iter().position(|c| *c == column).unwrap();
+        row[index].parse().unwrap()
+    };
+    let text = |row: &csv::StringRecord, column: &str| -> String {
+        row[COLUMNS.iter().position(|c| *c == column).unwrap()].to_owned()
+    };
+    let mut kept = 0;
+    let mut judged = 0;
+    for pair in rows.windows(2) {
+        assert!(number(&pair[1], "time_s") > number(&pair[0], "time_s"));
+    }
+    for row in &rows {
+        let (fx, fy) = (number(row, "force_x_n"), number(row, "force_y_n"));
+        assert!((fx.hypot(fy) - number(row, "force_n")).abs() < 1e-12);
+        let setpoint = number(row, "setpoint_n");
+        assert!((setpoint - number(row, "force_n") - number(row, "error_n")).abs() < 1e-9);
+        let verdict = text(row, "path_sample");
+        if !verdict.is_empty() {
+            judged += 1;
+            assert_eq!(text(row, "phase"), "tracking");
+        }
+        if verdict == "kept" {
+            kept += 1;
+            assert!(!text(row, "compensated_x_mm").is_empty());
+        }
+    }
+    assert_eq!(judged, m["path"]["samples"].as_u64().unwrap());
+    assert_eq!(
+        kept,
+        judged - m["path"]["rejected"].as_u64().unwrap(),
+        "kept = samples - rejected"
+    );
+}
+
+#[test]
+fn fig07_runs_both_laws_and_reports_each() {
+    let (output, dir) = run("scenarios/fig07_fuzzy_vs_constant.toml", "fig07");
+    assert!(output.status.code().is_some_and(|c| c <= 1), "{output:?}");
+    let m = metrics(&dir);
+    let laws: Vec<&str> = m["controllers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["controller"].as_str().unwrap())
+        .collect();
+    assert_eq!(laws, ["fuzzy", "constant"]);
+    for entry in m["controllers"].as_array().unwrap() {
+        assert!(entry["overshoot_n"].is_number(), "{entry}");
+        assert!(entry["time_to_stable_contact_s"].is_number(), "{entry}");
+        assert!(entry["force"]["rms_error_n"].is_number(), "{entry}");
+    }
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    for law in ["fuzzy", "constant"] {
+        assert!(
+            trace.lines().any(|l| l.starts_with(&format!("{law},"))),
+            "trace.csv has {law} rows"
+        );
+    }
+}
+
+#[test]
+fn suite_runs_every_scenario_and_prints_one_table() {
+    let out = scratch("suite");
+    let output = scorbot(&["suite", "--no-rrd", "--out", out.to_str().unwrap()]);
+    let table = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.code().is_some_and(|c| c <= 1),
+        "{table}{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for entry in std::fs::read_dir(scenarios).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_stem().unwrap().to_str().unwrap().to_owned();
+        assert!(
+            table.lines().any(|l| l.starts_with(&format!("{name} "))),
+            "{name} in the table:\n{table}"
+        );
+        assert!(out.join(&name).join("metrics.json").is_file(), "{name}");
+    }
+    assert!(table.lines().next().unwrap().starts_with("scenario"));
+}
+
+#[test]
+fn suite_reports_a_bad_scenario_in_its_table_and_exits_with_2() {
+    let dir = scratch("suite_bad");
+    let scenarios = dir.join("scenarios");
+    std::fs::create_dir_all(&scenarios).unwrap();
+    std::fs::write(
+        scenarios.join("broken.toml"),
+        "name = \"broken\"\n[workpiece\n",
+    )
+    .unwrap();
+    std::fs::write(
+        scenarios.join("ideal.toml"),
+        "name = \"ideal\"\n[workpiece]\nbuiltin = \"paper_fig8\"\norigin_mm = [420.0, -60.0]\n\
+         [plant]\nkind = \"ideal\"\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let output = scorbot(&[
+        "suite",
+        scenarios.to_str().unwrap(),
+        "--no-rrd",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let table = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(output.status.code(), Some(2), "{table}");
+    assert!(
+        table.contains("broken") && table.contains("bad input"),
+        "{table}"
+    );
+    assert!(table.contains("broken.toml:"), "names the file: {table}");
+    assert!(
+        table
+            .lines()
+            .any(|l| l.starts_with("ideal ") && l.contains("completed")),
+        "{table}"
+    );
+}
