@@ -1,0 +1,269 @@
+//! The catalogue of broken inputs: each gets one line on stderr naming the file and the field
+//! (or line), exit code 2, no panic, and no output file (not even a temporary one).
+//!
+//! | input | test |
+//! |---|---|
+//! | missing scenario file | `a_missing_scenario_file` |
+//! | missing URDF file | `a_missing_urdf_file` |
+//! | URDF with a missing joint, a missing link, or not XML | `a_broken_urdf` |
+//! | malformed TOML | `malformed_toml_names_the_line` |
+//! | unknown key; a key without its unit | `an_unknown_key_or_a_missing_unit` |
+//! | wrong type | `a_wrong_type_names_the_line` |
+//! | wrong unit (a value outside its unit's range) | `a_value_in_the_wrong_unit` |
+//! | negative or zero radius | `a_negative_or_zero_radius` |
+//! | bad controller values | `a_bad_controller_value_names_its_key` |
+//! | bad sensor values | `a_bad_sensor_value_names_its_key` |
+//! | a concave arc tighter than the tool | `a_concave_arc_tighter_than_the_tool` |
+//! | an open contour | `an_open_contour` |
+//! | a self-intersecting contour | `a_self_intersecting_contour` |
+//! | a workpiece out of the arm's reach | `a_workpiece_out_of_reach` |
+//! | a tool above the wall, a start outside the pocket | `a_tool_above_the_wall`, `a_start_outside_the_pocket` |
+//! | NaN or infinite numbers | `nan_and_infinite_numbers` |
+//! | an unknown report feature | `a_report_feature_the_workpiece_lacks` |
+//! | an unwritable output folder | `an_unwritable_output_folder` |
+
+use std::path::Path;
+use std::process::Output;
+
+mod common;
+use common::{scorbot, scratch};
+
+const MINIMAL: &str =
+    "name = \"t\"\n[workpiece]\nbuiltin = \"paper_fig8\"\norigin_mm = [420.0, -60.0]\n";
+
+/// Writes `text` as a scenario, runs it (with a recording), and checks the failure: exit 2,
+/// one line naming the scenario file and `needle`, no panic, and nothing in the output folder.
+fn assert_rejected(test: &str, text: &str, needle: &str) -> String {
+    let dir = scratch(test);
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.join("out");
+    let output = scorbot(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_failure_line(&output, path.to_str().unwrap(), needle);
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .map(|entries| entries.map(|e| e.unwrap().file_name()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "{test}: output left behind: {left:?}");
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn assert_failure_line(output: &Output, file: &str, needle: &str) {
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
+    assert!(err.contains(file), "names the file {file}: {err}");
+    assert!(err.contains(needle), "names {needle:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_missing_scenario_file() {
+    let output = scorbot(&["run", "scenarios/no_such_file.toml"]);
+    assert_failure_line(&output, "scenarios/no_such_file.toml", "cannot read");
+}
+
+#[test]
+fn a_missing_urdf_file() {
+    let text = format!("{MINIMAL}[plant]\nurdf = \"assets/no_such.urdf\"\n");
+    let err = assert_rejected("urdf_missing", &text, "plant.urdf");
+    assert!(err.contains("assets/no_such.urdf"), "{err}");
+}
+
+#[test]
+fn a_broken_urdf() {
+    let urdf = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf"),
+    )
+    .unwrap();
+    let cut = |from: &str, to: &str| {
+        let start = urdf.find(from).unwrap();
+        let end = start + urdf[start..].find(to).unwrap() + to.len();
+        format!("{}{}", &urdf[..start], &urdf[end..])
+    };
+    let cases = [
+        (
+            "no_elbow",
+            cut("<joint name=\"elbow\"", "</joint>"),
+            "elbow",
+        ),
+        (
+            "no_sensor_link",
+            cut("<link name=\"ft_sensor\"", "</link>"),
+            "ft_sensor",
+        ),
+        (
+            "not_xml",
+            "<robot name=\"x\"><link name=\"a\"></robot".to_owned(),
+            "URDF",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let dir = scratch(&format!("urdf_{name}"));
+        let urdf_path = dir.join("robot.urdf");
+        std::fs::write(&urdf_path, text).unwrap();
+        let scenario = format!("{MINIMAL}[plant]\nurdf = \"{}\"\n", urdf_path.display());
+        let err = assert_rejected(&format!("urdf_{name}_run"), &scenario, "plant.urdf");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert!(err.contains("robot.urdf"), "{name} names the URDF: {err}");
+    }
+}
+
+#[test]
+fn malformed_toml_names_the_line() {
+    assert_rejected("malformed", "name = \"t\"\n[workpiece\n", ":2:");
+}
+
+#[test]
+fn an_unknown_key_or_a_missing_unit() {
+    let text = format!("{MINIMAL}[controller]\nsetpoint_n = 5.0\n");
+    assert_rejected("unknown_key", &text, "setpoint_n");
+    let text = format!("{MINIMAL}[tool]\nradius = 5.0\n");
+    let err = assert_rejected("missing_unit", &text, "unknown field `radius`");
+    assert!(
+        err.contains("radius_mm"),
+        "suggests the key with its unit: {err}"
+    );
+}
+
+#[test]
+fn a_wrong_type_names_the_line() {
+    let text = format!("{MINIMAL}[tool]\nradius_mm = \"five\"\n");
+    assert_rejected("wrong_type", &text, ":6:13:");
+}
+
+#[test]
+fn a_value_in_the_wrong_unit() {
+    // The set point in newtons written into the kgf key: 5.39 kgf = 52.9 N, above the 20 N
+    // safety limit, so the two keys contradict each other.
+    let text = format!("{MINIMAL}[controller]\nsetpoint_kgf = 5.39\n");
+    let err = assert_rejected("wrong_unit", &text, "controller.max_force_n");
+    assert!(err.contains("set point"), "{err}");
+    // A key with another unit than the schema's: named, with the key the schema has.
+    let text = format!("{MINIMAL}[tool]\nradius_m = 0.005\n");
+    let err = assert_rejected("wrong_unit_key", &text, "unknown field `radius_m`");
+    assert!(err.contains("radius_mm"), "{err}");
+}
+
+#[test]
+fn a_negative_or_zero_radius() {
+    for (name, value) in [("negative", "-5.0"), ("zero", "0.0")] {
+        let text = format!("{MINIMAL}[tool]\nradius_mm = {value}\n");
+        assert_rejected(&format!("radius_{name}"), &text, "tool.radius_mm");
+    }
+}
+
+#[test]
+fn a_bad_controller_value_names_its_key() {
+    let text = format!("{MINIMAL}[controller.feed]\nmax_speed_mm_s = -3.0\n");
+    assert_rejected("bad_feed", &text, "controller.feed.max_speed_mm_s");
+    let text = format!("{MINIMAL}[controller.fuzzy]\nzo_n = [0.3, 0.0, 0.0, -0.3]\n");
+    assert_rejected("bad_set", &text, "controller.fuzzy.zo_n");
+}
+
+#[test]
+fn a_bad_sensor_value_names_its_key() {
+    let text = format!("{MINIMAL}[sensor]\nforce_noise_n = -0.1\n");
+    assert_rejected("bad_noise", &text, "sensor.force_noise_n");
+    let text = format!("{MINIMAL}[sensor]\nsample_rate_hz = 0.0\n");
+    assert_rejected("bad_rate", &text, "sensor.sample_rate_hz");
+}
+
+#[test]
+fn a_concave_arc_tighter_than_the_tool() {
+    let text = "name = \"t\"\n[workpiece]\norigin_mm = [400.0, 0.0]\nstart_mm = [0.0, 0.0]\nsegments = [\n  { line_mm = 50.0 },\n  { arc_radius_mm = 4.0, sweep_deg = 180.0 },\n  { line_mm = 50.0 },\n  { arc_radius_mm = 4.0, sweep_deg = 180.0 },\n]\n[run]\nstart_mm = [25.0, 4.0]\n";
+    let err = assert_rejected("tight_arc", text, "workpiece.segments[1].arc_radius_mm");
+    assert!(err.contains("use at least 5 mm"), "{err}");
+}
+
+/// A user contour from its segments, placed within reach.
+fn contour(segments: &str) -> String {
+    format!(
+        "name = \"t\"\n[workpiece]\norigin_mm = [400.0, -50.0]\nstart_mm = [0.0, 0.0]\nheading_deg = 0.0\nsegments = [{segments}]\n[run]\nstart_mm = [30.0, 20.0]\n"
+    )
+}
+
+#[test]
+fn an_open_contour() {
+    let text = contour(
+        "{ line_mm = 100.0 }, { corner_deg = 90.0 }, { line_mm = 50.0 }, { corner_deg = 90.0 }, \
+         { line_mm = 100.0 }, { corner_deg = 90.0 }, { line_mm = 40.0 }, { corner_deg = 90.0 }",
+    );
+    let err = assert_rejected("open", &text, "workpiece.segments");
+    assert!(err.contains("does not close"), "{err}");
+}
+
+#[test]
+fn a_self_intersecting_contour() {
+    let diagonal = 50.0 * std::f64::consts::SQRT_2;
+    let text = contour(&format!(
+        "{{ line_mm = 100.0 }}, {{ corner_deg = 90.0 }}, {{ line_mm = 50.0 }}, \
+         {{ corner_deg = 135.0 }}, {{ line_mm = {diagonal} }}, {{ corner_deg = -90.0 }}, \
+         {{ line_mm = {diagonal} }}, {{ corner_deg = 135.0 }}, {{ line_mm = 50.0 }}, \
+         {{ corner_deg = 90.0 }}"
+    ));
+    let err = assert_rejected("self_intersecting", &text, "workpiece.segments");
+    assert!(err.contains("must not cross or touch itself"), "{err}");
+}
+
+#[test]
+fn a_workpiece_out_of_reach() {
+    // The pocket's near edge is reachable (start in reach), its far side is not.
+    let text = "name = \"t\"\n[workpiece]\nbuiltin = \"paper_fig8\"\norigin_mm = [540.0, -60.0]\n[run]\nstart_mm = [20.0, 25.0]\n";
+    let err = assert_rejected("out_of_reach", text, "workpiece.origin_mm");
+    assert!(err.contains("leaves the arm's reach"), "{err}");
+}
+
+#[test]
+fn a_tool_above_the_wall() {
+    let text = format!("{MINIMAL}[tool]\ncentre_height_mm = 25.0\n");
+    assert_rejected("tool_height", &text, "tool.centre_height_mm");
+}
+
+#[test]
+fn a_start_outside_the_pocket() {
+    let text = format!("{MINIMAL}[run]\nstart_mm = [100.0, 80.0]\n");
+    assert_rejected("start_outside", &text, "run.start_mm");
+}
+
+#[test]
+fn nan_and_infinite_numbers() {
+    let text = format!("{MINIMAL}[controller]\nsetpoint_kgf = nan\n");
+    assert_rejected("nan", &text, "controller.setpoint_kgf");
+    let text = format!("{MINIMAL}[plant]\nstiffness_n_per_mm = inf\n");
+    assert_rejected("inf", &text, "plant.stiffness_n_per_mm");
+    let text = format!("{MINIMAL}[run]\nstart_mm = [nan, 20.0]\n");
+    assert_rejected("nan_start", &text, "run.start_mm");
+    let text = "name = \"t\"\n[workpiece]\nbuiltin = \"paper_fig8\"\norigin_mm = [inf, -60.0]\n";
+    assert_rejected("inf_origin", text, "workpiece.origin_mm");
+}
+
+#[test]
+fn a_report_feature_the_workpiece_lacks() {
+    let text = format!("{MINIMAL}[report]\nfigures = [\"feature\"]\nfeature = \"Z\"\n");
+    let err = assert_rejected("feature", &text, "report.feature");
+    assert!(err.contains("A, B, C, D, E"), "lists the features: {err}");
+}
+
+#[test]
+fn an_unwritable_output_folder() {
+    let dir = scratch("unwritable");
+    let blocker = dir.join("a_file");
+    std::fs::write(&blocker, "").unwrap();
+    let out = blocker.join("out");
+    let output = scorbot(&[
+        "run",
+        "scenarios/fig08_path.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_failure_line(&output, out.to_str().unwrap(), "cannot write");
+}
