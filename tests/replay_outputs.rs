@@ -208,3 +208,34 @@ fn suite_reports_a_bad_scenario_in_its_table_and_exits_with_2() {
         "{table}"
     );
 }
+
+#[test]
+fn a_seed_on_the_command_line_replaces_the_scenarios_and_only_the_noise_changes() {
+    let scenario = "scenarios/user_contour_example.toml";
+    let trace = |seed: Option<&str>, test: &str| {
+        let dir = scratch(test);
+        let mut args = vec!["run", scenario, "--no-rrd", "--out", dir.to_str().unwrap()];
+        if let Some(seed) = seed {
+            args.extend(["--seed", seed]);
+        }
+        let output = scorbot(&args);
+        assert_eq!(output.status.code(), Some(0), "{output:?}");
+        let text = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+        (text, metrics(&dir))
+    };
+    let (default, default_metrics) = trace(None, "seed_default");
+    let (zero, zero_metrics) = trace(Some("0"), "seed_zero");
+    let (other, other_metrics) = trace(Some("12345"), "seed_other");
+    assert_eq!(
+        default_metrics["seed"], 0,
+        "the example's seed is the default, 0"
+    );
+    assert_eq!(
+        zero, default,
+        "--seed 0 is the scenario's own seed: the same trace"
+    );
+    assert_eq!(zero_metrics["seed"], 0);
+    assert_eq!(other_metrics["seed"], 12345);
+    assert_ne!(other, default, "another seed draws other sensor noise");
+    assert_eq!(other_metrics["completed"], true);
+}
