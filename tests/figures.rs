@@ -12,7 +12,7 @@ use scorbot_sim::report::figures::{FIGURE_SIZE_PX, FigureError, draw};
 use scorbot_sim::scenario::Scenario;
 
 mod common;
-use common::file_names;
+use common::{file_names, scratch};
 
 /// Fig. 8's pocket on the ideal spring plant (no physics: a replay takes well under a
 /// second), both laws, every figure, the feature figure at B.
@@ -80,8 +80,8 @@ fn decode(path: &Path) -> ((u32, u32), usize) {
 fn a_compared_replay_draws_the_force_path_and_feature_figures() {
     let scenario = scenario();
     let runs = replayed(&scenario);
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("figures_test");
+    let dir = scratch("a_compared_replay_draws_the_force_path_and_feature_figures");
+    let out = dir.join("figures_test");
 
     let written = draw(&scenario, &runs, &out).unwrap_or_else(|e| panic!("{e}"));
 
@@ -110,16 +110,13 @@ fn a_compared_replay_draws_the_force_path_and_feature_figures() {
 fn drawing_again_replaces_the_figures_whole() {
     let scenario = scenario();
     let runs = replayed(&scenario);
-    let dir = tempfile::tempdir().unwrap();
+    let dir = scratch("drawing_again_replaces_the_figures_whole");
 
-    let first = draw(&scenario, &runs[..1], dir.path()).unwrap_or_else(|e| panic!("{e}"));
-    let second = draw(&scenario, &runs, dir.path()).unwrap_or_else(|e| panic!("{e}"));
+    let first = draw(&scenario, &runs[..1], &dir).unwrap_or_else(|e| panic!("{e}"));
+    let second = draw(&scenario, &runs, &dir).unwrap_or_else(|e| panic!("{e}"));
 
     assert_eq!(first, second);
-    assert_eq!(
-        file_names(dir.path()),
-        ["feature_B.png", "force.png", "path.png"]
-    );
+    assert_eq!(file_names(&dir), ["feature_B.png", "force.png", "path.png"]);
     for path in &second {
         assert_eq!(decode(path).0, FIGURE_SIZE_PX, "{}", path.display());
     }
@@ -129,8 +126,8 @@ fn drawing_again_replaces_the_figures_whole() {
 fn a_folder_under_a_regular_file_is_an_error_naming_it() {
     let scenario = scenario();
     let runs = replayed(&scenario);
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("not_a_folder");
+    let dir = scratch("a_folder_under_a_regular_file_is_an_error_naming_it");
+    let file = dir.join("not_a_folder");
     std::fs::write(&file, "a regular file").unwrap();
     let out = file.join("figures");
 
@@ -145,8 +142,8 @@ fn a_folder_under_a_regular_file_is_an_error_naming_it() {
 #[test]
 fn no_runs_is_an_error_naming_the_folder() {
     let scenario = scenario();
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("empty");
+    let dir = scratch("no_runs_is_an_error_naming_the_folder");
+    let out = dir.join("empty");
 
     let error = draw(&scenario, &[], &out).expect_err("nothing to draw");
 
@@ -165,9 +162,9 @@ fn a_run_that_never_touches_still_draws_what_there_is() {
         .unwrap_or_else(|e| panic!("{e}"));
     let runs = replay(&scenario, &mut ()).unwrap_or_else(|e| panic!("{e}"));
     assert!(runs.iter().all(|r| r.path.samples.is_empty()), "no contact");
-    let dir = tempfile::tempdir().unwrap();
+    let dir = scratch("a_run_that_never_touches_still_draws_what_there_is");
 
-    let written = draw(&scenario, &runs, dir.path()).unwrap_or_else(|e| panic!("{e}"));
+    let written = draw(&scenario, &runs, &dir).unwrap_or_else(|e| panic!("{e}"));
 
     assert_eq!(written.len(), 3);
     for path in &written {
@@ -179,13 +176,13 @@ fn a_run_that_never_touches_still_draws_what_there_is() {
 fn a_figure_that_cannot_be_renamed_into_place_leaves_no_temporary_file() {
     let scenario = scenario();
     let runs = replayed(&scenario);
-    let dir = tempfile::tempdir().unwrap();
+    let dir = scratch("a_figure_that_cannot_be_renamed_into_place_leaves_no_temporary_file");
     // A non-empty folder where force.png should go: the rename onto it fails.
-    let blocker = dir.path().join("force.png");
+    let blocker = dir.join("force.png");
     std::fs::create_dir(&blocker).unwrap();
     std::fs::write(blocker.join("keep"), "").unwrap();
 
-    let error = draw(&scenario, &runs, dir.path()).expect_err("force.png is a folder");
+    let error = draw(&scenario, &runs, &dir).expect_err("force.png is a folder");
 
     assert!(matches!(error, FigureError::Write { .. }), "{error:?}");
     assert!(
@@ -194,5 +191,5 @@ fn a_figure_that_cannot_be_renamed_into_place_leaves_no_temporary_file() {
             .starts_with(&blocker.display().to_string()),
         "{error}"
     );
-    assert_eq!(file_names(dir.path()), ["force.png"], "no temporary file");
+    assert_eq!(file_names(&dir), ["force.png"], "no temporary file");
 }
