@@ -43,6 +43,13 @@ pub struct LawRun {
     pub wall_time_s: f64,
 }
 
+impl LawRun {
+    /// Simulated time over wall-clock time of the run.
+    pub fn real_time_factor(&self) -> f64 {
+        self.metrics.sim_time_s / self.wall_time_s.max(f64::MIN_POSITIVE)
+    }
+}
+
 /// Runs every controller of `scenario` on a fresh plant of its kind, in order.
 pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<LawRun>, WorldError> {
     scenario

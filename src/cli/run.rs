@@ -57,7 +57,7 @@ fn summary(scenario: &Scenario, run: &LawRun) -> String {
         m.control_periods,
         run.physics_steps,
         run.wall_time_s,
-        m.sim_time_s / run.wall_time_s.max(f64::MIN_POSITIVE)
+        run.real_time_factor()
     );
     if let Some(fc) = &m.first_contact {
         text += &format!(

@@ -54,7 +54,7 @@ impl<'a> LawEntry<'a> {
             controller: run.law,
             wall_time_s: run.wall_time_s,
             physics_steps: run.physics_steps,
-            real_time_factor: run.metrics.sim_time_s / run.wall_time_s.max(f64::MIN_POSITIVE),
+            real_time_factor: run.real_time_factor(),
             time_to_stable_contact_s: first.and_then(|f| f.settled_s),
             overshoot_n: first.map(|f| f.overshoot_n),
             metrics: &run.metrics,
