@@ -1,20 +1,35 @@
-//! Cost of the closed loop in the rapier world: 5 s of `paper_fig8` (approach, first contact,
-//! tracking along the bottom wall) with the realistic sensor, 5000 physics steps at 1 ms.
-//! `cargo bench --bench world_step`; divide by 5000 for the cost of one physics step and
-//! 5 s by it for the real-time factor.
+//! Cost of the rapier world.
+//!
+//! - `world/fig08_first_5_s_closed_loop`: the first 5 s of `paper_fig8` (approach, first
+//!   contact, tracking along the bottom wall) with the realistic sensor, 5000 physics steps
+//!   at 1 ms with the scenario's solver settings. Divide by 5000 for the cost of one physics
+//!   step, and 5 s by it for the real-time factor.
+//! - `rapier_floor/arm_alone_1000_steps`: rapier by itself, nothing of this crate: the URDF
+//!   loaded by rapier3d-urdf into a fixed-base multibody, five joint motors holding the arm
+//!   still, 1000 steps at 1 ms with one substep and one solver iteration, no collision
+//!   pairs, no CCD, no sensor, no controller. The least a step of this arm can cost in rapier, whatever the
+//!   world around it does.
+//!
+//! `cargo bench --bench world_step`.
 
 use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::world::{World, WorldConfig};
+
+fn urdf_path() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf")
+}
 
 fn closed_loop(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
     let scenario = Scenario::load(&path).unwrap();
     let config = WorldConfig {
-        urdf_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf"),
+        urdf_path: urdf_path(),
         ..scenario.world_config()
     };
     let start = scenario.tool_start_t();
@@ -40,5 +55,119 @@ fn closed_loop(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, closed_loop);
+/// The bare rapier multibody of the URDF, its revolute joints servoed to hold zero.
+struct BareArm {
+    pipeline: PhysicsPipeline,
+    parameters: IntegrationParameters,
+    islands: IslandManager,
+    broad_phase: DefaultBroadPhase,
+    narrow_phase: NarrowPhase,
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    soft_bodies: SoftBodySet,
+    ccd: CCDSolver,
+}
+
+impl BareArm {
+    fn load() -> Self {
+        let robot = rapier3d_urdf::urdf_rs::read_file(urdf_path()).unwrap();
+        let options = UrdfLoaderOptions {
+            make_roots_fixed: true,
+            ..UrdfLoaderOptions::default()
+        };
+        let urdf_robot = UrdfRobot::from_robot(&robot, options, Path::new("."));
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let handles = urdf_robot.insert_using_multibody_joints(
+            &mut bodies,
+            &mut colliders,
+            &mut multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+        for link in &handles.links {
+            if let Some(body) = bodies.get_mut(link.body) {
+                *body.activation_mut() = RigidBodyActivation::cannot_sleep();
+            }
+            for collider in &link.colliders {
+                if let Some(collider) = colliders.get_mut(collider.handle) {
+                    collider.set_collision_groups(InteractionGroups::none());
+                }
+            }
+        }
+        let root = handles.links[0].body;
+        let multibody = multibody_joints
+            .rigid_body_link(root)
+            .map(|link| link.multibody)
+            .unwrap();
+        let multibody = multibody_joints.get_multibody_mut(multibody).unwrap();
+        for link in multibody.links_mut() {
+            if link.joint().ndofs() == 1 {
+                link.joint
+                    .data
+                    .set_motor(JointAxis::AngX, 0.0, 0.0, 1.0e5, 1.0e3)
+                    .set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+            }
+        }
+        Self {
+            pipeline: PhysicsPipeline::new(),
+            parameters: IntegrationParameters {
+                dt: 1.0e-3,
+                num_solver_iterations: 1,
+                num_internal_pgs_iterations: 1,
+                max_ccd_substeps: 0,
+                ..IntegrationParameters::default()
+            },
+            islands: IslandManager::new(),
+            broad_phase: DefaultBroadPhase::new(),
+            narrow_phase: NarrowPhase::new(),
+            bodies,
+            colliders,
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints,
+            soft_bodies: SoftBodySet::new(),
+            ccd: CCDSolver::new(),
+        }
+    }
+
+    fn step(&mut self) {
+        self.pipeline.step(
+            Vector::new(0.0, 0.0, -9.81),
+            &self.parameters,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+    }
+}
+
+fn rapier_floor(c: &mut Criterion) {
+    let mut group = c.benchmark_group("rapier_floor");
+    group.sample_size(20);
+    group.bench_function("arm_alone_1000_steps", |b| {
+        b.iter_batched(
+            BareArm::load,
+            |mut arm| {
+                for _ in 0..1000 {
+                    arm.step();
+                }
+                black_box(arm.bodies.len())
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, closed_loop, rapier_floor);
 criterion_main!(benches);

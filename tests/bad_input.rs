@@ -13,6 +13,7 @@
 //! | negative or zero radius | `a_negative_or_zero_radius` |
 //! | bad controller values | `a_bad_controller_value_names_its_key` |
 //! | bad sensor values | `a_bad_sensor_value_names_its_key` |
+//! | solver substeps or iterations outside 1–64 | `a_bad_solver_setting_names_its_key` |
 //! | a concave arc tighter than the tool | `a_concave_arc_tighter_than_the_tool` |
 //! | an open contour | `an_open_contour` |
 //! | a self-intersecting contour | `a_self_intersecting_contour` |
@@ -175,6 +176,15 @@ fn a_bad_sensor_value_names_its_key() {
     assert_rejected("bad_noise", &text, "sensor.force_noise_n");
     let text = format!("{MINIMAL}[sensor]\nsample_rate_hz = 0.0\n");
     assert_rejected("bad_rate", &text, "sensor.sample_rate_hz");
+}
+
+#[test]
+fn a_bad_solver_setting_names_its_key() {
+    let text = format!("{MINIMAL}[plant]\nsolver_iterations = 0\n");
+    let err = assert_rejected("no_iterations", &text, "plant.solver_iterations");
+    assert!(err.contains("between 1 and 64"), "{err}");
+    let text = format!("{MINIMAL}[plant]\nsolver_substeps = 65\n");
+    assert_rejected("many_substeps", &text, "plant.solver_substeps");
 }
 
 #[test]

@@ -121,8 +121,11 @@ pub struct PlantSpec {
     pub urdf: PathBuf,
     /// Physics step of the rapier world, ms. Default 1.
     pub physics_step_ms: f64,
-    /// Solver substeps per physics step (rapier's `num_solver_iterations`). Default 4.
+    /// Solver substeps per physics step (rapier's `num_solver_iterations`). Default 1.
     pub solver_substeps: usize,
+    /// Constraint-solver iterations per substep (rapier's `num_internal_pgs_iterations`).
+    /// Default 10.
+    pub solver_iterations: usize,
     /// `realistic` or `ideal`. Default `realistic`.
     pub sensor: SensorKind,
 }
@@ -135,6 +138,7 @@ impl Default for PlantSpec {
             urdf: PathBuf::from("assets/scorbot_er7.urdf"),
             physics_step_ms: 1.0,
             solver_substeps: WorldConfig::DEFAULT_SOLVER_SUBSTEPS,
+            solver_iterations: WorldConfig::DEFAULT_SOLVER_ITERATIONS,
             sensor: SensorKind::Realistic,
         }
     }
@@ -231,15 +235,19 @@ impl Scenario {
             positive("plant.stiffness_n_per_mm", spec.plant.stiffness_n_per_mm)? * 1e3;
         let max_duration_s = positive("run.max_duration_s", spec.run.max_duration_s)?;
         let physics_step_s = positive("plant.physics_step_ms", spec.plant.physics_step_ms)? * 1e-3;
-        if !(1..=WorldConfig::MAX_SOLVER_SUBSTEPS).contains(&spec.plant.solver_substeps) {
-            return Err(invalid(
-                "plant.solver_substeps",
-                format!(
-                    "{} must be between 1 and {}",
-                    spec.plant.solver_substeps,
-                    WorldConfig::MAX_SOLVER_SUBSTEPS
-                ),
-            ));
+        for (key, count) in [
+            ("plant.solver_substeps", spec.plant.solver_substeps),
+            ("plant.solver_iterations", spec.plant.solver_iterations),
+        ] {
+            if !(1..=WorldConfig::MAX_SOLVER_ITERATIONS).contains(&count) {
+                return Err(invalid(
+                    key,
+                    format!(
+                        "{count} must be between 1 and {}",
+                        WorldConfig::MAX_SOLVER_ITERATIONS
+                    ),
+                ));
+            }
         }
         let sensor = spec
             .sensor
@@ -354,6 +362,7 @@ impl Scenario {
             urdf_path: plant.urdf.clone(),
             physics_step_s: self.physics_step_s,
             solver_substeps: plant.solver_substeps,
+            solver_iterations: plant.solver_iterations,
             flexure_stiffness_n_per_m: self.stiffness_n_per_m,
             flexure_damping_ratio: 0.7,
             sensor: match plant.sensor {

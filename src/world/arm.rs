@@ -143,6 +143,10 @@ impl Arm {
             parameters: IntegrationParameters {
                 dt: config.physics_step_s as Real,
                 num_solver_iterations: config.solver_substeps.max(1),
+                num_internal_pgs_iterations: config.solver_iterations.max(1),
+                // The probe moves at most a few mm/s against a wall 20 mm thick: it cannot
+                // tunnel, and continuous collision detection would only cost time.
+                max_ccd_substeps: 0,
                 contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
                 static_contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
                 contact_recycling: false,
