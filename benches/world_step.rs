@@ -4,10 +4,11 @@
 //!   contact, tracking along the bottom wall) with the realistic sensor, 5000 physics steps
 //!   at 1 ms with the scenario's solver settings. Divide by 5000 for the cost of one physics
 //!   step, and 5 s by it for the real-time factor.
-//! - `rapier_floor/arm_alone_1000_steps`: rapier by itself, nothing of this crate: the URDF
+//! - `rapier_floor/arm_alone_1000_steps`: rapier by itself: the URDF with the sensor and
+//!   the tool fused onto the flange (six multibody links, as the world has, the probe rigid),
 //!   loaded by rapier3d-urdf into a fixed-base multibody, five joint motors holding the arm
 //!   still, 1000 steps at 1 ms with one substep and one solver iteration, no collision
-//!   pairs, no CCD, no sensor, no controller. The least a step of this arm can cost in rapier, whatever the
+//!   shapes, no CCD, no sensor, no controller. The least a step of this arm can cost in rapier, whatever the
 //!   world around it does.
 //!
 //! `cargo bench --bench world_step`.
@@ -19,7 +20,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use scorbot_sim::scenario::Scenario;
-use scorbot_sim::world::{World, WorldConfig};
+use scorbot_sim::world::{World, WorldConfig, fuse_fixed_child};
 
 fn urdf_path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf")
@@ -72,7 +73,13 @@ struct BareArm {
 
 impl BareArm {
     fn load() -> Self {
-        let robot = rapier3d_urdf::urdf_rs::read_file(urdf_path()).unwrap();
+        let mut robot = rapier3d_urdf::urdf_rs::read_file(urdf_path()).unwrap();
+        for link in &mut robot.links {
+            link.collision.clear();
+        }
+        for joint in ["tool_mount", "ft_sensor_mount"] {
+            fuse_fixed_child(&mut robot, joint).unwrap();
+        }
         let options = UrdfLoaderOptions {
             make_roots_fixed: true,
             ..UrdfLoaderOptions::default()
@@ -90,11 +97,6 @@ impl BareArm {
         for link in &handles.links {
             if let Some(body) = bodies.get_mut(link.body) {
                 *body.activation_mut() = RigidBodyActivation::cannot_sleep();
-            }
-            for collider in &link.colliders {
-                if let Some(collider) = colliders.get_mut(collider.handle) {
-                    collider.set_collision_groups(InteractionGroups::none());
-                }
             }
         }
         let root = handles.links[0].body;

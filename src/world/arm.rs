@@ -4,10 +4,10 @@ use nalgebra::{Isometry3, Vector3};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
-use super::convert;
 use super::{WorldConfig, WorldError, tool_groups, workpiece_groups};
+use super::{convert, fuse};
 use crate::controller::Wrench;
-use crate::robot::ArmModel;
+use crate::robot::{ArmModel, FIXED_JOINT_NAMES};
 use crate::workpiece::Workpiece;
 
 /// Joint servo gains (stiffness N·m/rad, damping N·m·s/rad) per axis, base … roll: chosen
@@ -36,13 +36,18 @@ pub struct Arm {
     multibody_joints: MultibodyJointSet,
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
-    /// Every URDF link by name, with its body (the tool's is the flexure-borne probe).
-    links: Vec<(String, RigidBodyHandle)>,
+    /// Every URDF link by name, with the body that carries it and the link frame in that
+    /// body's frame (the tool's body is the flexure-borne probe; `ft_sensor` rides on the
+    /// flange).
+    links: Vec<(String, RigidBodyHandle, Isometry3<f64>)>,
     /// The five servoed links, base … roll.
     joint_bodies: [RigidBodyHandle; 5],
     effort: [f64; 5],
     integral: [f64; 5],
-    sensor_body: RigidBodyHandle,
+    /// The flange: the sensor's body.
+    flange_body: RigidBodyHandle,
+    /// The sensor frame S in the flange frame.
+    flange_to_sensor: Isometry3<f64>,
     tool_body: RigidBodyHandle,
     tool_collider: ColliderHandle,
     wall_collider: Option<ColliderHandle>,
@@ -65,8 +70,17 @@ impl Arm {
         };
         let mut robot = rapier3d_urdf::urdf_rs::read_file(&config.urdf_path)
             .map_err(|e| rapier_error(e.to_string()))?;
+        let [sensor_mount, tool_mount, _] = FIXED_JOINT_NAMES;
         // The tool hangs on the flexure, not on a fixed joint.
-        robot.joints.retain(|j| j.name != "tool_mount");
+        robot.joints.retain(|j| j.name != tool_mount);
+        // Only the probe touches anything: the other links' collision shapes would only be
+        // carried through the broad phase every step.
+        for link in robot.links.iter_mut().filter(|l| l.name != "tool") {
+            link.collision.clear();
+        }
+        // The sensor body is bolted to the flange: one body, one multibody link fewer.
+        let flange_to_sensor = fuse::fuse_fixed_child(&mut robot, sensor_mount)
+            .map_err(|e| rapier_error(format!("cannot fuse `{sensor_mount}`: {e}")))?;
         let options = UrdfLoaderOptions {
             make_roots_fixed: true,
             ..UrdfLoaderOptions::default()
@@ -105,13 +119,14 @@ impl Arm {
             body_of(&model.joints()[3].child_link)?,
             body_of(&model.joints()[4].child_link)?,
         ];
-        let sensor_body = body_of("ft_sensor")?;
+        let flange_body = joint_bodies[4];
         let tool_body = body_of("tool")?;
         let tool_index = link_names.iter().position(|n| n == "tool").unwrap_or(0);
         let links = link_names
             .iter()
             .zip(&handles.links)
-            .map(|(name, link)| (name.clone(), link.body))
+            .map(|(name, link)| (name.clone(), link.body, Isometry3::identity()))
+            .chain([("ft_sensor".to_owned(), flange_body, flange_to_sensor)])
             .collect();
 
         // A servoed arm never sleeps: a sleeping island would ignore new motor targets.
@@ -120,14 +135,7 @@ impl Arm {
                 *body.activation_mut() = RigidBodyActivation::cannot_sleep();
             }
         }
-        // Only the probe touches anything, and only the workpiece.
-        for link in &handles.links {
-            for collider in &link.colliders {
-                if let Some(c) = colliders.get_mut(collider.handle) {
-                    c.set_collision_groups(InteractionGroups::none());
-                }
-            }
-        }
+        // The probe touches the workpiece, and nothing else.
         let tool_collider = handles.links[tool_index]
             .colliders
             .first()
@@ -166,7 +174,8 @@ impl Arm {
             joint_bodies,
             effort,
             integral: [0.0; 5],
-            sensor_body,
+            flange_body,
+            flange_to_sensor,
             tool_body,
             tool_collider,
             wall_collider: None,
@@ -183,10 +192,15 @@ impl Arm {
 
     /// The pose of every URDF link frame as simulated, base frame, by link name.
     pub fn link_poses_b(&self) -> impl Iterator<Item = (&str, Isometry3<f64>)> {
-        self.links.iter().filter_map(|(name, handle)| {
-            let body = self.bodies.get(*handle)?;
-            Some((name.as_str(), convert::isometry(body.position())))
-        })
+        self.links
+            .iter()
+            .filter_map(|(name, handle, body_to_link)| {
+                let body = self.bodies.get(*handle)?;
+                Some((
+                    name.as_str(),
+                    convert::isometry(body.position()) * body_to_link,
+                ))
+            })
     }
 
     /// Places the joints at `q` (rapier has no initial-configuration API: displace the
@@ -233,14 +247,16 @@ impl Arm {
             .get(self.tool_body)
             .map_or(0.1, |b| b.mass() as f64);
         let c = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
-        let mut builder = GenericJointBuilder::new(JointAxesMask::ANG_AXES).contacts_enabled(false);
+        let mut builder = GenericJointBuilder::new(JointAxesMask::ANG_AXES)
+            .local_frame1(convert::pose(&self.flange_to_sensor))
+            .contacts_enabled(false);
         for axis in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ] {
             builder = builder
                 .set_motor(axis, 0.0, 0.0, k as Real, c as Real)
                 .motor_model(axis, MotorModel::ForceBased);
         }
         self.impulse_joints
-            .insert(self.sensor_body, self.tool_body, builder.build(), true);
+            .insert(self.flange_body, self.tool_body, builder.build(), true);
     }
 
     /// Adds the workpiece wall as a fixed collider at `base_from_task`.
@@ -331,13 +347,13 @@ impl Arm {
     /// lever to the probe centre, through which a frictionless contact force acts, crossed
     /// with that force.
     pub fn flexure_wrench_s(&self) -> Wrench {
-        let (Some(sensor), Some(tool)) = (
-            self.bodies.get(self.sensor_body),
+        let (Some(flange), Some(tool)) = (
+            self.bodies.get(self.flange_body),
             self.bodies.get(self.tool_body),
         ) else {
             return Wrench::default();
         };
-        let sensor_pose = convert::isometry(sensor.position());
+        let sensor_pose = convert::isometry(flange.position()) * self.flange_to_sensor;
         let tool_origin = convert::point(tool.position().translation);
         let deflection = sensor_pose.inverse_transform_point(&tool_origin).coords;
         let force = deflection * self.flexure_stiffness;

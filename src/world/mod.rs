@@ -17,6 +17,7 @@
 
 mod arm;
 mod convert;
+mod fuse;
 
 use std::path::PathBuf;
 
@@ -31,6 +32,7 @@ use crate::workpiece::{
     TOOL_COLLISION_GROUP, WORKPIECE_COLLISION_GROUP, Workpiece, WorkpieceError,
 };
 use arm::Arm;
+pub use fuse::fuse_fixed_child;
 
 /// Everything that sets up the world, SI units.
 #[derive(Debug, Clone)]
