@@ -149,6 +149,37 @@ fn paper_fig8_closes_the_loop_with_the_force_in_its_band() {
     }
 }
 
+/// In the sharp corner A the probe touches both walls and the summed force swings the
+/// normal while the centre creeps: compensated, those samples lie up to 1.5 mm off the wall.
+/// With seed 5 such a swing once slipped through the rejection filter (0.87 mm); every
+/// sample the filter keeps must lie within the sensor's noise band of the exact contour.
+#[test]
+fn the_double_contact_in_corner_a_never_passes_the_filter() {
+    let scenario = scenario();
+    for seed in [5, 8] {
+        let config = WorldConfig {
+            urdf_path: URDF.into(),
+            seed,
+            ..scenario.world_config()
+        };
+        let mut world = World::new(config, &scenario.workpiece, scenario.tool_start_t()).unwrap();
+        let mut controller = scenario.controller.clone();
+        // Past A (100 mm of wall at up to 10 mm/s after the first contact) and onto B.
+        let record = scorbot_sim::runner::run(&mut controller, &mut world, 16.0, |_, _| {});
+        let path = scorbot_sim::report::judge(&record, &scenario.filter, &scenario.compensation);
+        let metrics = scorbot_sim::report::compute(&record, &path, &scenario.workpiece);
+        assert!(
+            metrics.features.contains_key("A"),
+            "seed {seed}: A not reached"
+        );
+        assert!(
+            metrics.path.max_error_mm < 0.1,
+            "seed {seed}: a kept sample {} mm off the contour",
+            metrics.path.max_error_mm
+        );
+    }
+}
+
 #[test]
 fn the_same_scenario_and_seed_give_the_same_trace_bit_for_bit() {
     let scenario = scenario();

@@ -1,6 +1,8 @@
 //! Radius compensation (tool path → workpiece path) and the filter that rejects improper
 //! samples before it, as in the paper.
 
+use std::collections::VecDeque;
+
 use nalgebra::{Point2, Vector2};
 
 use super::error::{ConfigError, check};
@@ -144,12 +146,20 @@ impl FilterReport {
 /// Rejects improper samples without changing the ones it keeps.
 ///
 /// A sample in contact is kept when it is geometrically consistent with the last kept
-/// sample: its normal has not turned more than the distance between them allows, and it is
-/// not behind it along the travel direction. A sample that breaks with the last kept one is
-/// still kept if the next `confirm_samples` samples follow on from it consistently (the tool
-/// has left a corner and runs along a new wall); otherwise it is rejected. A backward step is
-/// always rejected: the tool must first get ahead of the last kept sample again. An isolated
-/// glitch is therefore dropped while every sample around it survives.
+/// sample and with the kept sample `confirm_samples` before that in the same stretch: its
+/// normal has not turned more than the distance between them allows, and it is not behind
+/// them along the travel direction. A sample that breaks with them is still kept, and starts
+/// a new stretch, if the next `confirm_samples` samples follow on from it consistently, each
+/// with the one before and with it (the tool has left a corner and runs along a new wall);
+/// otherwise it is rejected. A backward step is always rejected: the tool must first get
+/// ahead of the last kept sample again. An isolated glitch is therefore dropped while every
+/// sample around it survives.
+///
+/// Every comparison spans a few samples, never only neighbours, because the noise allowance
+/// is granted once per comparison: in a sharp concave corner the probe touches both walls,
+/// and the summed force swings the normal a few degrees per sample while the centre creeps
+/// forward — a swing that neighbour-to-neighbour checks let through and that puts the
+/// compensated point up to 1.5 mm off the wall.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RejectionFilter {
     config: RejectionFilterConfig,
@@ -192,18 +202,29 @@ impl RejectionFilter {
             verdicts: Vec::with_capacity(samples.len()),
             ..FilterReport::default()
         };
-        let mut last_kept: Option<usize> = None;
+        // The kept samples of the current stretch, the last `confirm_samples` + 1 of them.
+        let mut stretch: VecDeque<usize> = VecDeque::new();
         for (i, sample) in samples.iter().enumerate() {
+            let mut new_stretch = false;
             let verdict = if !self.in_contact(sample) {
                 Verdict::Rejected(RejectReason::NoContact)
             } else {
-                let against_last = last_kept.map(|j| self.inconsistency(&samples[j], sample));
-                match against_last {
+                let against_stretch = stretch.back().map(|&last| {
+                    self.inconsistency(&samples[last], sample).or_else(|| {
+                        stretch
+                            .front()
+                            .and_then(|&anchor| self.inconsistency(&samples[anchor], sample))
+                    })
+                });
+                match against_stretch {
                     Some(None) => Verdict::Kept,
                     Some(Some(RejectReason::BackwardStep)) => {
                         Verdict::Rejected(RejectReason::BackwardStep)
                     }
-                    _ if self.confirmed(samples, i) => Verdict::Kept,
+                    _ if self.confirmed(samples, i) => {
+                        new_stretch = true;
+                        Verdict::Kept
+                    }
                     Some(Some(reason)) => Verdict::Rejected(reason),
                     None => Verdict::Rejected(RejectReason::Unconfirmed),
                 }
@@ -211,7 +232,13 @@ impl RejectionFilter {
             match verdict {
                 Verdict::Kept => {
                     report.kept += 1;
-                    last_kept = Some(i);
+                    if new_stretch {
+                        stretch.clear();
+                    }
+                    stretch.push_back(i);
+                    if stretch.len() > self.config.confirm_samples + 1 {
+                        stretch.pop_front();
+                    }
                 }
                 Verdict::Rejected(RejectReason::NoContact) => report.no_contact += 1,
                 Verdict::Rejected(RejectReason::NormalJump) => report.normal_jump += 1,
@@ -253,7 +280,7 @@ impl RejectionFilter {
     }
 
     /// Whether the `confirm_samples` samples after `i` are in contact and each consistent
-    /// with the one before, starting from `i`.
+    /// with the one before and with sample `i`.
     fn confirmed(&self, samples: &[ContactSample], i: usize) -> bool {
         let needed = self.config.confirm_samples;
         let end = i + needed;
@@ -261,7 +288,9 @@ impl RejectionFilter {
             return needed == 0;
         }
         samples[i..=end].windows(2).all(|pair| {
-            self.in_contact(&pair[1]) && self.inconsistency(&pair[0], &pair[1]).is_none()
+            self.in_contact(&pair[1])
+                && self.inconsistency(&pair[0], &pair[1]).is_none()
+                && self.inconsistency(&samples[i], &pair[1]).is_none()
         })
     }
 }
@@ -362,6 +391,66 @@ mod tests {
         assert_eq!(report.no_contact, 1);
         assert_eq!(report.backward_step, 1);
         assert_eq!(report.rejected(), glitches.len() + 2);
+    }
+
+    /// Along y = 0 (force +y), into the corner at x = 0.1 - r, the normal swings to -x at
+    /// `swing_deg` per sample while the centre creeps `creep` per sample, then the tool runs
+    /// up the wall x = 0.1; samples 0.1 mm apart on the walls.
+    fn corner_run(swing_deg: f64, creep: f64) -> (Vec<ContactSample>, std::ops::Range<usize>) {
+        let (r, ds) = (0.005, 0.0001);
+        let corner = Point2::new(0.1 - r, r);
+        let mut samples = Vec::new();
+        for k in 0..50 {
+            samples.push(ContactSample {
+                tool_centre_t: corner - Vector2::new((50 - k) as f64 * ds, 0.0),
+                force_t: Vector2::new(0.0, 5.0),
+            });
+        }
+        let steps = (90.0 / swing_deg).round() as usize;
+        let diagonal = Vector2::new(1.0, 1.0).normalize();
+        for k in 1..steps {
+            let angle = std::f64::consts::FRAC_PI_2 * k as f64 / steps as f64;
+            samples.push(ContactSample {
+                tool_centre_t: corner + diagonal * (creep * k as f64),
+                force_t: Vector2::new(-angle.sin(), angle.cos()) * 5.0,
+            });
+        }
+        let swing = 50..samples.len();
+        let exit = corner + diagonal * (creep * steps as f64);
+        for k in 0..50 {
+            samples.push(ContactSample {
+                tool_centre_t: exit + Vector2::new(0.0, (k + 1) as f64 * ds),
+                force_t: Vector2::new(-5.0, 0.0),
+            });
+        }
+        (samples, swing)
+    }
+
+    #[test]
+    fn a_slow_corner_swing_is_rejected_and_the_new_wall_accepted() {
+        // 4.5° per sample while creeping 0.09 mm (as in a fig08 run at A): under the
+        // 2.6° + 2° one neighbour comparison allows, over what three samples allow. The ends
+        // of the swing, within 15° of a wall, look like a tight arc and may pass; the middle,
+        // where the compensated point is furthest off, may not.
+        let (samples, swing) = corner_run(4.5, 0.00009);
+        let filter = RejectionFilter::new(RejectionFilterConfig::default()).unwrap();
+        let report = filter.apply(&samples);
+        let kept = |range: std::ops::Range<usize>| {
+            report.verdicts[range].iter().all(|v| *v == Verdict::Kept)
+        };
+        assert!(kept(0..swing.start));
+        for i in swing.clone() {
+            let normal = samples[i].contact_normal().unwrap();
+            let from_walls = normal.x.abs().min(normal.y.abs()).asin().to_degrees();
+            if from_walls > 15.0 {
+                assert_ne!(
+                    report.verdicts[i],
+                    Verdict::Kept,
+                    "sample {i}, {from_walls:.1}°"
+                );
+            }
+        }
+        assert!(kept(swing.end..samples.len()));
     }
 
     #[test]
