@@ -15,5 +15,6 @@ pub mod runner;
 pub mod scenario;
 pub mod sensor;
 pub mod trace;
+pub mod units;
 pub mod workpiece;
 pub mod world;

@@ -37,10 +37,7 @@ pub fn run(scenario: &Scenario, dir: &Path, viewer: &Viewer) -> Result<bool, Rep
 /// A short, human-readable summary of a run.
 fn summary(scenario: &Scenario, run: &LawRun) -> String {
     let m = &run.metrics;
-    let plant = match scenario.spec.plant.kind {
-        crate::scenario::PlantKind::Ideal => "ideal spring plant",
-        crate::scenario::PlantKind::Rapier => "rapier world",
-    };
+    let plant = scenario.spec.plant.kind.description();
     let mut text = format!(
         "scenario {} ({} law, {plant}, k = {:.0} N/m)\n",
         scenario.name(),

@@ -1,8 +1,9 @@
 //! The code that would run on the real arm: the self-tuning fuzzy compliant controller.
 //!
 //! It sees the arm only through [`HardwareInterface`] (read → update → write) and imports
-//! nothing but nalgebra: no simulator, no viewer, no files, no clocks, no randomness. The same
-//! [`TrackingController`] drives the rapier world and could drive a SCORBOT driver unchanged.
+//! nothing but nalgebra and the crate's unit constants: no simulator, no viewer, no files, no
+//! clocks, no randomness. The same [`TrackingController`] drives the rapier world and could
+//! drive a SCORBOT driver unchanged.
 //!
 //! - [`FuzzyStepLaw`]: Table 1 of the paper with exact centre-of-gravity defuzzification;
 //!   [`ConstantStep`] is the paper's constant-step baseline; both behind [`StepLaw`].
@@ -30,6 +31,6 @@ pub use interface::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 pub use membership::Trapezoid;
 pub use step_law::{ConstantStep, StepLaw};
 pub use tracking::{
-    ControlStep, FinishReason, LoopClosure, Phase, STANDARD_GRAVITY, StopReason, TrackingConfig,
-    TrackingController, TravelDirection,
+    ControlStep, FinishReason, LoopClosure, Phase, StopReason, TrackingConfig, TrackingController,
+    TravelDirection,
 };

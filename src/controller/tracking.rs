@@ -7,6 +7,7 @@ use super::error::{ConfigError, check};
 use super::feed::{Feed, FeedConfig, first_order};
 use super::interface::{CartesianCommand, HardwareInterface, Measurement};
 use super::step_law::StepLaw;
+use crate::units::STANDARD_GRAVITY;
 
 /// Which way the tool travels around the pocket, seen from +z of the task frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -112,9 +113,6 @@ impl Default for TrackingConfig {
         }
     }
 }
-
-/// Standard gravity, m/s²: 1 kgf = 9.80665 N.
-pub const STANDARD_GRAVITY: f64 = 9.806_65;
 
 impl TrackingConfig {
     fn validate(&self) -> Result<(), ConfigError> {

@@ -17,10 +17,10 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::controller::STANDARD_GRAVITY;
 use crate::output::{self, OutputError};
 use crate::replay::LawRun;
 use crate::runner::TraceRow;
+use crate::units::STANDARD_GRAVITY;
 
 /// Spacing of the resampled force trace, s.
 pub const GRID_S: f64 = 0.02;

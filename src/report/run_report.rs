@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::Metrics;
 use crate::output::{self, OutputError};
 use crate::replay::LawRun;
-use crate::scenario::{PlantKind, Scenario};
+use crate::scenario::Scenario;
 
 /// The whole document.
 #[derive(Debug, Clone, Serialize)]
@@ -69,10 +69,7 @@ impl<'a> RunReport<'a> {
         let primary = LawEntry::new(runs.first()?);
         Some(Self {
             scenario: scenario.name(),
-            plant: match scenario.spec.plant.kind {
-                PlantKind::Rapier => "rapier",
-                PlantKind::Ideal => "ideal",
-            },
+            plant: scenario.spec.plant.kind.key(),
             seed: scenario.spec.seed,
             primary,
             controllers: runs.iter().map(LawEntry::new).collect(),

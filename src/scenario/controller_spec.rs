@@ -5,9 +5,10 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    ConfigError, ConstantStep, FeedConfig, FuzzySets, FuzzyStepLaw, LoopClosure, STANDARD_GRAVITY,
-    StepLaw, TrackingConfig, TrackingController, Trapezoid, TravelDirection,
+    ConfigError, ConstantStep, FeedConfig, FuzzySets, FuzzyStepLaw, LoopClosure, StepLaw,
+    TrackingConfig, TrackingController, Trapezoid, TravelDirection,
 };
+use crate::units::STANDARD_GRAVITY;
 
 /// Which normal step law drives the contact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]

@@ -96,6 +96,24 @@ pub enum PlantKind {
     Ideal,
 }
 
+impl PlantKind {
+    /// The value of `plant.kind` that selects it, as reports name it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Rapier => "rapier",
+            Self::Ideal => "ideal",
+        }
+    }
+
+    /// What it is, in a few words, for people.
+    pub fn description(self) -> &'static str {
+        match self {
+            Self::Rapier => "rapier world",
+            Self::Ideal => "ideal spring plant",
+        }
+    }
+}
+
 /// Which sensor signal chain the rapier world uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]

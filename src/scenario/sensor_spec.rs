@@ -5,8 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::controller::STANDARD_GRAVITY;
 use crate::sensor::{ChannelConfig, SensorConfig, SensorConfigError};
+use crate::units::STANDARD_GRAVITY;
 
 /// `[sensor]`: every field is optional.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -5,8 +5,7 @@
 
 use thiserror::Error;
 
-/// Standard gravity, m/s² (1 kgf = 9.80665 N).
-const KGF: f64 = 9.806_65;
+use crate::units::STANDARD_GRAVITY as KGF;
 
 /// The signal chain applied to the physical wrench, per channel group (force or torque).
 #[derive(Debug, Clone, Copy, PartialEq)]
