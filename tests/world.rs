@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use nalgebra::{Point3, Vector3};
-use scorbot_sim::controller::{CartesianCommand, HardwareInterface};
+use nalgebra::{Point2, Point3, Vector3};
+use scorbot_sim::controller::{CartesianCommand, HardwareInterface, Phase};
 use scorbot_sim::robot::IkError;
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::sensor::SensorConfig;
@@ -114,15 +114,51 @@ fn paper_fig8_closes_the_loop_with_the_force_in_its_band() {
     let scenario = scenario();
     let mut world = world(&scenario, SensorConfig::default());
     let mut controller = scenario.controller.clone();
+    // The wall's push on the probe, with where the probe really is, in every tracking period.
+    let mut pushes = Vec::new();
     let record = scorbot_sim::runner::run(
         &mut controller,
         &mut world,
         scenario.max_duration_s,
-        |_, _| {},
+        |row, world| {
+            if row.phase == Phase::Tracking {
+                pushes.push((world.probe_centre_t().xy(), world.contact_force_t().xy()));
+            }
+        },
     );
     let path = scorbot_sim::report::judge(&record, &scenario.filter, &scenario.compensation);
     let metrics = scorbot_sim::report::compute(&record, &path, &scenario.workpiece);
     assert!(metrics.completed, "{:?}", metrics.stop_reason);
+    // A frictionless wall pushes along its normal at the probe: on straight walls, on the
+    // faceted concave arcs (0.8° facets; on the tight arc B the ball rests on several at
+    // once, so a push may lean by a facet or two) and on the convex cylinder. Measured: RMS
+    // 0.20°, worst 1.5° (on B). With rapier's contact clustering on, the pushes leaned by
+    // up to ±4.5° over whole arcs (1.07° RMS over the loop). Only the sharp corner A at
+    // (120, 0) mm, where the probe touches both walls, is left out.
+    let corner_a = Point2::new(0.120, 0.0);
+    let deviations: Vec<f64> = pushes
+        .iter()
+        .filter(|(centre, push)| push.norm() >= 1.0 && (centre - corner_a).norm() >= 0.010)
+        .map(|(centre, push)| {
+            let normal = scenario
+                .workpiece
+                .contour()
+                .closest_point(*centre)
+                .inward_normal;
+            normal.angle(push).to_degrees()
+        })
+        .collect();
+    let rms = (deviations.iter().map(|a| a * a).sum::<f64>() / deviations.len() as f64).sqrt();
+    let worst = deviations.iter().copied().fold(0.0, f64::max);
+    assert!(deviations.len() > 3000, "{} pushes", deviations.len());
+    assert!(
+        rms < 0.5,
+        "the contact force leaves the wall normal by {rms:.2}° RMS"
+    );
+    assert!(
+        worst < 2.0,
+        "the contact force leaves the wall normal by up to {worst:.2}°"
+    );
     // Bands: the realistic sensor alone contributes about 0.035 N RMS (0.02 N noise and the
     // 0.098 N quantisation step, whose error is uniform: 0.098 / sqrt(12) = 0.028 N).
     assert!(

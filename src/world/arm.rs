@@ -1,6 +1,6 @@
 //! The rapier side of the world: bodies, joints, servos, the flexure, stepping.
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
@@ -158,7 +158,15 @@ impl Arm {
                 contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
                 static_contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
                 contact_recycling: false,
-                normalized_prediction_distance: 0.0005,
+                // Clustering merges the manifolds of a compound's parts before the solver and
+                // bent the contact normal on faceted concave arcs by up to ±4.5° (a tangential
+                // push from a frictionless wall): fig08 with the ideal sensor went from
+                // 0.048 N force RMS with it to 0.011 N without.
+                contact_clustering: false,
+                // 0.1 mm ahead: the probe moves at most 0.04 mm per step (36 mm/s on approach).
+                // Each facet within it is a speculative manifold; 0.5 mm solved 12 % more
+                // instructions for the same trace.
+                normalized_prediction_distance: 0.0001,
                 ..IntegrationParameters::default()
             },
             islands: IslandManager::new(),
@@ -361,6 +369,15 @@ impl Arm {
             force,
             torque: self.sensor_to_tool_centre.cross(&force),
         }
+    }
+
+    /// The probe's centre as simulated, base frame, m.
+    pub fn probe_centre_b(&self) -> Point3<f64> {
+        self.bodies
+            .get(self.tool_body)
+            .map_or(Point3::origin(), |tool| {
+                convert::isometry(tool.position()) * Point3::from(self.sensor_to_tool_centre)
+            })
     }
 
     /// The contact force the wall exerts on the tool, base frame, N, from the solver's

@@ -191,6 +191,13 @@ impl World {
             .inverse_transform_vector(&self.arm.contact_force_b(self.config.physics_step_s))
     }
 
+    /// Where the probe's centre really is (the tool body as simulated, flexure deflection and
+    /// all), task frame, m — the ground truth behind the encoder-based tool centre.
+    pub fn probe_centre_t(&self) -> Point3<f64> {
+        self.base_from_task
+            .inverse_transform_point(&self.arm.probe_centre_b())
+    }
+
     fn settle_and_tare(&mut self, q0: &[f64; 5]) -> Result<(), WorldError> {
         let dt = self.config.physics_step_s;
         let steps = (self.config.settle_s / dt).round().max(1.0) as usize;
