@@ -185,6 +185,39 @@ fn paper_fig8_closes_the_loop_with_the_force_in_its_band() {
     }
 }
 
+/// F = kX: the compliance between the encoders and the probe is the flexure's and nothing
+/// else. Along the wall normal the probe sits F/k from where the encoders put the rigid tool
+/// centre, within 1 µm (the locked rotations of the flexure let it tilt 4 µm under the
+/// contact's torque at ten solver iterations; 0.8 µm at the default twenty). Straight walls
+/// only: the tool centre is read at the start of a period and the probe at its end, 0.1 mm
+/// apart along the wall.
+#[test]
+fn the_probe_sits_f_over_k_from_the_encoder_position() {
+    let scenario = scenario();
+    let mut world = world(&scenario, SensorConfig::ideal(1000.0));
+    let mut controller = scenario.controller.clone();
+    let k = scenario.world_config().flexure_stiffness_n_per_m;
+    let mut offsets = Vec::new();
+    // The bottom wall (normal +y) and the right wall up to B (normal -x) in the first 10 s.
+    scorbot_sim::runner::run(&mut controller, &mut world, 10.0, |row, world| {
+        let (x, y) = (row.tool_centre_t.x, row.tool_centre_t.y);
+        let straight = (y < 0.005 && (0.025..0.095).contains(&x))
+            || (x > 0.115 && (0.010..0.030).contains(&y));
+        if row.phase == Phase::Tracking && straight {
+            let normal = row.force_t.xy().normalize();
+            let expected = row.tool_centre_t + row.force_t / k;
+            offsets.push((world.probe_centre_t() - expected).xy().dot(&normal));
+        }
+    });
+    assert!(offsets.len() > 500, "{} samples", offsets.len());
+    let worst = offsets.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    assert!(
+        worst < 1e-6,
+        "the probe strays {:.2} µm from F/k",
+        worst * 1e6
+    );
+}
+
 /// In the sharp corner A the probe touches both walls and the summed force swings the
 /// normal while the centre creeps: compensated, those samples lie up to 1.5 mm off the wall.
 /// With seed 5 such a swing once slipped through the rejection filter (0.87 mm); every

@@ -142,7 +142,7 @@ pub struct PlantSpec {
     /// Solver substeps per physics step (rapier's `num_solver_iterations`). Default 1.
     pub solver_substeps: usize,
     /// Constraint-solver iterations per substep (rapier's `num_internal_pgs_iterations`).
-    /// Default 10.
+    /// Default 20.
     pub solver_iterations: usize,
     /// `realistic` or `ideal`. Default `realistic`.
     pub sensor: SensorKind,

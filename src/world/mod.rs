@@ -66,8 +66,11 @@ impl WorldConfig {
     /// ten iterations tracks as well as four substeps of one iteration (force RMS 0.0632
     /// against 0.0636 N, path RMS 0.0085 against 0.0087 mm) at 45 % of the cost.
     pub const DEFAULT_SOLVER_SUBSTEPS: usize = 1;
-    /// The default constraint-solver iterations per substep.
-    pub const DEFAULT_SOLVER_ITERATIONS: usize = 10;
+    /// The default constraint-solver iterations per substep: twenty. The flexure's locked
+    /// rotations converge with them: at ten the probe tilted unmeasured by 4 µm under the
+    /// contact's torque (fig08 with the ideal sensor: path RMS 0.0034 mm), at twenty by
+    /// under 1 µm (0.0013 mm), at forty 0.0010 mm for twice the solver work.
+    pub const DEFAULT_SOLVER_ITERATIONS: usize = 20;
     /// The most substeps, or iterations per substep, a scenario may ask for.
     pub const MAX_SOLVER_ITERATIONS: usize = 64;
 }
