@@ -455,38 +455,27 @@ mod tests {
 
     #[test]
     fn a_sharp_corner_swing_is_rejected_and_the_new_wall_accepted() {
-        // Along y = 0 (force +y) at 0.1 mm per sample, wedge into the corner at x = 0.1 - r,
-        // swing the normal to -x in place in 10° steps, then run up the wall x = 0.1.
-        let (r, ds) = (0.005, 0.0001);
-        let corner = Point2::new(0.1 - r, r);
-        let mut samples = Vec::new();
-        for k in 0..50 {
-            samples.push(ContactSample {
-                tool_centre_t: corner - Vector2::new((50 - k) as f64 * ds, 0.0),
-                force_t: Vector2::new(0.0, 5.0),
-            });
-        }
-        for k in 1..9 {
-            let angle = std::f64::consts::FRAC_PI_2 * k as f64 / 9.0;
-            samples.push(ContactSample {
-                tool_centre_t: corner,
-                force_t: Vector2::new(-angle.sin(), angle.cos()) * 5.0,
-            });
-        }
-        for k in 0..50 {
-            samples.push(ContactSample {
-                tool_centre_t: corner + Vector2::new(0.0, (k + 1) as f64 * ds),
-                force_t: Vector2::new(-5.0, 0.0),
-            });
-        }
+        // The normal swings to -x in place, in 10° steps.
+        let (samples, swing) = corner_run(10.0, 0.0);
+        assert_eq!(swing, 50..58);
         let filter = RejectionFilter::new(RejectionFilterConfig::default()).unwrap();
         let report = filter.apply(&samples);
-        assert!(report.verdicts[..50].iter().all(|v| *v == Verdict::Kept));
         assert!(
-            report.verdicts[50..58].iter().all(|v| *v != Verdict::Kept),
-            "{:?}",
-            &report.verdicts[50..58]
+            report.verdicts[..swing.start]
+                .iter()
+                .all(|v| *v == Verdict::Kept)
         );
-        assert!(report.verdicts[58..].iter().all(|v| *v == Verdict::Kept));
+        assert!(
+            report.verdicts[swing.clone()]
+                .iter()
+                .all(|v| *v != Verdict::Kept),
+            "{:?}",
+            &report.verdicts[swing.clone()]
+        );
+        assert!(
+            report.verdicts[swing.end..]
+                .iter()
+                .all(|v| *v == Verdict::Kept)
+        );
     }
 }
