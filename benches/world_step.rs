@@ -20,7 +20,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use scorbot_sim::scenario::Scenario;
-use scorbot_sim::world::{World, WorldConfig, fuse_fixed_child};
+use scorbot_sim::world::{Physics, World, WorldConfig, fuse_fixed_child};
 
 fn urdf_path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf")
@@ -58,17 +58,7 @@ fn closed_loop(c: &mut Criterion) {
 
 /// The bare rapier multibody of the URDF, its revolute joints servoed to hold zero.
 struct BareArm {
-    pipeline: PhysicsPipeline,
-    parameters: IntegrationParameters,
-    islands: IslandManager,
-    broad_phase: DefaultBroadPhase,
-    narrow_phase: NarrowPhase,
-    bodies: RigidBodySet,
-    colliders: ColliderSet,
-    impulse_joints: ImpulseJointSet,
-    multibody_joints: MultibodyJointSet,
-    soft_bodies: SoftBodySet,
-    ccd: CCDSolver,
+    physics: Physics,
 }
 
 impl BareArm {
@@ -113,43 +103,16 @@ impl BareArm {
                     .set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
             }
         }
+        let parameters = IntegrationParameters {
+            dt: 1.0e-3,
+            num_solver_iterations: 1,
+            num_internal_pgs_iterations: 1,
+            max_ccd_substeps: 0,
+            ..IntegrationParameters::default()
+        };
         Self {
-            pipeline: PhysicsPipeline::new(),
-            parameters: IntegrationParameters {
-                dt: 1.0e-3,
-                num_solver_iterations: 1,
-                num_internal_pgs_iterations: 1,
-                max_ccd_substeps: 0,
-                ..IntegrationParameters::default()
-            },
-            islands: IslandManager::new(),
-            broad_phase: DefaultBroadPhase::new(),
-            narrow_phase: NarrowPhase::new(),
-            bodies,
-            colliders,
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints,
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
+            physics: Physics::new(parameters, bodies, colliders, multibody_joints),
         }
-    }
-
-    fn step(&mut self) {
-        self.pipeline.step(
-            Vector::new(0.0, 0.0, -9.81),
-            &self.parameters,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &(),
-        );
     }
 }
 
@@ -161,9 +124,9 @@ fn rapier_floor(c: &mut Criterion) {
             BareArm::load,
             |mut arm| {
                 for _ in 0..1000 {
-                    arm.step();
+                    arm.physics.step();
                 }
-                black_box(arm.bodies.len())
+                black_box(arm.physics.bodies.len())
             },
             criterion::BatchSize::LargeInput,
         )

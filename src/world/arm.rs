@@ -4,6 +4,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
+use super::physics::Physics;
 use super::{WorldConfig, WorldError, tool_groups, workpiece_groups};
 use super::{convert, fuse};
 use crate::controller::Wrench;
@@ -25,17 +26,7 @@ const CONTACT_SOFTNESS_HZ: Real = 2400.0;
 
 /// Handles and state of the simulated arm.
 pub struct Arm {
-    pipeline: PhysicsPipeline,
-    parameters: IntegrationParameters,
-    islands: IslandManager,
-    broad_phase: DefaultBroadPhase,
-    narrow_phase: NarrowPhase,
-    bodies: RigidBodySet,
-    colliders: ColliderSet,
-    impulse_joints: ImpulseJointSet,
-    multibody_joints: MultibodyJointSet,
-    soft_bodies: SoftBodySet,
-    ccd: CCDSolver,
+    physics: Physics,
     /// Every URDF link by name, with the body that carries it and the link frame in that
     /// body's frame (the tool's body is the flexure-borne probe; `ft_sensor` rides on the
     /// flange).
@@ -146,38 +137,29 @@ impl Arm {
         }
 
         let effort = std::array::from_fn(|i| model.joints()[i].limits.effort);
+        let parameters = IntegrationParameters {
+            dt: config.physics_step_s as Real,
+            num_solver_iterations: config.solver_substeps.max(1),
+            num_internal_pgs_iterations: config.solver_iterations.max(1),
+            // The probe moves at most a few mm/s against a wall 20 mm thick: it cannot
+            // tunnel, and continuous collision detection would only cost time.
+            max_ccd_substeps: 0,
+            contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
+            static_contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
+            contact_recycling: false,
+            // Clustering merges the manifolds of a compound's parts before the solver and
+            // bent the contact normal on faceted concave arcs by up to ±4.5° (a tangential
+            // push from a frictionless wall): fig08 with the ideal sensor went from
+            // 0.048 N force RMS with it to 0.011 N without.
+            contact_clustering: false,
+            // 0.1 mm ahead: the probe moves at most 0.04 mm per step (36 mm/s on approach).
+            // Each facet within it is a speculative manifold; 0.5 mm solved 12 % more
+            // instructions for the same trace.
+            normalized_prediction_distance: 0.0001,
+            ..IntegrationParameters::default()
+        };
         let mut arm = Self {
-            pipeline: PhysicsPipeline::new(),
-            parameters: IntegrationParameters {
-                dt: config.physics_step_s as Real,
-                num_solver_iterations: config.solver_substeps.max(1),
-                num_internal_pgs_iterations: config.solver_iterations.max(1),
-                // The probe moves at most a few mm/s against a wall 20 mm thick: it cannot
-                // tunnel, and continuous collision detection would only cost time.
-                max_ccd_substeps: 0,
-                contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
-                static_contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
-                contact_recycling: false,
-                // Clustering merges the manifolds of a compound's parts before the solver and
-                // bent the contact normal on faceted concave arcs by up to ±4.5° (a tangential
-                // push from a frictionless wall): fig08 with the ideal sensor went from
-                // 0.048 N force RMS with it to 0.011 N without.
-                contact_clustering: false,
-                // 0.1 mm ahead: the probe moves at most 0.04 mm per step (36 mm/s on approach).
-                // Each facet within it is a speculative manifold; 0.5 mm solved 12 % more
-                // instructions for the same trace.
-                normalized_prediction_distance: 0.0001,
-                ..IntegrationParameters::default()
-            },
-            islands: IslandManager::new(),
-            broad_phase: DefaultBroadPhase::new(),
-            narrow_phase: NarrowPhase::new(),
-            bodies,
-            colliders,
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints,
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
+            physics: Physics::new(parameters, bodies, colliders, multibody_joints),
             links,
             joint_bodies,
             effort,
@@ -203,7 +185,7 @@ impl Arm {
         self.links
             .iter()
             .filter_map(|(name, handle, body_to_link)| {
-                let body = self.bodies.get(*handle)?;
+                let body = self.physics.bodies.get(*handle)?;
                 Some((
                     name.as_str(),
                     convert::isometry(body.position()) * body_to_link,
@@ -215,6 +197,7 @@ impl Arm {
     /// coordinates, rerun forward kinematics, move the bodies), and the tool on the sensor.
     fn set_configuration(&mut self, model: &ArmModel, q: &[f64; 5]) {
         let Some(link) = self
+            .physics
             .multibody_joints
             .rigid_body_link(self.joint_bodies[0])
             .copied()
@@ -224,22 +207,31 @@ impl Arm {
         let assembly: Vec<usize> = self
             .joint_bodies
             .iter()
-            .filter_map(|b| self.multibody_joints.rigid_body_link(*b))
-            .filter_map(|l| self.multibody_joints.get_multibody(l.multibody)?.link(l.id))
+            .filter_map(|b| self.physics.multibody_joints.rigid_body_link(*b))
+            .filter_map(|l| {
+                self.physics
+                    .multibody_joints
+                    .get_multibody(l.multibody)?
+                    .link(l.id)
+            })
             .map(|l| l.assembly_id())
             .collect();
-        if let Some(multibody) = self.multibody_joints.get_multibody_mut(link.multibody) {
+        if let Some(multibody) = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(link.multibody)
+        {
             let mut displacement: Vec<Real> = vec![0.0; multibody.ndofs()];
             for (dof, angle) in assembly.iter().zip(q) {
                 displacement[*dof] = *angle as Real;
             }
             multibody.apply_displacements(&displacement);
             multibody.generalized_velocity_mut().fill(0.0);
-            multibody.forward_kinematics(&self.bodies, true);
-            multibody.update_rigid_bodies(&mut self.bodies, true);
+            multibody.forward_kinematics(&self.physics.bodies, true);
+            multibody.update_rigid_bodies(&mut self.physics.bodies, true);
         }
         let sensor_pose = convert::pose(&model.fk(q).sensor);
-        if let Some(tool) = self.bodies.get_mut(self.tool_body) {
+        if let Some(tool) = self.physics.bodies.get_mut(self.tool_body) {
             tool.set_body_type(RigidBodyType::Dynamic, true);
             *tool.activation_mut() = RigidBodyActivation::cannot_sleep();
             tool.set_position(sensor_pose, true);
@@ -251,6 +243,7 @@ impl Arm {
     fn add_flexure(&mut self, config: &WorldConfig) {
         let k = config.flexure_stiffness_n_per_m;
         let mass = self
+            .physics
             .bodies
             .get(self.tool_body)
             .map_or(0.1, |b| b.mass() as f64);
@@ -263,7 +256,8 @@ impl Arm {
                 .set_motor(axis, 0.0, 0.0, k as Real, c as Real)
                 .motor_model(axis, MotorModel::ForceBased);
         }
-        self.impulse_joints
+        self.physics
+            .impulse_joints
             .insert(self.flange_body, self.tool_body, builder.build(), true);
     }
 
@@ -279,8 +273,8 @@ impl Arm {
             .collision_groups(workpiece_groups())
             .friction(0.0)
             .build();
-        self.wall_collider = Some(self.colliders.insert(collider));
-        if let Some(tool) = self.colliders.get_mut(self.tool_collider) {
+        self.wall_collider = Some(self.physics.colliders.insert(collider));
+        if let Some(tool) = self.physics.colliders.get_mut(self.tool_collider) {
             tool.set_friction(0.0);
         }
         Ok(())
@@ -289,9 +283,15 @@ impl Arm {
     /// The joint angles (ideal encoders), rad.
     pub fn joint_angles(&self) -> [f64; 5] {
         std::array::from_fn(|i| {
-            self.multibody_joints
+            self.physics
+                .multibody_joints
                 .rigid_body_link(self.joint_bodies[i])
-                .and_then(|l| self.multibody_joints.get_multibody(l.multibody)?.link(l.id))
+                .and_then(|l| {
+                    self.physics
+                        .multibody_joints
+                        .get_multibody(l.multibody)?
+                        .link(l.id)
+                })
                 .map_or(f64::NAN, |link| link.joint().coords()[3] as f64)
         })
     }
@@ -303,6 +303,7 @@ impl Arm {
             self.integral[i] += (q[i] - measured[i]) * dt / SERVO_INTEGRAL_TIME_S;
             let target = q[i] + self.integral[i];
             let Some(link) = self
+                .physics
                 .multibody_joints
                 .rigid_body_link(self.joint_bodies[i])
                 .copied()
@@ -310,6 +311,7 @@ impl Arm {
                 continue;
             };
             let Some(link) = self
+                .physics
                 .multibody_joints
                 .get_multibody_mut(link.multibody)
                 .and_then(|m| m.link_mut(link.id))
@@ -332,22 +334,8 @@ impl Arm {
 
     /// One physics step.
     pub fn step(&mut self, dt: f64) {
-        self.parameters.dt = dt as Real;
-        self.pipeline.step(
-            Vector::new(0.0, 0.0, -9.81),
-            &self.parameters,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &(),
-        );
+        self.physics.parameters.dt = dt as Real;
+        self.physics.step();
     }
 
     /// The wrench the tool applies to the sensor through the flexure, in the sensor frame
@@ -356,8 +344,8 @@ impl Arm {
     /// with that force.
     pub fn flexure_wrench_s(&self) -> Wrench {
         let (Some(flange), Some(tool)) = (
-            self.bodies.get(self.flange_body),
-            self.bodies.get(self.tool_body),
+            self.physics.bodies.get(self.flange_body),
+            self.physics.bodies.get(self.tool_body),
         ) else {
             return Wrench::default();
         };
@@ -373,7 +361,8 @@ impl Arm {
 
     /// The probe's centre as simulated, base frame, m.
     pub fn probe_centre_b(&self) -> Point3<f64> {
-        self.bodies
+        self.physics
+            .bodies
             .get(self.tool_body)
             .map_or(Point3::origin(), |tool| {
                 convert::isometry(tool.position()) * Point3::from(self.sensor_to_tool_centre)
@@ -386,7 +375,11 @@ impl Arm {
         let Some(wall) = self.wall_collider else {
             return Vector3::zeros();
         };
-        let Some(pair) = self.narrow_phase.contact_pair(self.tool_collider, wall) else {
+        let Some(pair) = self
+            .physics
+            .narrow_phase
+            .contact_pair(self.tool_collider, wall)
+        else {
             return Vector3::zeros();
         };
         let impulse = convert::vector(pair.total_impulse()) / dt;
@@ -400,7 +393,7 @@ impl Arm {
 
     /// Whether the tool body's state is finite.
     pub fn is_finite(&self) -> bool {
-        self.bodies.get(self.tool_body).is_some_and(|b| {
+        self.physics.bodies.get(self.tool_body).is_some_and(|b| {
             let t = b.translation();
             let v = b.linvel();
             t.x.is_finite()

@@ -18,6 +18,7 @@
 mod arm;
 mod convert;
 mod fuse;
+mod physics;
 
 use std::path::PathBuf;
 
@@ -33,6 +34,7 @@ use crate::workpiece::{
 };
 use arm::Arm;
 pub use fuse::fuse_fixed_child;
+pub use physics::Physics;
 
 /// Everything that sets up the world, SI units.
 #[derive(Debug, Clone)]
