@@ -17,6 +17,7 @@ mod feed;
 mod fuzzy;
 mod interface;
 mod membership;
+mod operating_point;
 mod step_law;
 mod tracking;
 
@@ -29,8 +30,9 @@ pub use feed::FeedConfig;
 pub use fuzzy::{ErrorTerm, FuzzySets, FuzzyStepLaw, RULES, StepTerm};
 pub use interface::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 pub use membership::Trapezoid;
+pub use operating_point::{GainRange, OperatingPoint};
 pub use step_law::{ConstantStep, StepLaw};
 pub use tracking::{
-    ControlStep, FinishReason, LoopClosure, Phase, StopReason, TrackingConfig, TrackingController,
-    TravelDirection,
+    ControlStep, FinishReason, LoopClosure, Phase, SETTLED_FRACTION, StopReason, TrackingConfig,
+    TrackingController, TravelDirection,
 };

@@ -30,13 +30,20 @@ impl TravelDirection {
 }
 
 /// When the contour counts as traced.
+///
+/// The reference is where contact first *settled*: the first tracking period whose force
+/// error is within [`SETTLED_FRACTION`] of the set point. The tool comes back to the wall at
+/// that same force, so at the same depth F/k into the compliance, whatever F and k are; the
+/// point where the force first crossed the contact threshold lies F/k shallower, and with a
+/// high set point or a soft contact the returning tool would pass it farther away than any
+/// closing distance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopClosure {
-    /// The tool must first get this far from the first contact point before a return counts,
-    /// m. Default 10 mm.
+    /// The tool must first get this far from the reference before a return counts, m.
+    /// Default 10 mm.
     pub arm_distance_m: f64,
-    /// The loop closes when the tool comes back within this distance of the first contact
-    /// point, m. Default 1 mm.
+    /// The loop closes when the tool, back within this distance of the reference, has
+    /// passed it along the wall, m. Default 1 mm.
     pub close_distance_m: f64,
     /// Path length (in contact) required before a return counts, m; an operator who knows the
     /// part's size may set it to most of the perimeter. Default 0.
@@ -45,6 +52,10 @@ pub struct LoopClosure {
     /// For open runs along a wall. Default: none.
     pub max_travel_m: Option<f64>,
 }
+
+/// Contact counts as settled once |e| is within this fraction of the set point (the same 5 %
+/// the report uses for the contact transient).
+pub const SETTLED_FRACTION: f64 = 0.05;
 
 impl Default for LoopClosure {
     fn default() -> Self {
@@ -171,6 +182,12 @@ impl TrackingConfig {
             closure.close_distance_m,
             positive,
             "must be > 0",
+        )?;
+        check(
+            "loop_closure.close_distance_m",
+            closure.close_distance_m,
+            |v| v > self.feed.max_speed_m_s * self.period_s,
+            "must exceed one period's travel at the full feed, or the tool can step over it",
         )?;
         check(
             "loop_closure.arm_distance_m",
@@ -348,6 +365,8 @@ pub struct TrackingController {
     phase: Phase,
     start_t: Option<Point2<f64>>,
     first_contact_t: Option<Point2<f64>>,
+    /// Where contact first settled, and the travel tangent there: the loop's reference.
+    closure_reference_t: Option<(Point2<f64>, Vector2<f64>)>,
     last_position_t: Option<Point2<f64>>,
     last_time_s: Option<f64>,
     wall_normal_t: Vector2<f64>,
@@ -368,6 +387,7 @@ impl TrackingController {
             phase: Phase::Approach,
             start_t: None,
             first_contact_t: None,
+            closure_reference_t: None,
             last_position_t: None,
             last_time_s: None,
             wall_normal_t: Vector2::zeros(),
@@ -395,6 +415,12 @@ impl TrackingController {
     /// Where contact was first made (tool centre, task plane), once it has been.
     pub fn first_contact_t(&self) -> Option<Point2<f64>> {
         self.first_contact_t
+    }
+
+    /// Where contact first settled (tool centre, task plane): the point the loop closes
+    /// on, once there is one.
+    pub fn closure_reference_t(&self) -> Option<Point2<f64>> {
+        self.closure_reference_t.map(|(point, _)| point)
     }
 
     /// One read → update → write cycle on `hardware`; returns what was read and decided.
@@ -457,6 +483,13 @@ impl TrackingController {
                 self.first_contact_t = Some(position);
             }
             self.phase = Phase::Tracking;
+            let error_n = self.config.setpoint_n - force_n;
+            if self.closure_reference_t.is_none()
+                && error_n.abs() <= SETTLED_FRACTION * self.config.setpoint_n
+            {
+                let tangent = self.config.direction.tangent(self.wall_normal_t);
+                self.closure_reference_t = Some((position, tangent));
+            }
             if let Some(reason) = self.finish_reason(position) {
                 self.phase = Phase::Finished(reason);
                 return self.hold(time_s, force_n);
@@ -534,14 +567,16 @@ impl TrackingController {
         {
             return Some(FinishReason::TravelDone);
         }
-        let first = self.first_contact_t?;
-        let distance = (position - first).norm();
+        let (reference, tangent) = self.closure_reference_t?;
+        let offset = position - reference;
+        let distance = offset.norm();
         if distance > closure.arm_distance_m {
             self.armed = true;
         }
         let closed = self.armed
             && self.travelled_m >= closure.min_travel_m
-            && distance <= closure.close_distance_m;
+            && distance <= closure.close_distance_m
+            && offset.dot(&tangent) >= 0.0;
         closed.then_some(FinishReason::LoopClosed)
     }
 

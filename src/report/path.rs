@@ -5,12 +5,10 @@
 use nalgebra::Point2;
 
 use crate::controller::{
-    ContactSample, FilterReport, Phase, RadiusCompensation, RejectionFilter, Verdict,
+    ContactSample, FilterReport, Phase, RadiusCompensation, RejectionFilter, SETTLED_FRACTION,
+    Verdict,
 };
 use crate::runner::{RunRecord, TraceRow};
-
-/// Fraction of the set point within which the contact transient counts as settled.
-pub const SETTLED_FRACTION: f64 = 0.05;
 
 /// Index of the first period after first contact whose force error is within
 /// [`SETTLED_FRACTION`] of the set point: where the loop (as the paper's figures show it)
