@@ -27,6 +27,14 @@ pub enum UrdfError {
         /// What the parser said, on one line.
         message: String,
     },
+    /// The `tool` link's probe is not one collision sphere.
+    #[error("{file}: link `tool`: {message}")]
+    Probe {
+        /// Path of the file, or the name given with the text.
+        file: String,
+        /// What is wrong with it.
+        message: String,
+    },
     /// A joint of the chain is not in the document.
     #[error("{file}: no joint named `{joint}`")]
     MissingJoint {

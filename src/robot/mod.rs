@@ -21,6 +21,7 @@ mod error;
 mod ik;
 mod kinematics;
 mod model;
+mod source;
 
 pub use error::{IkError, UnreachableReason, UrdfError};
 pub use ik::{Elbow, LIMIT_TOLERANCE, MIN_AXIS_DISTANCE};
@@ -29,3 +30,4 @@ pub use model::{
     AXIS_UNIT_TOLERANCE, ArmModel, FIXED_JOINT_NAMES, FixedJoint, JOINT_COUNT, JOINT_NAMES,
     JointLimits, LINK_COUNT, RevoluteJoint,
 };
+pub use source::UrdfSource;
