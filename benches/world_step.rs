@@ -30,7 +30,6 @@ fn closed_loop(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
     let scenario = Scenario::load(&path).unwrap();
     let config = WorldConfig {
-        urdf_path: urdf_path(),
         ..scenario.world_config()
     };
     let start = scenario.tool_start_t();

@@ -11,6 +11,7 @@ use std::convert::Infallible;
 use nalgebra::{Isometry3, Point2, Point3, Vector2, Vector3};
 
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
+use crate::workpiece::{Contour, Workpiece};
 
 /// An exact wall in the task plane, as seen by a spherical tool.
 pub trait Wall {
@@ -88,12 +89,35 @@ impl<W: Wall> HardwareInterface for SpringWallPlant<W> {
     }
 }
 
-impl Wall for crate::workpiece::Contour {
-    /// Sums the ball's exact contacts with the wall (every local minimum of the distance
-    /// closer than the radius), so a ball in a sharp concave corner is pushed by both walls.
-    fn penetration(&self, centre: Point2<f64>, radius: f64) -> Vector2<f64> {
-        let mut contacts = Vec::with_capacity(4);
-        self.ball_contacts(centre, radius, &mut contacts);
-        contacts.iter().map(|c| c.normal * c.depth).sum()
+/// A workpiece's wall as a rigid probe on a compliant mount meets it: the probe cannot enter
+/// the material, so it stops on the ideal tool path (the contour offset inward by the probe
+/// radius), and the mount deflects by however far beyond it the commanded centre lies. The
+/// penetration is the vector from the commanded centre back to its nearest tool-path point:
+/// in a sharp concave corner that is the corner of the tool path, where both walls hold the
+/// probe. It holds at any depth, also where F/k exceeds the probe radius (a high set point on
+/// a soft contact), where a ball sunk into the wall would have its centre in the material.
+#[derive(Debug, Clone)]
+pub struct ToolPathWall {
+    tool_path: Contour,
+}
+
+impl ToolPathWall {
+    /// The wall of `workpiece` for the tool it was built for.
+    pub fn new(workpiece: &Workpiece) -> Self {
+        Self {
+            tool_path: workpiece.tool_path().clone(),
+        }
+    }
+}
+
+impl Wall for ToolPathWall {
+    /// `radius` is the workpiece's tool radius, already in the tool path.
+    fn penetration(&self, centre: Point2<f64>, _radius: f64) -> Vector2<f64> {
+        let closest = self.tool_path.closest_point(centre);
+        if closest.signed_distance > 0.0 {
+            closest.point - centre
+        } else {
+            Vector2::zeros()
+        }
     }
 }

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use nalgebra::Isometry3;
 
-use crate::plant::SpringWallPlant;
+use crate::plant::{SpringWallPlant, ToolPathWall};
 use crate::report::{self, JudgedPath, Metrics};
 use crate::runner::{self, RunRecord, TraceRow};
 use crate::scenario::{PlantKind, Scenario};
@@ -63,7 +63,7 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
             let (record, physics_steps) = match scenario.spec.plant.kind {
                 PlantKind::Ideal => {
                     let mut plant = SpringWallPlant::new(
-                        scenario.workpiece.contour().clone(),
+                        ToolPathWall::new(&scenario.workpiece),
                         scenario.stiffness_n_per_m,
                         scenario.tool_radius_m,
                         scenario.start_t,

@@ -90,7 +90,8 @@ where
     H::Error: std::fmt::Display,
 {
     let period = controller.config().period_s;
-    let mut rows = Vec::with_capacity((max_duration_s / period).ceil() as usize + 1);
+    // Grown as the run goes: a run that finishes early never holds its time limit's rows.
+    let mut rows = Vec::new();
     let end = loop {
         let (measurement, step) = match controller.cycle(hardware) {
             Ok(cycle) => cycle,

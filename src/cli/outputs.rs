@@ -49,7 +49,7 @@ pub enum ReplayError {
     #[error(transparent)]
     Figure(#[from] FigureError),
     /// The recording could not be opened or written.
-    #[error("{}: {}{source}", scenario.display(), if matches!(source, RecordingError::Urdf { .. }) { "plant.urdf: " } else { "" })]
+    #[error("{}: {}{source}", scenario.display(), if matches!(source, RecordingError::Urdf(_)) { "plant.urdf: " } else { "" })]
     Recording {
         /// The scenario file.
         scenario: PathBuf,

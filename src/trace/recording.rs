@@ -35,7 +35,7 @@
 //! `world/paths/<law>/compensated`.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
@@ -51,6 +51,7 @@ use rerun::{
 use crate::output;
 use crate::replay::{LawRun, Observer};
 use crate::report::PathSample;
+use crate::robot::UrdfError;
 use crate::runner::TraceRow;
 use crate::scenario::{PlantKind, Scenario};
 use crate::workpiece::{Contour, SegmentKind};
@@ -162,13 +163,8 @@ pub enum RecordingError {
         message: String,
     },
     /// The arm's URDF, whose link visuals are drawn, could not be read.
-    #[error("{file}: cannot read the arm's URDF for the recording: {message}")]
-    Urdf {
-        /// Path of the URDF.
-        file: String,
-        /// What the operating system or the parser said, on one line.
-        message: String,
-    },
+    #[error("the recording cannot draw the arm: {0}")]
+    Urdf(#[from] UrdfError),
     /// Data could not be logged (the first such error of the run).
     #[error("{target}: cannot log to the recording: {message}")]
     Log {
@@ -333,7 +329,7 @@ impl Recorder {
     /// `log_time` timeline is off, so a recording holds simulated time only.
     pub fn new(scenario: &Scenario, target: RecordingTarget) -> Result<Self, RecordingError> {
         let robot = match scenario.spec.plant.kind {
-            PlantKind::Rapier => Some(read_urdf(&scenario.spec.plant.urdf)?),
+            PlantKind::Rapier => Some(scenario.urdf.robot_with_probe(scenario.tool_radius_m)?),
             PlantKind::Ideal => None,
         };
         let described = target.describe();
@@ -960,16 +956,6 @@ fn robot_path(link: &str) -> EntityPath {
         "robot".into(),
         EntityPathPart::from(link),
     ])
-}
-
-/// Reads the arm's URDF; errors name the file.
-fn read_urdf(path: &Path) -> Result<urdf_rs::Robot, RecordingError> {
-    let error = |message: String| RecordingError::Urdf {
-        file: path.display().to_string(),
-        message: one_line(&message),
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| error(e.to_string()))?;
-    urdf_rs::read_from_string(&text).map_err(|e| error(e.to_string()))
 }
 
 /// `message` with every run of whitespace (newlines included) collapsed to one space.

@@ -56,11 +56,10 @@ impl Arm {
         q0: &[f64; 5],
     ) -> Result<Self, WorldError> {
         let rapier_error = |message: String| WorldError::RapierUrdf {
-            path: config.urdf_path.clone(),
+            file: config.urdf.name(),
             message,
         };
-        let mut robot = rapier3d_urdf::urdf_rs::read_file(&config.urdf_path)
-            .map_err(|e| rapier_error(e.to_string()))?;
+        let mut robot = config.urdf.robot_with_probe(config.tool_radius_m)?;
         let [sensor_mount, tool_mount, _] = FIXED_JOINT_NAMES;
         // The tool hangs on the flexure, not on a fixed joint.
         robot.joints.retain(|j| j.name != tool_mount);
@@ -76,11 +75,7 @@ impl Arm {
             make_roots_fixed: true,
             ..UrdfLoaderOptions::default()
         };
-        let mesh_dir = config
-            .urdf_path
-            .parent()
-            .unwrap_or(std::path::Path::new("."));
-        let urdf_robot = UrdfRobot::from_robot(&robot, options, mesh_dir);
+        let urdf_robot = UrdfRobot::from_robot(&robot, options, config.urdf.mesh_dir());
         let link_names: Vec<String> = urdf_robot
             .links
             .iter()

@@ -20,14 +20,12 @@ mod convert;
 mod fuse;
 mod physics;
 
-use std::path::PathBuf;
-
 use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use thiserror::Error;
 
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
-use crate::robot::{ArmModel, IkError, UrdfError};
+use crate::robot::{ArmModel, IkError, UrdfError, UrdfSource};
 use crate::sensor::{SensorConfig, WrenchSensor};
 use crate::workpiece::{
     TOOL_COLLISION_GROUP, WORKPIECE_COLLISION_GROUP, Workpiece, WorkpieceError,
@@ -40,8 +38,12 @@ pub use physics::Physics;
 #[derive(Debug, Clone)]
 pub struct WorldConfig {
     /// The arm's URDF.
-    pub urdf_path: PathBuf,
-    /// Physics step, s. Default 1 ms.
+    pub urdf: UrdfSource,
+    /// Radius of the probe sphere, m: the URDF's `tool` collision sphere is resized to it, so
+    /// the world simulates the tool the scenario describes.
+    pub tool_radius_m: f64,
+    /// Longest physics step, s: each command's duration is split into the fewest equal
+    /// steps no longer than this. Default 1 ms.
     pub physics_step_s: f64,
     /// Solver substeps per physics step (rapier's `num_solver_iterations`), 1 to
     /// [`Self::MAX_SOLVER_ITERATIONS`]. Each substep rebuilds the multibody's mass matrix,
@@ -84,10 +86,10 @@ pub enum WorldError {
     #[error(transparent)]
     Urdf(#[from] UrdfError),
     /// The URDF could not be loaded into rapier.
-    #[error("{}: rapier cannot load it: {message}", path.display())]
+    #[error("{file}: rapier cannot load it: {message}")]
     RapierUrdf {
-        /// The URDF file.
-        path: PathBuf,
+        /// The URDF, as [`UrdfSource::name`] names it.
+        file: String,
         /// rapier3d-urdf's message.
         message: String,
     },
@@ -132,6 +134,8 @@ pub struct World {
     target_b: Point3<f64>,
     /// Time since the run started (after settling and tare), s.
     time_s: f64,
+    /// Length of the last physics step, s.
+    last_step_s: f64,
     physics_steps: u64,
 }
 
@@ -144,7 +148,7 @@ impl World {
         start_t: Point3<f64>,
     ) -> Result<Self, WorldError> {
         config.sensor.validate()?;
-        let model = ArmModel::from_urdf_file(&config.urdf_path)?;
+        let model = config.urdf.model()?;
         let base_from_task = workpiece.base_from_workpiece();
         check_reach(&model, workpiece, base_from_task, start_t.z)?;
         let target_b = base_from_task * start_t;
@@ -162,6 +166,7 @@ impl World {
             base_from_task,
             target_b,
             time_s: 0.0,
+            last_step_s: 0.0,
             physics_steps: 0,
         };
         world.settle_and_tare(&q0)?;
@@ -193,7 +198,7 @@ impl World {
     /// task frame, N — the ground truth the sensor reading is compared with.
     pub fn contact_force_t(&self) -> Vector3<f64> {
         self.base_from_task
-            .inverse_transform_vector(&self.arm.contact_force_b(self.config.physics_step_s))
+            .inverse_transform_vector(&self.arm.contact_force_b(self.last_step_s))
     }
 
     /// Where the probe's centre really is (the tool body as simulated, flexure deflection and
@@ -211,6 +216,7 @@ impl World {
         for i in 0..steps {
             self.arm.set_targets(q0, &[0.0; 5], dt);
             self.arm.step(dt);
+            self.last_step_s = dt;
             let t = (i + 1) as f64 * dt;
             self.sensor.step(t, dt, &self.arm.flexure_wrench_s());
             if i + averaged >= steps {
@@ -247,8 +253,7 @@ impl HardwareInterface for World {
     }
 
     fn write(&mut self, command: &CartesianCommand) -> Result<(), WorldError> {
-        let dt = self.config.physics_step_s;
-        let steps = (command.duration_s / dt).round().max(1.0) as usize;
+        let (steps, dt) = physics_steps(command.duration_s, self.config.physics_step_s);
         let start = self.target_b;
         let delta_b = self
             .base_from_task
@@ -260,6 +265,7 @@ impl HardwareInterface for World {
             let rate: [f64; 5] = std::array::from_fn(|j| (q[j] - previous[j]) / dt);
             self.arm.set_targets(&q, &rate, dt);
             self.arm.step(dt);
+            self.last_step_s = dt;
             self.time_s += dt;
             self.physics_steps += 1;
             // The sensor's clock started at power-up, before the settling.
@@ -287,6 +293,22 @@ impl World {
                 error,
             })
     }
+}
+
+/// How a command of `duration_s` is stepped: the fewest equal steps no longer than
+/// `max_step_s` (to within 1e-9 of a step), and their length. A duration that is a whole
+/// number of `max_step_s` steps is stepped with `max_step_s` itself.
+fn physics_steps(duration_s: f64, max_step_s: f64) -> (usize, f64) {
+    let steps = (duration_s / max_step_s - 1e-9).ceil().max(1.0);
+    let whole = (steps * max_step_s - duration_s).abs() <= 1e-9 * max_step_s;
+    (
+        steps as usize,
+        if whole {
+            max_step_s
+        } else {
+            duration_s / steps
+        },
+    )
 }
 
 /// Spacing of the tool-path points [`check_reach`] tries, m.
