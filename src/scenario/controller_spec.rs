@@ -5,8 +5,8 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    ConfigError, ConstantStep, FeedConfig, FuzzySets, FuzzyStepLaw, LoopClosure, StepLaw,
-    TrackingConfig, TrackingController, Trapezoid, TravelDirection,
+    ConfigError, ConstantStep, FeedConfig, FuzzySets, FuzzyStepLaw, LoopClosure, OperatingPoint,
+    StepLaw, TrackingConfig, TrackingController, Trapezoid, TravelDirection,
 };
 use crate::units::STANDARD_GRAVITY;
 
@@ -61,8 +61,10 @@ pub struct ControllerSpec {
     pub contact_threshold_n: f64,
     /// Force below which contact counts as lost, N. Default 0.2.
     pub contact_lost_n: f64,
-    /// Safety stop above this force, N. Default 20.
-    pub max_force_n: f64,
+    /// Safety stop above this force, N. Default the larger of 20 N and twice the set point:
+    /// room for the spike a sharp corner gives (one period's travel into the next wall).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_force_n: Option<f64>,
     /// Safety stop if no wall within this distance, mm. Default 100.
     pub max_approach_distance_mm: f64,
     /// Safety stop if contact stays lost this long, s. Default 1.
@@ -75,8 +77,10 @@ pub struct ControllerSpec {
     pub feed: FeedSpec,
     /// When the run is complete.
     pub loop_closure: LoopClosureSpec,
-    /// The fuzzy sets.
-    pub fuzzy: FuzzySetsSpec,
+    /// The fuzzy sets as written; without the table, the paper's sets carried to the
+    /// scenario's operating point ([`FuzzySets::for_operating_point`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fuzzy: Option<FuzzySetsSpec>,
 }
 
 impl Default for ControllerSpec {
@@ -91,14 +95,14 @@ impl Default for ControllerSpec {
             constant_step_mm: 0.02,
             contact_threshold_n: c.contact_threshold_n,
             contact_lost_n: c.contact_lost_n,
-            max_force_n: c.max_force_n,
+            max_force_n: None,
             max_approach_distance_mm: c.max_approach_distance_m * 1e3,
             max_contact_loss_s: c.max_contact_loss_s,
             max_excursion_mm: c.max_excursion_m * 1e3,
             approach_smoothing_ms: c.approach_smoothing_s * 1e3,
             feed: FeedSpec::default(),
             loop_closure: LoopClosureSpec::default(),
-            fuzzy: FuzzySetsSpec::default(),
+            fuzzy: None,
         }
     }
 }
@@ -109,8 +113,10 @@ impl Default for ControllerSpec {
 pub struct FeedSpec {
     /// Full feed on a steady contact, mm/s. Default 10.
     pub max_speed_mm_s: f64,
-    /// Force error at which the feed stops, N. Default 2.5.
-    pub slowdown_error_n: f64,
+    /// Force error at which the feed stops, N. Default 2.5 N at the paper's 0.55 kgf,
+    /// scaled with the set point like the fuzzy error sets.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slowdown_error_n: Option<f64>,
     /// Feed smoothing time constant, ms. Default 50.
     pub smoothing_ms: f64,
 }
@@ -120,7 +126,7 @@ impl Default for FeedSpec {
         let f = FeedConfig::default();
         Self {
             max_speed_mm_s: f.max_speed_m_s * 1e3,
-            slowdown_error_n: f.slowdown_error_n,
+            slowdown_error_n: None,
             smoothing_ms: f.smoothing_s * 1e3,
         }
     }
@@ -220,12 +226,51 @@ pub struct ControllerSpecError {
 }
 
 impl ControllerSpec {
-    /// The step law this spec selects.
-    pub fn step_law(&self) -> Result<StepLaw, ControllerSpecError> {
+    /// Where the controller runs against a contact of `stiffness_n_per_m`.
+    pub fn operating_point(&self, stiffness_n_per_m: f64) -> OperatingPoint {
+        OperatingPoint {
+            setpoint_n: self.setpoint_kgf * STANDARD_GRAVITY,
+            stiffness_n_per_m,
+            rate_hz: self.rate_hz,
+        }
+    }
+
+    /// The fuzzy sets in force: the table's, or the paper's carried to the operating point.
+    pub fn fuzzy_sets(&self, stiffness_n_per_m: f64) -> FuzzySets {
+        match &self.fuzzy {
+            Some(sets) => sets.to_sets(),
+            None => FuzzySets::for_operating_point(self.operating_point(stiffness_n_per_m)),
+        }
+    }
+
+    /// The step law this spec selects, against a contact of `stiffness_n_per_m`. A fuzzy
+    /// law must regulate that contact without overshoot (see
+    /// [`FuzzyStepLaw::gain_range`]): the scaled defaults do by construction, sets written
+    /// in the scenario are checked.
+    pub fn step_law(&self, stiffness_n_per_m: f64) -> Result<StepLaw, ControllerSpecError> {
         match self.law {
-            LawKind::Fuzzy => FuzzyStepLaw::new(self.fuzzy.to_sets())
-                .map(StepLaw::Fuzzy)
-                .map_err(translate),
+            LawKind::Fuzzy => {
+                let law =
+                    FuzzyStepLaw::new(self.fuzzy_sets(stiffness_n_per_m)).map_err(translate)?;
+                let point = self.operating_point(stiffness_n_per_m);
+                let floor = point.gain_floor_n();
+                let gain = law.gain_range(stiffness_n_per_m, floor);
+                if !gain.is_overshoot_free() {
+                    let (value, at) = if gain.max.0 >= 1.0 {
+                        gain.max
+                    } else {
+                        gain.min
+                    };
+                    return Err(ControllerSpecError {
+                        key: "fuzzy".to_owned(),
+                        message: format!(
+                            "against the {:.4} N/mm contact these sets give k·Δ(e)/|e| = {value:.3} at e = {at:.4} N; it must stay within (0, 1) for |e| ≥ {floor:.4} N or the force overshoots (leave out [controller.fuzzy] to have the paper's sets scaled to this operating point)",
+                            stiffness_n_per_m * 1e-3
+                        ),
+                    });
+                }
+                Ok(StepLaw::Fuzzy(law))
+            }
             LawKind::Constant => ConstantStep::new(self.constant_step_mm * 1e-3)
                 .map(StepLaw::Constant)
                 .map_err(translate),
@@ -234,22 +279,28 @@ impl ControllerSpec {
 
     /// The tracking configuration in SI units.
     pub fn tracking_config(&self) -> TrackingConfig {
+        let setpoint_n = self.setpoint_kgf * STANDARD_GRAVITY;
+        let paper = OperatingPoint::PAPER;
         let [sx, sy] = self.search_direction;
         TrackingConfig {
-            setpoint_n: self.setpoint_kgf * STANDARD_GRAVITY,
+            setpoint_n,
             period_s: 1.0 / self.rate_hz,
             direction: self.direction.into(),
             search_direction_t: Vector2::new(sx, sy),
             contact_threshold_n: self.contact_threshold_n,
             contact_lost_n: self.contact_lost_n,
-            max_force_n: self.max_force_n,
+            max_force_n: self
+                .max_force_n
+                .unwrap_or(TrackingConfig::default().max_force_n.max(2.0 * setpoint_n)),
             max_approach_distance_m: self.max_approach_distance_mm * 1e-3,
             max_contact_loss_s: self.max_contact_loss_s,
             max_excursion_m: self.max_excursion_mm * 1e-3,
             approach_smoothing_s: self.approach_smoothing_ms * 1e-3,
             feed: FeedConfig {
                 max_speed_m_s: self.feed.max_speed_mm_s * 1e-3,
-                slowdown_error_n: self.feed.slowdown_error_n,
+                slowdown_error_n: self.feed.slowdown_error_n.unwrap_or(
+                    FeedConfig::default().slowdown_error_n * setpoint_n / paper.setpoint_n,
+                ),
                 smoothing_s: self.feed.smoothing_ms * 1e-3,
             },
             loop_closure: LoopClosure {
@@ -261,9 +312,11 @@ impl ControllerSpec {
         }
     }
 
-    /// Builds the controller, with errors that name the scenario key.
-    pub fn build(&self) -> Result<TrackingController, ControllerSpecError> {
-        TrackingController::new(self.tracking_config(), self.step_law()?).map_err(translate)
+    /// Builds the controller for a contact of `stiffness_n_per_m`, with errors that name
+    /// the scenario key.
+    pub fn build(&self, stiffness_n_per_m: f64) -> Result<TrackingController, ControllerSpecError> {
+        TrackingController::new(self.tracking_config(), self.step_law(stiffness_n_per_m)?)
+            .map_err(translate)
     }
 }
 

@@ -7,6 +7,7 @@
 
 mod controller_spec;
 mod error;
+mod ranges;
 mod report_spec;
 mod sensor_spec;
 
@@ -18,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{
     RadiusCompensation, RejectionFilter, RejectionFilterConfig, TrackingController,
 };
+use crate::robot::UrdfSource;
 use crate::sensor::SensorConfig;
 use crate::workpiece::{Workpiece, WorkpieceSpec};
 use crate::world::WorldConfig;
@@ -27,6 +29,7 @@ pub use controller_spec::{
     LoopClosureSpec,
 };
 pub use error::ScenarioError;
+pub use ranges::{KeyRange, RANGES};
 pub use report_spec::{FigureKind, ReportSpec};
 pub use sensor_spec::SensorSpec;
 
@@ -34,7 +37,8 @@ pub use sensor_spec::SensorSpec;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioSpec {
-    /// Short name, used for the output folder (`runs/<name>/`).
+    /// Short name, used for the output folder (`runs/<name>/`): letters, digits, `_`, `.`
+    /// and `-`, not starting with a dot.
     pub name: String,
     /// What the scenario replays.
     #[serde(default)]
@@ -135,9 +139,12 @@ pub struct PlantSpec {
     /// The compliance in the loop, N/mm: the sensor flexure in the rapier world, the contact
     /// in the ideal plant. Default 5 (5 kN/m).
     pub stiffness_n_per_mm: f64,
-    /// The arm's URDF, relative to the working directory. Default `assets/scorbot_er7.urdf`.
-    pub urdf: PathBuf,
-    /// Physics step of the rapier world, ms. Default 1.
+    /// The arm's URDF, relative to the scenario file's folder. Default: the SCORBOT-ER VII
+    /// the binary ships (`assets/scorbot_er7.urdf`, compiled in).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<PathBuf>,
+    /// Longest physics step of the rapier world, ms: each control period is split into the
+    /// fewest equal steps no longer than this. Default 1.
     pub physics_step_ms: f64,
     /// Solver substeps per physics step (rapier's `num_solver_iterations`). Default 1.
     pub solver_substeps: usize,
@@ -153,7 +160,7 @@ impl Default for PlantSpec {
         Self {
             kind: PlantKind::Rapier,
             stiffness_n_per_mm: 5.0,
-            urdf: PathBuf::from("assets/scorbot_er7.urdf"),
+            urdf: None,
             physics_step_ms: 1.0,
             solver_substeps: WorldConfig::DEFAULT_SOLVER_SUBSTEPS,
             solver_iterations: WorldConfig::DEFAULT_SOLVER_ITERATIONS,
@@ -187,6 +194,8 @@ impl Default for RunSpec {
 pub struct Scenario {
     /// Where it was read from.
     pub path: PathBuf,
+    /// The arm's URDF (rapier world and recording).
+    pub urdf: UrdfSource,
     /// The file as written (after defaults), for reports and the controller.
     pub spec: ScenarioSpec,
     /// The part, validated, with its exact geometry.
@@ -241,6 +250,8 @@ impl Scenario {
             key: key.to_owned(),
             message,
         };
+        check_name(&spec.name).map_err(|message| invalid("name", message))?;
+        ranges::check(&spec).map_err(|(key, message)| invalid(&key, message))?;
         let positive = |key: &str, value: f64| {
             if value.is_finite() && value > 0.0 {
                 Ok(value)
@@ -277,8 +288,10 @@ impl Scenario {
         }
         let controller = spec
             .controller
-            .build()
+            .build(stiffness_n_per_m)
             .map_err(|e| invalid(&format!("controller.{}", e.key), e.message))?;
+        check_run_length(&spec, physics_step_s)
+            .map_err(|message| invalid("run.max_duration_s", message))?;
         let compared_controller = if spec.report.compare_laws {
             let other = ControllerSpec {
                 law: match spec.controller.law {
@@ -289,7 +302,7 @@ impl Scenario {
             };
             Some(
                 other
-                    .build()
+                    .build(stiffness_n_per_m)
                     .map_err(|e| invalid(&format!("controller.{}", e.key), e.message))?,
             )
         } else {
@@ -338,8 +351,13 @@ impl Scenario {
         }
         validate_report(&spec.report, &workpiece)
             .map_err(|(key, message)| invalid(key, message))?;
+        let urdf = match &spec.plant.urdf {
+            None => UrdfSource::Bundled,
+            Some(file) => UrdfSource::File(path.parent().unwrap_or(Path::new("")).join(file)),
+        };
         Ok(Self {
             path: path.to_owned(),
+            urdf,
             spec,
             workpiece,
             tool_radius_m,
@@ -369,15 +387,16 @@ impl Scenario {
         &self.spec.name
     }
 
-    /// The rapier world as the scenario sets it: the URDF, the physics step, the flexure of
-    /// the scenario's stiffness (ζ 0.7), the sensor chain (the `[sensor]` table's, or ideal and
+    /// The rapier world as the scenario sets it: the URDF, the probe of the scenario's tool,
+    /// the physics step, the flexure of the scenario's stiffness (ζ 0.7), the sensor chain (the `[sensor]` table's, or ideal and
     /// sampled at the faster of the physics and control rates), the seed, and 1 s of settling
     /// before the tare.
     pub fn world_config(&self) -> WorldConfig {
         let plant = &self.spec.plant;
         let period = self.controller.config().period_s;
         WorldConfig {
-            urdf_path: plant.urdf.clone(),
+            urdf: self.urdf.clone(),
+            tool_radius_m: self.tool_radius_m,
             physics_step_s: self.physics_step_s,
             solver_substeps: plant.solver_substeps,
             solver_iterations: plant.solver_iterations,
@@ -395,6 +414,51 @@ impl Scenario {
     /// The tool-centre start in the task frame, at the scenario's tool height, m.
     pub fn tool_start_t(&self) -> Point3<f64> {
         Point3::new(self.start_t.x, self.start_t.y, self.tool_centre_height_m)
+    }
+}
+
+/// The most control periods a run may take: the trace holds one row per period.
+pub const MAX_CONTROL_PERIODS: f64 = 1.0e6;
+/// The most physics steps a run may take (about five minutes of this machine's rapier world).
+pub const MAX_PHYSICS_STEPS: f64 = 1.0e7;
+
+/// Checks the counts the run's length derives, before anything is allocated or run: control
+/// periods (trace rows) and, on the rapier world, physics steps.
+fn check_run_length(spec: &ScenarioSpec, physics_step_s: f64) -> Result<(), String> {
+    let duration = spec.run.max_duration_s;
+    let periods = (duration * spec.controller.rate_hz).ceil();
+    if periods > MAX_CONTROL_PERIODS {
+        return Err(format!(
+            "{duration} s at {} Hz is {periods} control periods, more than the {MAX_CONTROL_PERIODS} a run may record; shorten the run or lower controller.rate_hz",
+            spec.controller.rate_hz
+        ));
+    }
+    let steps = (duration / physics_step_s).ceil();
+    if spec.plant.kind == PlantKind::Rapier && steps > MAX_PHYSICS_STEPS {
+        return Err(format!(
+            "{duration} s at a {} ms physics step is {steps} physics steps, more than the {MAX_PHYSICS_STEPS} a run may take; shorten the run or lengthen plant.physics_step_ms",
+            spec.plant.physics_step_ms
+        ));
+    }
+    Ok(())
+}
+
+/// A scenario name must be a safe file name: it names the output folder `runs/<name>/`.
+fn check_name(name: &str) -> Result<(), String> {
+    let safe = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-');
+    if name.is_empty() {
+        Err("must not be empty".to_owned())
+    } else if name.len() > 100 {
+        Err(format!("is {} characters long; at most 100", name.len()))
+    } else if name.starts_with('.') {
+        Err(format!("`{name}` must not start with a dot"))
+    } else if let Some(c) = name.chars().find(|&c| !safe(c)) {
+        Err(format!(
+            "`{}` has the character {c:?}; a name may hold only letters, digits, `_`, `.` and `-` (it names the output folder)",
+            name.escape_default()
+        ))
+    } else {
+        Ok(())
     }
 }
 
