@@ -22,6 +22,12 @@
 //! | NaN or infinite numbers | `nan_and_infinite_numbers` |
 //! | an unknown report feature | `a_report_feature_the_workpiece_lacks` |
 //! | an unwritable output folder | `an_unwritable_output_folder` |
+//! | any numeric key outside its documented range (both sides of every range) | `every_key_outside_its_range_is_named` |
+//! | a length that would allocate terabytes; a run that would take days | `a_run_too_long_to_record_or_to_step` |
+//! | a scenario name that is empty, a path, or hidden | `a_name_that_is_not_a_safe_file_name` |
+//! | a relative URDF is the scenario folder's; the default is the built-in arm | `a_scenario_written_anywhere_finds_its_urdf` (tests/cli.rs) |
+//! | fuzzy sets that overshoot against the scenario's contact | `fuzzy_sets_that_overshoot_the_contact` |
+//! | a probe the URDF does not model as one sphere | `a_urdf_whose_probe_is_not_a_sphere` |
 
 use std::path::Path;
 use std::process::Output;
@@ -143,10 +149,14 @@ fn a_wrong_type_names_the_line() {
 
 #[test]
 fn a_value_in_the_wrong_unit() {
-    // The set point in newtons written into the kgf key: 5.39 kgf = 52.9 N, above the 20 N
-    // safety limit, so the two keys contradict each other.
+    // The set point in newtons written into the kgf key: 5.39 kgf = 52.9 N, beyond the
+    // set points a contour-tracking rig uses.
     let text = format!("{MINIMAL}[controller]\nsetpoint_kgf = 5.39\n");
-    let err = assert_rejected("wrong_unit", &text, "controller.max_force_n");
+    let err = assert_rejected("wrong_unit", &text, "controller.setpoint_kgf");
+    assert!(err.contains("between 0.05 and 3"), "{err}");
+    // A safety limit written below the set point contradicts it.
+    let text = format!("{MINIMAL}[controller]\nsetpoint_kgf = 1.0\nmax_force_n = 5.0\n");
+    let err = assert_rejected("limit_below_setpoint", &text, "controller.max_force_n");
     assert!(err.contains("set point"), "{err}");
     // A key with another unit than the schema's: named, with the key the schema has.
     let text = format!("{MINIMAL}[tool]\nradius_m = 0.005\n");
@@ -276,4 +286,178 @@ fn an_unwritable_output_folder() {
         out.to_str().unwrap(),
     ]);
     assert_failure_line(&output, out.to_str().unwrap(), "cannot write");
+}
+
+/// Every range of `RANGES`, both sides: a value just outside it, written into a complete
+/// scenario (a user contour, so the segment keys exist), is rejected naming the key, with the
+/// index of the element or segment.
+#[test]
+fn every_key_outside_its_range_is_named() {
+    use scorbot_sim::scenario::{FuzzySetsSpec, RANGES, Scenario};
+    let base_path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/user_contour_example.toml");
+    let base = Scenario::load(&base_path).unwrap().spec;
+    let mut doc = toml::Value::try_from(&base).unwrap();
+    doc["controller"].as_table_mut().unwrap().insert(
+        "fuzzy".into(),
+        toml::Value::try_from(FuzzySetsSpec::default()).unwrap(),
+    );
+    assert!(Scenario::from_toml(&base_path, &toml::to_string(&doc).unwrap()).is_ok());
+    for range in RANGES {
+        let integer = range.key.starts_with("plant.solver_");
+        let outside = [(range.min, -1.0), (range.max, 1.0)].map(|(bound, side)| {
+            if integer {
+                toml::Value::Integer(bound as i64 + side as i64)
+            } else {
+                toml::Value::Float(bound + side * (1e-3 * bound.abs()).max(1e-3))
+            }
+        });
+        for value in outside {
+            let mut doc = doc.clone();
+            let expected = set_key(&mut doc, range.key, value.clone());
+            let text = toml::to_string(&doc).unwrap();
+            let error = Scenario::from_toml(Path::new("range.toml"), &text)
+                .expect_err(&format!("{} = {value} must be rejected", range.key))
+                .to_string();
+            assert!(
+                error.starts_with(&format!("range.toml: {expected}: ")),
+                "{} = {value}: {error}",
+                range.key
+            );
+            assert!(error.contains("must be between"), "{error}");
+        }
+    }
+}
+
+/// Writes `value` at the dotted `key` of `doc` (`[]`: the first element of an array, or the
+/// first workpiece segment that has the field), returning the key with its index.
+fn set_key(doc: &mut toml::Value, key: &str, value: toml::Value) -> String {
+    if let Some(field) = key.strip_prefix("workpiece.segments[].") {
+        let segments = doc["workpiece"]["segments"].as_array_mut().unwrap();
+        let index = segments
+            .iter()
+            .position(|s| s.get(field).is_some())
+            .unwrap_or_else(|| panic!("no segment has {field}"));
+        segments[index]
+            .as_table_mut()
+            .unwrap()
+            .insert(field.into(), value);
+        return format!("workpiece.segments[{index}].{field}");
+    }
+    let (path, leaf) = key.rsplit_once('.').unwrap();
+    let mut table = &mut *doc;
+    for part in path.split('.') {
+        table = table
+            .as_table_mut()
+            .unwrap()
+            .entry(part)
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+    }
+    let table = table.as_table_mut().unwrap();
+    match leaf.strip_suffix("[]") {
+        Some(array) => {
+            table.get_mut(array).unwrap().as_array_mut().unwrap()[0] = value;
+            format!("{path}.{array}[0]")
+        }
+        None => {
+            table.insert(leaf.into(), value);
+            key.to_owned()
+        }
+    }
+}
+
+#[test]
+fn a_run_too_long_to_record_or_to_step() {
+    // Each within its own range, together too many periods to record, or physics steps to
+    // run in a working day: refused before anything is allocated or run.
+    let text = format!("{MINIMAL}[controller]\nrate_hz = 2000.0\n[run]\nmax_duration_s = 3600.0\n");
+    let err = assert_rejected("too_many_periods", &text, "run.max_duration_s");
+    assert!(err.contains("7200000 control periods"), "{err}");
+    let text = format!("{MINIMAL}[plant]\nphysics_step_ms = 0.1\n[run]\nmax_duration_s = 3600.0\n");
+    let err = assert_rejected("too_many_steps", &text, "run.max_duration_s");
+    assert!(err.contains("36000000 physics steps"), "{err}");
+}
+
+#[test]
+fn a_name_that_is_not_a_safe_file_name() {
+    let body = "[workpiece]\nbuiltin = \"paper_fig8\"\norigin_mm = [420.0, -60.0]\n";
+    for (case, name) in [
+        ("empty", ""),
+        ("parent", "../escape"),
+        ("slash", "runs/x"),
+        ("absolute", "/tmp/x"),
+        ("hidden", ".hidden"),
+        ("space", "a b"),
+    ] {
+        let text = format!("name = \"{name}\"\n{body}");
+        assert_rejected(&format!("name_{case}"), &text, "name:");
+    }
+    // Without --out the output folder is runs/<name>/: nothing may be written for a bad name.
+    let dir = scratch("name_escape_default_out");
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, format!("name = \"../../escaped_run\"\n{body}")).unwrap();
+    let output = scorbot(&["run", path.to_str().unwrap(), "--no-rrd"]);
+    assert_failure_line(&output, path.to_str().unwrap(), "name:");
+    assert!(
+        !Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../escaped_run")
+            .exists()
+    );
+}
+
+#[test]
+fn fuzzy_sets_that_overshoot_the_contact() {
+    // The paper's sets, written out, against a 20 N/mm contact: k·Δ(e)/|e| reaches 3.7.
+    let text = format!(
+        "{MINIMAL}[controller.fuzzy]\nerror_universe_n = 5.3936575\n[plant]\nstiffness_n_per_mm = 20.0\n"
+    );
+    let err = assert_rejected("fuzzy_overshoot", &text, "controller.fuzzy");
+    assert!(err.contains("overshoots"), "{err}");
+    // Without the table the same contact gets the sets scaled to it, and is accepted.
+    let text = format!("{MINIMAL}[plant]\nstiffness_n_per_mm = 20.0\n");
+    assert!(scorbot_sim::scenario::Scenario::from_toml(Path::new("s.toml"), &text).is_ok());
+}
+
+#[test]
+fn a_urdf_whose_probe_is_not_a_sphere() {
+    let urdf = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf"),
+    )
+    .unwrap();
+    let probe = "<collision>\n      <!-- the ONLY tool collider";
+    assert!(urdf.contains(probe));
+    let boxed = urdf.replacen(
+        "<geometry><sphere radius=\"0.005\"/></geometry>\n    </collision>",
+        "<geometry><box size=\"0.01 0.01 0.01\"/></geometry>\n    </collision>",
+        1,
+    );
+    assert_ne!(boxed, urdf);
+    let dir = scratch("urdf_box_probe");
+    let urdf_path = dir.join("robot.urdf");
+    std::fs::write(&urdf_path, boxed).unwrap();
+    let text = format!("{MINIMAL}[plant]\nurdf = \"{}\"\n", urdf_path.display());
+    let err = assert_rejected("urdf_box_probe_run", &text, "plant.urdf");
+    assert!(
+        err.contains("link `tool`") && err.contains("sphere"),
+        "{err}"
+    );
+}
+
+/// The README's key table shows every range: each key's leaf name and its `[min, max]` on
+/// one line.
+#[test]
+fn the_readme_documents_every_range() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    for range in scorbot_sim::scenario::RANGES {
+        let leaf = range.key.rsplit('.').next().unwrap().trim_end_matches("[]");
+        let range_text = range.describe();
+        assert!(
+            readme
+                .lines()
+                .any(|line| line.contains(leaf) && line.contains(&range_text)),
+            "README: no line shows {} {range_text}",
+            range.key
+        );
+    }
 }

@@ -6,7 +6,7 @@ use std::process::Output;
 use scorbot_sim::controller::{FuzzySets, FuzzyStepLaw};
 
 mod common;
-use common::{scorbot, scratch};
+use common::{scorbot, scorbot_in, scratch};
 
 fn stdout(output: &Output) -> String {
     String::from_utf8_lossy(&output.stdout).into_owned()
@@ -139,4 +139,44 @@ fn controller_curve_follows_the_scenarios_law() {
         let expected = if e == 0.0 { 0.0 } else { 0.05e-3 * e.signum() };
         assert_eq!(d, expected, "at e = {e}");
     }
+}
+
+/// A scenario written in the user's own folder and run from there: the default arm is the
+/// one the binary ships, and a relative `plant.urdf` is the scenario folder's, whatever the
+/// working directory.
+#[test]
+fn a_scenario_written_anywhere_finds_its_urdf() {
+    let short = "[controller.loop_closure]\nmax_travel_mm = 5.0\n[run]\nmax_duration_s = 5.0\n";
+    let home = scratch("anywhere");
+    std::fs::write(home.join("mine.toml"), format!("{MINIMAL}{short}")).unwrap();
+    let output = scorbot_in(&home, &["run", "mine.toml", "--no-rrd", "--out", "out"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(home.join("out/metrics.json").is_file());
+
+    let arm = home.join("arm");
+    std::fs::create_dir_all(&arm).unwrap();
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf"),
+        arm.join("my_arm.urdf"),
+    )
+    .unwrap();
+    let parts = home.join("parts");
+    std::fs::create_dir_all(&parts).unwrap();
+    let text = format!("{MINIMAL}{short}[plant]\nurdf = \"../arm/my_arm.urdf\"\n");
+    std::fs::write(parts.join("relative.toml"), text).unwrap();
+    // Run from a third folder: the URDF is found next to the scenario, not the cwd.
+    let elsewhere = scratch("anywhere_cwd");
+    let scenario = parts.join("relative.toml");
+    let out = elsewhere.join("out");
+    let output = scorbot_in(
+        &elsewhere,
+        &[
+            "run",
+            scenario.to_str().unwrap(),
+            "--no-rrd",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
 }

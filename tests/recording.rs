@@ -22,7 +22,6 @@ fn fig08(duration_s: f64, plant: PlantKind) -> Scenario {
     let mut spec = Scenario::load(&path).unwrap().spec;
     spec.run.max_duration_s = duration_s;
     spec.plant.kind = plant;
-    spec.plant.urdf = URDF.into();
     Scenario::from_spec(&path, spec).unwrap()
 }
 

@@ -20,7 +20,6 @@ fn scenario() -> Scenario {
 
 fn world(scenario: &Scenario, sensor: SensorConfig) -> World {
     let config = WorldConfig {
-        urdf_path: URDF.into(),
         sensor,
         seed: 3,
         ..scenario.world_config()
@@ -227,7 +226,6 @@ fn the_double_contact_in_corner_a_never_passes_the_filter() {
     let scenario = scenario();
     for seed in [5, 8] {
         let config = WorldConfig {
-            urdf_path: URDF.into(),
             seed,
             ..scenario.world_config()
         };

@@ -7,9 +7,15 @@ use std::process::{Command, Output};
 
 /// Runs the `scorbot-sim` binary with `args` from the crate's root.
 pub fn scorbot(args: &[&str]) -> Output {
+    scorbot_in(Path::new(env!("CARGO_MANIFEST_DIR")), args)
+}
+
+/// Runs the `scorbot-sim` binary with `args` from the folder `dir`, as a user would from
+/// their own folder.
+pub fn scorbot_in(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_scorbot-sim"))
         .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .current_dir(dir)
         .output()
         .expect("the binary runs")
 }
