@@ -49,12 +49,12 @@ pub enum ReplayError {
     #[error(transparent)]
     Figure(#[from] FigureError),
     /// The recording could not be opened or written.
-    #[error("{}: {}{source}", scenario.display(), if matches!(source, RecordingError::Urdf(_)) { "plant.urdf: " } else { "" })]
+    #[error("{}: {}{source}", scenario.display(), if matches!(**source, RecordingError::Urdf(_)) { "plant.urdf: " } else { "" })]
     Recording {
         /// The scenario file.
         scenario: PathBuf,
         /// What went wrong.
-        source: RecordingError,
+        source: Box<RecordingError>,
     },
 }
 
@@ -91,7 +91,7 @@ pub fn replay_into(
     let recording_path = dir.join("recording.rrd");
     let recording_error = |source| ReplayError::Recording {
         scenario: scenario.path.clone(),
-        source,
+        source: Box::new(source),
     };
     let target = match viewer {
         Viewer::File => Some(RecordingTarget::File(recording_path.clone())),
