@@ -388,9 +388,9 @@ impl Scenario {
     }
 
     /// The rapier world as the scenario sets it: the URDF, the probe of the scenario's tool,
-    /// the physics step, the flexure of the scenario's stiffness (ζ 0.7), the sensor chain (the `[sensor]` table's, or ideal and
-    /// sampled at the faster of the physics and control rates), the seed, and 1 s of settling
-    /// before the tare.
+    /// the physics step, the flexure of the scenario's stiffness (ζ 0.7), the sensor chain
+    /// (the `[sensor]` table's, or ideal and sampled at the faster of the physics and control
+    /// rates), the seed, and 1 s of settling before the tare.
     pub fn world_config(&self) -> WorldConfig {
         let plant = &self.spec.plant;
         let period = self.controller.config().period_s;
@@ -433,7 +433,11 @@ fn check_run_length(spec: &ScenarioSpec, physics_step_s: f64) -> Result<(), Stri
             spec.controller.rate_hz
         ));
     }
-    let steps = (duration / physics_step_s).ceil();
+    // Each period is split into the fewest equal steps no longer than the physics step.
+    let steps_per_period = (1.0 / (spec.controller.rate_hz * physics_step_s) - 1e-9)
+        .ceil()
+        .max(1.0);
+    let steps = periods * steps_per_period;
     if spec.plant.kind == PlantKind::Rapier && steps > MAX_PHYSICS_STEPS {
         return Err(format!(
             "{duration} s at a {} ms physics step is {steps} physics steps, more than the {MAX_PHYSICS_STEPS} a run may take; shorten the run or lengthen plant.physics_step_ms",
