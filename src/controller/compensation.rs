@@ -15,14 +15,23 @@ pub struct ContactSample {
     pub tool_centre_t: Point2<f64>,
     /// Measured in-plane force on the tool (from the wall into the pocket), N.
     pub force_t: Vector2<f64>,
+    /// The wall normal the controller found with friction compensation (unit, from the
+    /// wall into the pocket), or `None`: the normal is then the force's direction.
+    pub wall_normal_t: Option<Vector2<f64>>,
 }
 
 impl ContactSample {
-    /// The unit contact normal n̂ = −F/|F|, pointing from the tool centre into the wall, or
-    /// `None` without force.
+    /// The unit contact normal, pointing from the tool centre into the wall: −F/|F|, or
+    /// minus the controller's wall normal when there is one; `None` without force.
     pub fn contact_normal(&self) -> Option<Vector2<f64>> {
         let magnitude = self.force_t.norm();
-        (magnitude > 0.0 && magnitude.is_finite()).then(|| -self.force_t / magnitude)
+        if !(magnitude > 0.0 && magnitude.is_finite()) {
+            return None;
+        }
+        Some(match self.wall_normal_t {
+            Some(normal) => -normal,
+            None => -self.force_t / magnitude,
+        })
     }
 }
 
@@ -33,20 +42,51 @@ impl ContactSample {
 /// normal, r the probe radius and c the calibrated compliance between the measured position
 /// and the contact: a compliant element of stiffness k (a sensor flexure, a soft tool) lets
 /// the measured position sit |F|/k closer to the wall than the probe's true centre.
+///
+/// With the controller's own wall normal (friction compensation) the force no longer points
+/// along the normal, and the compliance moves the probe along the whole force: contact =
+/// p + c·F + r·n̂, the probe's centre p + c·F pushed out to the wall along the normal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadiusCompensation {
     /// Probe radius r, m.
     pub tool_radius_m: f64,
     /// Compliance c between the measured position and the contact, m/N (1/k; 0 when rigid).
     pub compliance_m_per_n: f64,
+    /// Where the normal of each sample comes from.
+    pub normal: NormalSource,
+}
+
+/// Where radius compensation takes each sample's wall normal from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NormalSource {
+    /// The force's direction (the paper's: no friction compensation).
+    Force,
+    /// The normal the controller used in that period (`velocity` compensation).
+    Controller,
+    /// The force turned by the friction the run identified (its final μ̂): the path is
+    /// rebuilt after the run, as the paper does, so every sample gets the estimate the
+    /// whole slide gave, including those before the estimate was sure enough to steer with.
+    IdentifiedFriction {
+        /// The run's travel direction (which way the force leans).
+        direction: TravelDirection,
+    },
 }
 
 impl RadiusCompensation {
     /// The compensated workpiece point of `sample`, or `None` without force.
     pub fn contact_point(&self, sample: &ContactSample) -> Option<Point2<f64>> {
         let normal = sample.contact_normal()?;
-        let reach = self.tool_radius_m - self.compliance_m_per_n * sample.force_t.norm();
-        Some(sample.tool_centre_t + normal * reach)
+        Some(match sample.wall_normal_t {
+            None => {
+                let reach = self.tool_radius_m - self.compliance_m_per_n * sample.force_t.norm();
+                sample.tool_centre_t + normal * reach
+            }
+            Some(_) => {
+                sample.tool_centre_t
+                    + sample.force_t * self.compliance_m_per_n
+                    + normal * self.tool_radius_m
+            }
+        })
     }
 }
 
@@ -316,6 +356,7 @@ mod tests {
                 ContactSample {
                     tool_centre_t: centre + outward * (wall_radius - r),
                     force_t: -outward * f,
+                    wall_normal_t: None,
                 }
             })
             .collect()
@@ -328,6 +369,7 @@ mod tests {
         let rigid = RadiusCompensation {
             tool_radius_m: r,
             compliance_m_per_n: 0.0,
+            normal: NormalSource::Force,
         };
         for sample in circle_run(centre, wall, r, 5.39, 720) {
             let point = rigid.contact_point(&sample).unwrap();
@@ -344,6 +386,7 @@ mod tests {
         let compliant = RadiusCompensation {
             tool_radius_m: r,
             compliance_m_per_n: 1.0 / k,
+            normal: NormalSource::Force,
         };
         for sample in circle_run(centre, wall + f / k, r, f, 360) {
             let point = compliant.contact_point(&sample).unwrap();
@@ -353,6 +396,7 @@ mod tests {
             compliant.contact_point(&ContactSample {
                 tool_centre_t: centre,
                 force_t: Vector2::zeros(),
+                wall_normal_t: None,
             }),
             None
         );
@@ -404,6 +448,7 @@ mod tests {
             samples.push(ContactSample {
                 tool_centre_t: corner - Vector2::new((50 - k) as f64 * ds, 0.0),
                 force_t: Vector2::new(0.0, 5.0),
+                wall_normal_t: None,
             });
         }
         let steps = (90.0 / swing_deg).round() as usize;
@@ -413,6 +458,7 @@ mod tests {
             samples.push(ContactSample {
                 tool_centre_t: corner + diagonal * (creep * k as f64),
                 force_t: Vector2::new(-angle.sin(), angle.cos()) * 5.0,
+                wall_normal_t: None,
             });
         }
         let swing = 50..samples.len();
@@ -421,6 +467,7 @@ mod tests {
             samples.push(ContactSample {
                 tool_centre_t: exit + Vector2::new(0.0, (k + 1) as f64 * ds),
                 force_t: Vector2::new(-5.0, 0.0),
+                wall_normal_t: None,
             });
         }
         (samples, swing)

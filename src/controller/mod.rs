@@ -14,6 +14,7 @@
 mod compensation;
 mod error;
 mod feed;
+mod friction;
 mod fuzzy;
 mod interface;
 mod membership;
@@ -22,11 +23,15 @@ mod step_law;
 mod tracking;
 
 pub use compensation::{
-    ContactSample, FilterReport, RadiusCompensation, RejectReason, RejectionFilter,
+    ContactSample, FilterReport, NormalSource, RadiusCompensation, RejectReason, RejectionFilter,
     RejectionFilterConfig, Verdict,
 };
 pub use error::ConfigError;
 pub use feed::FeedConfig;
+pub use friction::{
+    FrictionCompensation, FrictionConfig, FrictionEstimate, FrictionEstimator,
+    normal_under_friction,
+};
 pub use fuzzy::{ErrorTerm, FuzzySets, FuzzyStepLaw, RULES, StepTerm};
 pub use interface::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 pub use membership::Trapezoid;

@@ -5,6 +5,7 @@ use nalgebra::{Point2, Vector2, Vector3};
 
 use super::error::{ConfigError, check};
 use super::feed::{Feed, FeedConfig, first_order};
+use super::friction::{self, FrictionConfig, FrictionEstimate, FrictionEstimator, SlideDetector};
 use super::interface::{CartesianCommand, HardwareInterface, Measurement};
 use super::step_law::StepLaw;
 use crate::units::STANDARD_GRAVITY;
@@ -103,6 +104,8 @@ pub struct TrackingConfig {
     pub feed: FeedConfig,
     /// When the run is complete.
     pub loop_closure: LoopClosure,
+    /// How the wall normal is found when the wall has friction.
+    pub friction: FrictionConfig,
 }
 
 impl Default for TrackingConfig {
@@ -121,6 +124,7 @@ impl Default for TrackingConfig {
             approach_smoothing_s: 0.050,
             feed: FeedConfig::default(),
             loop_closure: LoopClosure::default(),
+            friction: FrictionConfig::default(),
         }
     }
 }
@@ -176,6 +180,7 @@ impl TrackingConfig {
             "must be > 0",
         )?;
         self.feed.validate()?;
+        self.friction.validate()?;
         let closure = &self.loop_closure;
         check(
             "loop_closure.close_distance_m",
@@ -320,7 +325,10 @@ pub struct ControlStep {
     pub phase: Phase,
     /// In-plane magnitude of the measured force, N.
     pub force_n: f64,
-    /// Force error e = F_set − |F|, N.
+    /// The controlled force: the measured force's component along the wall normal in use,
+    /// N (|F| itself without friction compensation).
+    pub normal_force_n: f64,
+    /// Force error e = F_set − F_n, N.
     pub error_n: f64,
     /// Signed normal step of this period, m; positive is toward the wall.
     pub normal_step_m: f64,
@@ -331,6 +339,8 @@ pub struct ControlStep {
     pub wall_normal_t: Vector2<f64>,
     /// Path length travelled in contact so far, m.
     pub travelled_m: f64,
+    /// The friction estimate (μ̂ = 0 unless the compensation is `estimated`).
+    pub friction: FrictionEstimate,
     /// The command sent for the next period.
     pub command: CartesianCommand,
 }
@@ -349,7 +359,8 @@ pub struct ControlStep {
 /// | phase, error, normal step, feed, wall normal | N, m, m/s | T |
 ///
 /// The law, in contact: the wall normal n̂ is the direction of the in-plane force (the paper
-/// ignores friction, so the force is normal to the wall); the normal correction is
+/// ignores friction, so the force is normal to the wall), or with friction compensation the
+/// normal [`super::friction`] finds, and e = F_set − F·n̂; the normal correction is
 /// `−n̂ · step(e)` (toward the wall when the force is too low, away when too high); the feed is
 /// `t̂ · v · period` with t̂ = n̂ turned by ∓90° for the travel direction and v from the
 /// adaptive feed rule. The z component of every command is zero: the tool keeps its height.
@@ -373,7 +384,17 @@ pub struct TrackingController {
     approach_speed_m_s: f64,
     travelled_m: f64,
     armed: bool,
+    friction: FrictionEstimator,
+    slide: SlideDetector,
+    /// The feed commanded last period, m/s, and the force error then, N: motion counts as
+    /// sliding along the wall only while the tool was fed along it on a steady contact.
+    last_feed_m_s: f64,
+    last_error_n: f64,
 }
+
+/// The contact counts as steady for the sliding detector while |e| is within this fraction
+/// of the set point.
+const STEADY_FRACTION: f64 = 0.2;
 
 impl TrackingController {
     /// Builds the controller, rejecting invalid parameters with an error naming them.
@@ -394,6 +415,10 @@ impl TrackingController {
             approach_speed_m_s: 0.0,
             travelled_m: 0.0,
             armed: false,
+            friction: FrictionEstimator::new(config.friction.forgetting),
+            slide: SlideDetector::new(),
+            last_feed_m_s: 0.0,
+            last_error_n: f64::INFINITY,
         })
     }
 
@@ -438,7 +463,7 @@ impl TrackingController {
     pub fn update(&mut self, measurement: &Measurement) -> ControlStep {
         let time_s = measurement.time_s;
         if self.phase.is_terminal() {
-            return self.hold(time_s, 0.0);
+            return self.hold(time_s, 0.0, 0.0);
         }
         if !measurement.is_finite() {
             let last_good_time_s = self.last_time_s.unwrap_or(0.0);
@@ -466,24 +491,43 @@ impl TrackingController {
         if force_n > self.config.max_force_n {
             return self.stop(time_s, force_n, StopReason::OverForce { force_n });
         }
-        if let (Some(last), Phase::Tracking | Phase::Recovering { .. }) =
-            (self.last_position_t, self.phase)
-        {
-            self.travelled_m += (position - last).norm();
+        let motion = self.last_position_t.map(|last| position - last);
+        if let (Some(motion), Phase::Tracking | Phase::Recovering { .. }) = (motion, self.phase) {
+            self.travelled_m += motion.norm();
         }
         self.last_position_t = Some(position);
+        let steady = self.phase == Phase::Tracking
+            && self.last_feed_m_s >= self.config.friction.min_speed_m_s
+            && self.last_error_n.abs() <= STEADY_FRACTION * self.config.setpoint_n;
+        let sliding = self.slide.update(
+            motion,
+            steady,
+            force_t,
+            &self.config.friction,
+            self.config.period_s,
+        );
 
         let in_contact = match self.phase {
             Phase::Tracking => force_n >= self.config.contact_lost_n,
             _ => force_n >= self.config.contact_threshold_n,
         };
+        let mut normal_force_n = force_n;
         if in_contact {
-            self.wall_normal_t = force_t / force_n;
+            self.wall_normal_t = friction::wall_normal(
+                self.config.friction.compensation,
+                force_t,
+                sliding,
+                self.config.direction,
+                &mut self.friction,
+            );
+            if self.config.friction.compensation != friction::FrictionCompensation::None {
+                normal_force_n = force_t.dot(&self.wall_normal_t);
+            }
             if self.first_contact_t.is_none() {
                 self.first_contact_t = Some(position);
             }
             self.phase = Phase::Tracking;
-            let error_n = self.config.setpoint_n - force_n;
+            let error_n = self.config.setpoint_n - normal_force_n;
             if self.closure_reference_t.is_none()
                 && error_n.abs() <= SETTLED_FRACTION * self.config.setpoint_n
             {
@@ -492,7 +536,7 @@ impl TrackingController {
             }
             if let Some(reason) = self.finish_reason(position) {
                 self.phase = Phase::Finished(reason);
-                return self.hold(time_s, force_n);
+                return self.hold(time_s, force_n, normal_force_n);
             }
         } else {
             match self.phase {
@@ -516,7 +560,7 @@ impl TrackingController {
             }
         }
 
-        let error_n = self.config.setpoint_n - force_n;
+        let error_n = self.config.setpoint_n - normal_force_n;
         let law_step_m = self.step_law.step_m(error_n);
         let period = self.config.period_s;
         let (displacement, normal_step_m, feed_m_s) = match self.phase {
@@ -542,15 +586,19 @@ impl TrackingController {
                 (self.search_t * step, step, 0.0)
             }
         };
+        self.last_feed_m_s = feed_m_s;
+        self.last_error_n = error_n;
         ControlStep {
             time_s,
             phase: self.phase,
             force_n,
+            normal_force_n,
             error_n,
             normal_step_m,
             feed_m_s,
             wall_normal_t: self.wall_normal_t,
             travelled_m: self.travelled_m,
+            friction: self.friction.estimate(),
             command: CartesianCommand {
                 displacement_t: Vector3::new(displacement.x, displacement.y, 0.0),
                 duration_s: self.config.period_s,
@@ -582,14 +630,15 @@ impl TrackingController {
 
     fn stop(&mut self, time_s: f64, force_n: f64, reason: StopReason) -> ControlStep {
         self.phase = Phase::Stopped(reason);
-        self.hold(time_s, force_n)
+        self.hold(time_s, force_n, force_n)
     }
 
     /// A zero command in the current (terminal) phase.
-    fn hold(&mut self, time_s: f64, force_n: f64) -> ControlStep {
+    fn hold(&mut self, time_s: f64, force_n: f64, normal_force_n: f64) -> ControlStep {
         self.feed.halt();
-        let error_n = if force_n.is_finite() {
-            self.config.setpoint_n - force_n
+        self.last_feed_m_s = 0.0;
+        let error_n = if normal_force_n.is_finite() {
+            self.config.setpoint_n - normal_force_n
         } else {
             0.0
         };
@@ -597,11 +646,13 @@ impl TrackingController {
             time_s,
             phase: self.phase,
             force_n,
+            normal_force_n,
             error_n,
             normal_step_m: 0.0,
             feed_m_s: 0.0,
             wall_normal_t: self.wall_normal_t,
             travelled_m: self.travelled_m,
+            friction: self.friction.estimate(),
             command: CartesianCommand::hold(self.config.period_s),
         }
     }

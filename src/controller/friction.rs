@@ -1,0 +1,448 @@
+//! Finding the wall normal when the wall has friction, from what a real rig measures: the
+//! wrist force and the encoder path of the tool centre.
+//!
+//! A probe sliding along a wall with Coulomb friction μ feels F = F_n (n̂ − μ ŝ), ŝ the
+//! sliding direction: the force leans against the motion by φ = atan μ. The paper's law takes
+//! F̂ for the normal, so it holds |F| (not F_n) at the set point, steers a tangent tilted by φ
+//! off the wall, and radius compensation misplaces the wall by r(1 − cos φ) across it and
+//! r·sin φ along it.
+//!
+//! - [`FrictionCompensation::Velocity`]: the tangent is the measured direction of motion, the
+//!   normal perpendicular to it on the force's side; below a speed threshold (a corner, a
+//!   stop) the force direction stands in.
+//! - [`FrictionCompensation::Estimated`]: μ is estimated online while sliding, by recursive
+//!   least squares with exponential forgetting on the regression f_t = μ·f_n (the force's
+//!   components against and across the motion), and the normal is the force direction turned
+//!   by atan μ̂ toward the motion; until the estimate is sure (50 samples, standard error
+//!   ≤ 0.02) the motion gives the normal as in `Velocity`. μ is a property of the two surfaces, slow to change, so
+//!   the estimate holds through corners and stops where the motion direction is unknown or
+//!   noisy; forgetting (λ = 0.995 per sample, a memory of about 200 samples, 2 s at 100 Hz)
+//!   follows a change of material. A scalar RLS is the exact least-squares fit of the
+//!   weighted history, cheap and allocation-free; a Kalman filter on a random-walk μ is the
+//!   same recursion with another name for λ.
+
+use nalgebra::Vector2;
+
+use super::error::{ConfigError, check};
+use super::feed::first_order;
+use super::tracking::TravelDirection;
+
+/// How the tracking law finds the wall normal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FrictionCompensation {
+    /// The paper's law: the normal is the force direction.
+    #[default]
+    None,
+    /// The normal is perpendicular to the measured motion (the force direction when slow).
+    Velocity,
+    /// The force direction turned by atan μ̂ toward the motion, μ̂ estimated while sliding.
+    Estimated,
+}
+
+impl FrictionCompensation {
+    /// The name scenarios and reports use: `none`, `velocity`, `estimated`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Velocity => "velocity",
+            Self::Estimated => "estimated",
+        }
+    }
+}
+
+/// Parameters of the friction compensation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionConfig {
+    /// Which compensation. Default none (the paper's law).
+    pub compensation: FrictionCompensation,
+    /// The tool must move at least this fast along the wall for its motion to give the
+    /// tangent (and to feed the estimator), m/s. Default 2 mm/s.
+    pub min_speed_m_s: f64,
+    /// RLS forgetting factor λ per sample, in (0, 1]. Default 0.995.
+    pub forgetting: f64,
+}
+
+impl Default for FrictionConfig {
+    fn default() -> Self {
+        Self {
+            compensation: FrictionCompensation::None,
+            min_speed_m_s: 0.002,
+            forgetting: 0.995,
+        }
+    }
+}
+
+impl FrictionConfig {
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+        check(
+            "friction.min_speed_m_s",
+            self.min_speed_m_s,
+            |v| v > 0.0,
+            "must be > 0",
+        )?;
+        check(
+            "friction.forgetting",
+            self.forgetting,
+            |v| v > 0.0 && v <= 1.0,
+            "must be in (0, 1]",
+        )?;
+        Ok(())
+    }
+}
+
+/// The estimate of μ and how sure it is (the default: no sample yet, μ̂ = 0).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrictionEstimate {
+    /// μ̂ (0 before any sliding sample).
+    pub mu: f64,
+    /// Standard error of μ̂ from the residuals and the information collected, or `None`
+    /// before two samples.
+    pub std_error: Option<f64>,
+    /// Sliding samples used so far.
+    pub samples: usize,
+}
+
+/// Recursive least squares of μ in f_t = μ·f_n, with exponential forgetting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionEstimator {
+    forgetting: f64,
+    mu: f64,
+    /// P = (Σ λ^(n−i) f_n,i²)⁻¹, 1/N².
+    covariance: f64,
+    /// Exponentially weighted mean of the squared residuals, N².
+    residual_power: f64,
+    samples: usize,
+}
+
+/// Prior covariance of μ̂ per N² of regressor: a flat prior (μ̂ starts at 0 and the first
+/// samples decide).
+const PRIOR_COVARIANCE: f64 = 1e3;
+
+impl FrictionEstimator {
+    /// An estimator with no samples, μ̂ = 0.
+    pub fn new(forgetting: f64) -> Self {
+        Self {
+            forgetting,
+            mu: 0.0,
+            covariance: PRIOR_COVARIANCE,
+            residual_power: 0.0,
+            samples: 0,
+        }
+    }
+
+    /// One sliding sample: `normal_n` = F·n̂ (across the motion, on the force's side),
+    /// `friction_n` = −F·ŝ (against the motion), N.
+    pub fn update(&mut self, normal_n: f64, friction_n: f64) {
+        let innovation = friction_n - self.mu * normal_n;
+        let gain =
+            self.covariance * normal_n / (self.forgetting + normal_n * normal_n * self.covariance);
+        self.mu += gain * innovation;
+        self.covariance = (self.covariance - gain * normal_n * self.covariance) / self.forgetting;
+        // The residual after the update: the misfit of the data to the estimate, not to the
+        // prior (the flat prior's first innovation is the whole friction force).
+        let residual = friction_n - self.mu * normal_n;
+        let weight = 1.0 - self.forgetting.min(0.999);
+        self.residual_power = if self.samples == 0 {
+            residual * residual
+        } else {
+            (1.0 - weight) * self.residual_power + weight * residual * residual
+        };
+        self.samples += 1;
+    }
+
+    /// The estimate now.
+    pub fn estimate(&self) -> FrictionEstimate {
+        FrictionEstimate {
+            mu: self.mu,
+            std_error: (self.samples >= 2)
+                .then(|| (self.covariance * self.residual_power).max(0.0).sqrt()),
+            samples: self.samples,
+        }
+    }
+}
+
+/// Time constant of the smoothing of the encoder motion that gives the sliding direction, s.
+/// Each period's motion also holds the normal correction (a 3 µm dither against 100 µm of
+/// feed on the set point, tens of µm in a transient): unsmoothed, its direction swings by
+/// degrees from period to period, and a normal taken from it steers the feed by the same.
+const SLIDE_SMOOTHING_S: f64 = 0.1;
+
+/// The motion counts as sliding along the wall only while it leans at most this far into the
+/// wall (cosine of 90° + 60°, from the force): friction up to μ = 1.5 leans the force 56°
+/// against the motion, while a tool pressing into the wall moves against the force.
+const SLIDE_MAX_COS_TO_FORCE: f64 = -0.866;
+
+/// μ̂ steers the normal only once its standard error is this small; before, the normal is
+/// the force direction (the paper's law). The first samples of a slide include the break
+/// from sticking, whose friction is no estimate of μ.
+const MU_CONFIDENT_STD_ERROR: f64 = 0.02;
+
+/// μ̂ steers the normal only after this many sliding samples: a handful of samples fit one
+/// parameter almost exactly, and their residuals say nothing yet about the noise.
+const MU_CONFIDENT_SAMPLES: usize = 50;
+
+/// A slide along the wall, as the encoder path and the force saw it over the last periods.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Slide {
+    /// The smoothed motion over a period, m.
+    pub motion_t: Vector2<f64>,
+    /// The force smoothed alike, N: on an arc both turn with the same lag, so the angle
+    /// between them (which is atan μ) survives the smoothing.
+    pub force_t: Vector2<f64>,
+    /// Whether the force's direction holds still (a straight wall or a wide arc): only then
+    /// does the slide feed the friction estimate.
+    pub straight: bool,
+}
+
+/// The slide counts only while the force's direction stays within this of its smoothed
+/// direction (cosine of 2°): where it turns (corners, tight arcs) the smoothed motion and
+/// force lag the wall's tangent, and the friction they show is biased by the lag.
+const SLIDE_MIN_COS_TO_SMOOTHED_FORCE: f64 = 0.999_39;
+
+/// Tells from the encoder path whether, and which way, the tool slides along the wall.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SlideDetector {
+    smoothed: Option<Slide>,
+    /// Periods smoothed since the slide began.
+    periods: usize,
+}
+
+impl SlideDetector {
+    /// Nothing seen yet.
+    pub(crate) fn new() -> Self {
+        Self {
+            smoothed: None,
+            periods: 0,
+        }
+    }
+
+    /// Takes the last period's encoder motion (`None` at the first period) and the force,
+    /// and returns the smoothed slide if the tool slides: `steady` when the tool was fed
+    /// along the wall last period, at least at the minimum speed, with the force near its
+    /// set point; the smoothed motion at least the minimum speed and along the wall, not into
+    /// it; and the smoothing warmed up over two time constants. Out of steady sliding the
+    /// smoothing restarts.
+    pub(crate) fn update(
+        &mut self,
+        motion_t: Option<Vector2<f64>>,
+        steady: bool,
+        force_t: Vector2<f64>,
+        config: &FrictionConfig,
+        period_s: f64,
+    ) -> Option<Slide> {
+        let Some(motion) = motion_t.filter(|_| steady) else {
+            self.smoothed = None;
+            self.periods = 0;
+            return None;
+        };
+        self.periods += 1;
+        let smooth = |old: Vector2<f64>, new: Vector2<f64>| {
+            Vector2::new(
+                first_order(old.x, new.x, period_s, SLIDE_SMOOTHING_S),
+                first_order(old.y, new.y, period_s, SLIDE_SMOOTHING_S),
+            )
+        };
+        let mut slide = match self.smoothed {
+            Some(old) => Slide {
+                motion_t: smooth(old.motion_t, motion),
+                force_t: smooth(old.force_t, force_t),
+                straight: false,
+            },
+            None => Slide {
+                motion_t: motion,
+                force_t,
+                straight: false,
+            },
+        };
+        self.smoothed = Some(slide);
+        let length = slide.motion_t.norm();
+        let force = slide.force_t.norm();
+        let along_wall = force > 0.0
+            && slide.motion_t.dot(&slide.force_t) >= SLIDE_MAX_COS_TO_FORCE * length * force;
+        slide.straight = force > 0.0
+            && slide.force_t.dot(&force_t)
+                >= SLIDE_MIN_COS_TO_SMOOTHED_FORCE * force * force_t.norm();
+        let warm = self.periods as f64 * period_s >= 2.0 * SLIDE_SMOOTHING_S;
+        (warm && length >= config.min_speed_m_s * period_s && along_wall).then_some(slide)
+    }
+}
+
+/// The wall normal (unit, from the wall into the pocket) the compensation gives for the
+/// in-plane force `force_t` (non-zero), the slide if the tool slid steadily, the travel
+/// direction and the estimator. Updates the estimator with the slide.
+pub(crate) fn wall_normal(
+    compensation: FrictionCompensation,
+    force_t: Vector2<f64>,
+    slide: Option<Slide>,
+    direction: TravelDirection,
+    estimator: &mut FrictionEstimator,
+) -> Vector2<f64> {
+    let force_direction = force_t / force_t.norm();
+    let axes = slide.map(|slide| {
+        let along = slide.motion_t / slide.motion_t.norm();
+        let across = Vector2::new(-along.y, along.x);
+        let across = if across.dot(&slide.force_t) < 0.0 {
+            -across
+        } else {
+            across
+        };
+        (along, across, slide.force_t, slide.straight)
+    });
+    match compensation {
+        FrictionCompensation::None => force_direction,
+        FrictionCompensation::Velocity => axes.map_or(force_direction, |(_, n, _, _)| n),
+        FrictionCompensation::Estimated => {
+            if let Some((along, across, force, true)) = axes {
+                estimator.update(force.dot(&across), -force.dot(&along));
+            }
+            let estimate = estimator.estimate();
+            let confident = estimate.samples >= MU_CONFIDENT_SAMPLES
+                && estimate
+                    .std_error
+                    .is_some_and(|e| e <= MU_CONFIDENT_STD_ERROR);
+            match (confident, axes) {
+                (true, _) => normal_under_friction(force_direction, estimate.mu, direction),
+                // Until the estimate is sure, the motion gives the normal when it can.
+                (false, Some((_, across, _, _))) => across,
+                (false, None) => force_direction,
+            }
+        }
+    }
+}
+
+/// The wall normal under a force of direction `force_direction` (unit) sliding with
+/// friction `mu` in `direction`: the force leans against the motion by φ = atan μ, so the
+/// normal is the force turned back toward the motion, by −φ for counter-clockwise travel (the
+/// tangent is the normal turned −90°) and by +φ for clockwise.
+pub fn normal_under_friction(
+    force_direction: Vector2<f64>,
+    mu: f64,
+    direction: TravelDirection,
+) -> Vector2<f64> {
+    let phi = mu.atan();
+    let angle = match direction {
+        TravelDirection::CounterClockwise => -phi,
+        TravelDirection::Clockwise => phi,
+    };
+    let (sin, cos) = angle.sin_cos();
+    Vector2::new(
+        cos * force_direction.x - sin * force_direction.y,
+        sin * force_direction.x + cos * force_direction.y,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic noise for the synthetic data: a fixed linear-congruential sequence
+    /// mapped to roughly N(0, 1) by summing uniforms (the controller has no randomness).
+    fn noise(state: &mut u64) -> f64 {
+        (0..12)
+            .map(|_| {
+                *state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (*state >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .sum::<f64>()
+            - 6.0
+    }
+
+    #[test]
+    fn the_estimate_converges_on_noisy_sliding_data() {
+        for mu in [0.1, 0.3, 0.6] {
+            let mut estimator = FrictionEstimator::new(0.995);
+            let mut state = 7;
+            for i in 0..200 {
+                // Normal load wandering around 5.4 N, 0.035 N of noise on each component.
+                let normal = 5.4 + 0.3 * (i as f64 * 0.1).sin() + 0.035 * noise(&mut state);
+                let friction = mu * normal + 0.035 * noise(&mut state);
+                estimator.update(normal, friction);
+            }
+            let estimate = estimator.estimate();
+            assert!((estimate.mu - mu).abs() < 0.005, "{mu}: {estimate:?}");
+            let std_error = estimate.std_error.unwrap();
+            assert!(std_error > 0.0 && std_error < 0.005, "{mu}: {estimate:?}");
+        }
+    }
+
+    #[test]
+    fn forgetting_follows_a_change_of_material() {
+        let mut estimator = FrictionEstimator::new(0.995);
+        for _ in 0..500 {
+            estimator.update(5.0, 0.1 * 5.0);
+        }
+        for _ in 0..1000 {
+            estimator.update(5.0, 0.4 * 5.0);
+        }
+        // Exponentially weighted least squares: the 500 old samples weigh
+        // λ^1000 (1 − λ^500) / (1 − λ^1500) of the whole (the prior is negligible).
+        let lambda: f64 = 0.995;
+        let old = lambda.powi(1000) * (1.0 - lambda.powi(500)) / (1.0 - lambda.powi(1500));
+        let expected = 0.1 * old + 0.4 * (1.0 - old);
+        let mu = estimator.estimate().mu;
+        assert!((mu - expected).abs() < 1e-6, "{mu} vs {expected}");
+        assert!((mu - 0.4).abs() < 0.002, "{mu}");
+    }
+
+    #[test]
+    fn the_normal_is_the_force_turned_back_toward_the_motion() {
+        // A wall along x below the tool (normal +y), travelled counter-clockwise: the tool
+        // slides +x and friction leans the force toward −x.
+        let mu: f64 = 0.3;
+        let force = Vector2::new(-mu, 1.0) * 5.0;
+        let motion = Some(Slide {
+            motion_t: Vector2::new(1e-4, 0.0),
+            force_t: force,
+            straight: true,
+        });
+        let mut estimator = FrictionEstimator::new(0.995);
+        let direction = TravelDirection::CounterClockwise;
+        let velocity = wall_normal(
+            FrictionCompensation::Velocity,
+            force,
+            motion,
+            direction,
+            &mut estimator,
+        );
+        assert!(
+            (velocity - Vector2::new(0.0, 1.0)).norm() < 1e-12,
+            "{velocity}"
+        );
+        for _ in 0..50 {
+            wall_normal(
+                FrictionCompensation::Estimated,
+                force,
+                motion,
+                direction,
+                &mut estimator,
+            );
+        }
+        // Then with no motion at all the estimate still turns the force onto the normal.
+        // Exact data leave only the flat prior's pull on μ̂: 1 / (P0 Σ f_n²) < 1e-6.
+        let mu_hat = estimator.estimate().mu;
+        assert!((mu_hat - mu).abs() < 1e-6, "μ̂ = {mu_hat}");
+        let estimated = wall_normal(
+            FrictionCompensation::Estimated,
+            force,
+            None,
+            direction,
+            &mut estimator,
+        );
+        let expected = normal_under_friction(force / force.norm(), mu_hat, direction);
+        assert!((estimated - expected).norm() < 1e-15, "{estimated}");
+        assert!(
+            (estimated - Vector2::new(0.0, 1.0)).norm() < 1e-6,
+            "{estimated}"
+        );
+        let none = wall_normal(
+            FrictionCompensation::None,
+            force,
+            motion,
+            direction,
+            &mut estimator,
+        );
+        assert!((none - force / force.norm()).norm() < 1e-15);
+    }
+}
