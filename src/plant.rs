@@ -22,7 +22,10 @@ pub trait Wall {
 }
 
 /// A kinematic spherical tool whose centre moves exactly as commanded, sensing
-/// F = k · penetration.
+/// F = k · penetration, and with Coulomb friction μ the friction of the sliding probe:
+/// F = F_n (n̂ − μ ŝ), F_n = k·|penetration|, ŝ the direction the last command slid the
+/// probe along the wall. A command with no motion along the wall gives no friction (the
+/// model is quasi-static: it keeps no stuck shear).
 ///
 /// Time advances by each command's duration; the tool runs in the task plane z = 0, and the
 /// sensor frame is aligned with the task frame, so the reported wrench is already in T.
@@ -31,8 +34,11 @@ pub struct SpringWallPlant<W> {
     wall: W,
     stiffness_n_per_m: f64,
     tool_radius_m: f64,
+    friction: f64,
     time_s: f64,
     tool_centre_t: Point2<f64>,
+    /// The last command's displacement, m.
+    last_displacement_t: Vector2<f64>,
 }
 
 impl<W: Wall> SpringWallPlant<W> {
@@ -43,9 +49,16 @@ impl<W: Wall> SpringWallPlant<W> {
             wall,
             stiffness_n_per_m,
             tool_radius_m,
+            friction: 0.0,
             time_s: 0.0,
             tool_centre_t: start_t,
+            last_displacement_t: Vector2::zeros(),
         }
+    }
+
+    /// The same plant with Coulomb friction `friction` (μ ≥ 0) between probe and wall.
+    pub fn with_friction(self, friction: f64) -> Self {
+        Self { friction, ..self }
     }
 
     /// The wall.
@@ -58,11 +71,54 @@ impl<W: Wall> SpringWallPlant<W> {
         self.tool_centre_t
     }
 
-    /// The true contact force on the tool, from the wall into the pocket, N.
+    /// The true contact force on the tool, from the wall into the pocket, N: the normal
+    /// push k·penetration and the friction against the probe's sliding.
     pub fn contact_force_t(&self) -> Vector2<f64> {
+        let normal = self.normal_force_t();
+        normal - self.sliding_direction(normal) * (self.friction * normal.norm())
+    }
+
+    /// Where the probe's centre really is: out of the wall by the penetration, and behind
+    /// the commanded centre along the wall by the shear μ·F_n/k its mount carries.
+    pub fn probe_centre_t(&self) -> Point2<f64> {
+        let normal = self.normal_force_t();
+        let shear = self.contact_force_t() - normal;
+        self.tool_centre_t + normal / self.stiffness_n_per_m + shear / self.stiffness_n_per_m
+    }
+
+    fn normal_force_t(&self) -> Vector2<f64> {
         self.wall
             .penetration(self.tool_centre_t, self.tool_radius_m)
             * self.stiffness_n_per_m
+    }
+
+    /// The unit direction the last command slid the probe along the wall whose push is
+    /// `normal_force_t`, or zero (no contact, no friction, or no motion along the wall).
+    fn sliding_direction(&self, normal_force_t: Vector2<f64>) -> Vector2<f64> {
+        let push = normal_force_t.norm();
+        if self.friction == 0.0 || push == 0.0 {
+            return Vector2::zeros();
+        }
+        let n = normal_force_t / push;
+        let along = self.last_displacement_t - n * self.last_displacement_t.dot(&n);
+        let length = along.norm();
+        if length > 1e-12 {
+            along / length
+        } else {
+            Vector2::zeros()
+        }
+    }
+}
+
+impl<W: Wall> crate::runner::GroundTruth for SpringWallPlant<W> {
+    fn true_contact_force_t(&self) -> Vector3<f64> {
+        let force = self.contact_force_t();
+        Vector3::new(force.x, force.y, 0.0)
+    }
+
+    fn true_probe_centre_t(&self) -> Point3<f64> {
+        let centre = self.probe_centre_t();
+        Point3::new(centre.x, centre.y, 0.0)
     }
 }
 
@@ -83,7 +139,8 @@ impl<W: Wall> HardwareInterface for SpringWallPlant<W> {
     }
 
     fn write(&mut self, command: &CartesianCommand) -> Result<(), Infallible> {
-        self.tool_centre_t += command.displacement_t.xy();
+        self.last_displacement_t = command.displacement_t.xy();
+        self.tool_centre_t += self.last_displacement_t;
         self.time_s += command.duration_s;
         Ok(())
     }

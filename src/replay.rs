@@ -7,7 +7,7 @@ use std::time::Instant;
 use nalgebra::Isometry3;
 
 use crate::plant::{SpringWallPlant, ToolPathWall};
-use crate::report::{self, JudgedPath, Metrics};
+use crate::report::{self, FrictionSetting, JudgedPath, Metrics};
 use crate::runner::{self, RunRecord, TraceRow};
 use crate::scenario::{PlantKind, Scenario};
 use crate::world::{World, WorldError};
@@ -50,6 +50,14 @@ impl LawRun {
     }
 }
 
+/// The plant's friction and the controller's compensation, as the metrics report them.
+pub fn friction_setting(scenario: &Scenario) -> FrictionSetting {
+    FrictionSetting {
+        mu: scenario.spec.plant.friction,
+        compensation: scenario.controller.config().friction.compensation,
+    }
+}
+
 /// Runs every controller of `scenario` on a fresh plant of its kind, in order.
 pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<LawRun>, WorldError> {
     scenario
@@ -67,7 +75,8 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
                         scenario.stiffness_n_per_m,
                         scenario.tool_radius_m,
                         scenario.start_t,
-                    );
+                    )
+                    .with_friction(scenario.spec.plant.friction);
                     let record = runner::run(
                         &mut controller,
                         &mut plant,
@@ -97,7 +106,12 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
             };
             let wall_time_s = started.elapsed().as_secs_f64();
             let path = report::judge(&record, &scenario.filter, &scenario.compensation);
-            let metrics = report::compute(&record, &path, &scenario.workpiece);
+            let metrics = report::compute(
+                &record,
+                &path,
+                &scenario.workpiece,
+                friction_setting(scenario),
+            );
             Ok(LawRun {
                 law,
                 record,

@@ -3,9 +3,20 @@
 //! every period for traces and metrics, and lets an observer (a live viewer) see each period
 //! and the hardware it ran on.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, Vector2, Vector3};
 
-use crate::controller::{FinishReason, HardwareInterface, Phase, StopReason, TrackingController};
+use crate::controller::{
+    FinishReason, FrictionEstimate, HardwareInterface, Phase, StopReason, TrackingController,
+};
+
+/// What a simulated plant knows and a real one does not: the ground truth the report scores
+/// the run against.
+pub trait GroundTruth {
+    /// The force the wall exerts on the probe (normal and friction), task frame, N.
+    fn true_contact_force_t(&self) -> Vector3<f64>;
+    /// Where the probe's centre really is, task frame, m.
+    fn true_probe_centre_t(&self) -> Point3<f64>;
+}
 
 /// One control period as recorded.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,18 +29,31 @@ pub struct TraceRow {
     pub tool_centre_t: Point3<f64>,
     /// Measured force on the tool, task frame, N (the controller uses its in-plane part).
     pub force_t: Vector3<f64>,
-    /// Force error e = F_set − |F|, N.
+    /// The controlled force F·n̂ along the wall normal in use, N (|F| without friction
+    /// compensation).
+    pub normal_force_n: f64,
+    /// The wall normal the controller used (unit, from the wall into the pocket, task plane;
+    /// zero before the first contact).
+    pub wall_normal_t: Vector2<f64>,
+    /// Force error e = F_set − F_n, N.
     pub error_n: f64,
     /// Signed normal step (positive toward the wall), m.
     pub normal_step_m: f64,
     /// Tangential feed, m/s.
     pub feed_m_s: f64,
+    /// The controller's friction estimate.
+    pub friction: FrictionEstimate,
+    /// Ground truth: the force the wall exerts on the probe, task frame, N.
+    pub true_force_t: Vector3<f64>,
+    /// Ground truth: the probe's centre, task frame, m.
+    pub probe_centre_t: Point3<f64>,
 }
 
 impl TraceRow {
-    /// The controlled force magnitude: the in-plane part of the measured force, N.
+    /// The controlled force, N: F·n̂ along the controller's wall normal, which without
+    /// friction compensation is the in-plane magnitude |F| itself.
     pub fn contact_force_n(&self) -> f64 {
-        self.force_t.xy().norm()
+        self.normal_force_n
     }
 }
 
@@ -86,25 +110,38 @@ pub fn run<H>(
     mut observe: impl FnMut(&TraceRow, &H),
 ) -> RunRecord
 where
-    H: HardwareInterface,
+    H: HardwareInterface + GroundTruth,
     H::Error: std::fmt::Display,
 {
     let period = controller.config().period_s;
     // Grown as the run goes: a run that finishes early never holds its time limit's rows.
     let mut rows = Vec::new();
     let end = loop {
-        let (measurement, step) = match controller.cycle(hardware) {
-            Ok(cycle) => cycle,
+        // The controller's read → update → write, with the ground truth taken at the
+        // measurement, before the command moves the plant on.
+        let measurement = match hardware.read() {
+            Ok(measurement) => measurement,
             Err(error) => break RunEnd::Hardware(error.to_string()),
         };
+        let true_force_t = hardware.true_contact_force_t();
+        let probe_centre_t = hardware.true_probe_centre_t();
+        let step = controller.update(&measurement);
+        if let Err(error) = hardware.write(&step.command) {
+            break RunEnd::Hardware(error.to_string());
+        }
         let row = TraceRow {
             time_s: step.time_s,
             phase: step.phase,
             tool_centre_t: measurement.tool_centre_t,
             force_t: measurement.force_t(),
+            normal_force_n: step.normal_force_n,
+            wall_normal_t: step.wall_normal_t,
             error_n: step.error_n,
             normal_step_m: step.normal_step_m,
             feed_m_s: step.feed_m_s,
+            friction: step.friction,
+            true_force_t,
+            probe_centre_t,
         };
         observe(&row, hardware);
         rows.push(row);

@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::process::Output;
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, Vector2, Vector3};
 use scorbot_sim::controller::Phase;
 use scorbot_sim::report::baseline::resample_kgf;
 use scorbot_sim::runner::TraceRow;
@@ -97,9 +97,14 @@ fn row(time_s: f64, force_n: f64) -> TraceRow {
         phase: Phase::Tracking,
         tool_centre_t: Point3::origin(),
         force_t: Vector3::new(0.0, force_n, 0.0),
+        normal_force_n: force_n,
+        wall_normal_t: Vector2::new(0.0, 1.0),
         error_n: 0.0,
         normal_step_m: 0.0,
         feed_m_s: 0.0,
+        friction: Default::default(),
+        true_force_t: Vector3::new(0.0, force_n, 0.0),
+        probe_centre_t: Point3::origin(),
     }
 }
 

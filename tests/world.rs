@@ -126,7 +126,12 @@ fn paper_fig8_closes_the_loop_with_the_force_in_its_band() {
         },
     );
     let path = scorbot_sim::report::judge(&record, &scenario.filter, &scenario.compensation);
-    let metrics = scorbot_sim::report::compute(&record, &path, &scenario.workpiece);
+    let metrics = scorbot_sim::report::compute(
+        &record,
+        &path,
+        &scenario.workpiece,
+        scorbot_sim::replay::friction_setting(&scenario),
+    );
     assert!(metrics.completed, "{:?}", metrics.stop_reason);
     // A frictionless wall pushes along its normal at the probe: on straight walls, on the
     // faceted concave arcs (0.8° facets; on the tight arc B the ball rests on several at
@@ -234,7 +239,12 @@ fn the_double_contact_in_corner_a_never_passes_the_filter() {
         // Past A (100 mm of wall at up to 10 mm/s after the first contact) and onto B.
         let record = scorbot_sim::runner::run(&mut controller, &mut world, 16.0, |_, _| {});
         let path = scorbot_sim::report::judge(&record, &scenario.filter, &scenario.compensation);
-        let metrics = scorbot_sim::report::compute(&record, &path, &scenario.workpiece);
+        let metrics = scorbot_sim::report::compute(
+            &record,
+            &path,
+            &scenario.workpiece,
+            scorbot_sim::replay::friction_setting(&scenario),
+        );
         assert!(
             metrics.features.contains_key("A"),
             "seed {seed}: A not reached"

@@ -12,10 +12,11 @@
 
 use std::collections::BTreeMap;
 
+use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::path::{JudgedPath, PathSample, first_contact, loop_start};
-use crate::controller::{Phase, RejectReason};
+use crate::controller::{FrictionCompensation, Phase, RejectReason};
 use crate::runner::{RunRecord, TraceRow};
 use crate::workpiece::{SegmentKind, Workpiece};
 
@@ -44,6 +45,61 @@ pub struct Metrics {
     pub path: PathStats,
     /// Per named feature (A–E …).
     pub features: BTreeMap<String, FeatureStats>,
+    /// The wall's friction and the controller's estimate of it.
+    pub friction: FrictionStats,
+    /// The controller's wall normal against the exact one at the true contact, away from
+    /// sharp corners.
+    pub normal: NormalStats,
+    /// The force the part felt (the plant's ground truth), not the sensor's reading.
+    pub true_force: TrueForceStats,
+}
+
+/// The wall's friction and its estimate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FrictionStats {
+    /// μ of the plant.
+    pub mu: f64,
+    /// The controller's compensation: `none`, `velocity` or `estimated`.
+    pub compensation: &'static str,
+    /// μ̂ at the end of the run (0 unless `estimated`).
+    pub mu_estimate_final: f64,
+    /// Path travelled in contact before μ̂ came within 0.02 of μ for good, mm (`None` if it
+    /// never did, or without the estimate).
+    pub mu_estimate_settle_mm: Option<f64>,
+}
+
+/// How far the controller's wall normal was from the exact one.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct NormalStats {
+    /// RMS of the angle between the two, degrees.
+    pub angle_error_rms_deg: f64,
+    /// Largest angle, degrees.
+    pub angle_error_max_deg: f64,
+}
+
+/// The true contact force along the exact normal at the true contact, against the set point,
+/// over the loop's in-contact periods away from sharp corners (where the probe touches two
+/// walls and no single normal force exists).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct TrueForceStats {
+    /// RMS of F_set − F_n,true, N.
+    pub normal_rms_error_n: f64,
+    /// Largest |F_set − F_n,true|, N.
+    pub normal_max_abs_error_n: f64,
+    /// Mean true normal force, N.
+    pub normal_mean_n: f64,
+}
+
+/// μ̂ counts as settled once within this of μ for the rest of the run.
+const MU_SETTLED_BAND: f64 = 0.02;
+
+/// The plant's friction and the controller's compensation, for the metrics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionSetting {
+    /// μ of the plant.
+    pub mu: f64,
+    /// The controller's compensation.
+    pub compensation: FrictionCompensation,
 }
 
 /// The approach and the first contact.
@@ -140,7 +196,12 @@ pub struct FeatureStats {
 
 /// Scores `record` and its judged path (see [`super::path::judge`]) against the exact
 /// geometry of `workpiece`.
-pub fn compute(record: &RunRecord, path: &JudgedPath, workpiece: &Workpiece) -> Metrics {
+pub fn compute(
+    record: &RunRecord,
+    path: &JudgedPath,
+    workpiece: &Workpiece,
+    friction: FrictionSetting,
+) -> Metrics {
     let rows = &record.rows;
     let setpoint = record.setpoint_n;
     let contour = workpiece.contour();
@@ -228,6 +289,40 @@ pub fn compute(record: &RunRecord, path: &JudgedPath, workpiece: &Workpiece) -> 
         .iter()
         .map(|f| (f.name.clone(), (Vec::new(), 0.0)))
         .collect();
+    let mut normal = NormalStats::default();
+    let mut true_force = TrueForceStats::default();
+    let (mut angle_sq, mut angle_count) = (0.0, 0usize);
+    let (mut true_sq, mut true_sum, mut true_count) = (0.0, 0.0, 0usize);
+    for (sample, &s) in path.samples.iter().zip(&arc_lengths) {
+        let row = &rows[sample.row];
+        // The exact normal where the probe really touches: at the wall point closest to its
+        // true centre.
+        if near_sharp_corner(s) {
+            continue;
+        }
+        let exact = contour.closest_point(row.probe_centre_t.xy()).inward_normal;
+        let true_normal_n = row.true_force_t.xy().dot(&exact);
+        let error = setpoint - true_normal_n;
+        true_sq += error * error;
+        true_sum += true_normal_n;
+        true_count += 1;
+        true_force.normal_max_abs_error_n = true_force.normal_max_abs_error_n.max(error.abs());
+        if row.wall_normal_t != Vector2::zeros() {
+            let angle = row.wall_normal_t.angle(&exact).to_degrees();
+            angle_sq += angle * angle;
+            angle_count += 1;
+            normal.angle_error_max_deg = normal.angle_error_max_deg.max(angle);
+        }
+    }
+    if true_count > 0 {
+        let n = true_count as f64;
+        true_force.normal_rms_error_n = (true_sq / n).sqrt();
+        true_force.normal_mean_n = true_sum / n;
+    }
+    if angle_count > 0 {
+        normal.angle_error_rms_deg = (angle_sq / angle_count as f64).sqrt();
+    }
+
     let (mut sum_sq, mut count, mut sum_sq_away, mut count_away) = (0.0, 0usize, 0.0, 0usize);
     for (sample, &s) in path.samples.iter().zip(&arc_lengths) {
         let error_mm = sample
@@ -287,5 +382,33 @@ pub fn compute(record: &RunRecord, path: &JudgedPath, workpiece: &Workpiece) -> 
         contact_loss,
         path: stats,
         features,
+        friction: friction_stats(loop_rows, friction),
+        normal,
+        true_force,
+    }
+}
+
+/// μ̂ at the end and the in-contact path travelled before it settled within
+/// [`MU_SETTLED_BAND`] of μ for good.
+fn friction_stats(rows: &[TraceRow], setting: FrictionSetting) -> FrictionStats {
+    let estimated = setting.compensation == FrictionCompensation::Estimated;
+    let mut travelled = 0.0;
+    let mut settled_at = None;
+    for pair in rows.windows(2) {
+        if pair[1].phase == Phase::Tracking {
+            travelled += (pair[1].tool_centre_t - pair[0].tool_centre_t).xy().norm();
+        }
+        let within = (pair[1].friction.mu - setting.mu).abs() <= MU_SETTLED_BAND;
+        settled_at = match (within, settled_at) {
+            (true, None) => Some(travelled),
+            (true, kept) => kept,
+            (false, _) => None,
+        };
+    }
+    FrictionStats {
+        mu: setting.mu,
+        compensation: setting.compensation.name(),
+        mu_estimate_final: rows.last().map_or(0.0, |r| r.friction.mu),
+        mu_estimate_settle_mm: settled_at.filter(|_| estimated).map(|m| m * 1e3),
     }
 }

@@ -7,7 +7,8 @@ pub mod path;
 mod run_report;
 
 pub use metrics::{
-    ContactLoss, FeatureStats, FirstContact, ForceStats, Metrics, PathStats, compute,
+    ContactLoss, FeatureStats, FirstContact, ForceStats, FrictionSetting, FrictionStats, Metrics,
+    NormalStats, PathStats, TrueForceStats, compute,
 };
 pub use path::{JudgedPath, PathSample, judge};
 pub use run_report::{LawEntry, RunReport};

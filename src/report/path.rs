@@ -5,8 +5,8 @@
 use nalgebra::Point2;
 
 use crate::controller::{
-    ContactSample, FilterReport, Phase, RadiusCompensation, RejectionFilter, SETTLED_FRACTION,
-    Verdict,
+    ContactSample, FilterReport, NormalSource, Phase, RadiusCompensation, RejectionFilter,
+    SETTLED_FRACTION, Verdict, normal_under_friction,
 };
 use crate::runner::{RunRecord, TraceRow};
 
@@ -64,6 +64,7 @@ pub fn judge(
     compensation: &RadiusCompensation,
 ) -> JudgedPath {
     let rows = &record.rows;
+    let identified_mu = rows.last().map_or(0.0, |r| r.friction.mu);
     let start = loop_start(rows, record.setpoint_n).unwrap_or(rows.len());
     let indices: Vec<usize> = (start..rows.len())
         .filter(|&i| rows[i].phase == Phase::Tracking)
@@ -73,6 +74,16 @@ pub fn judge(
         .map(|&i| ContactSample {
             tool_centre_t: rows[i].tool_centre_t.xy(),
             force_t: rows[i].force_t.xy(),
+            wall_normal_t: match compensation.normal {
+                NormalSource::Force => None,
+                NormalSource::Controller => Some(rows[i].wall_normal_t),
+                NormalSource::IdentifiedFriction { direction } => {
+                    let force = rows[i].force_t.xy();
+                    let magnitude = force.norm();
+                    (magnitude > 0.0)
+                        .then(|| normal_under_friction(force / magnitude, identified_mu, direction))
+                }
+            },
         })
         .collect();
     let report = filter.apply(&contact);

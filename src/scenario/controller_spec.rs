@@ -5,8 +5,9 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    ConfigError, ConstantStep, FeedConfig, FuzzySets, FuzzyStepLaw, LoopClosure, OperatingPoint,
-    StepLaw, TrackingConfig, TrackingController, Trapezoid, TravelDirection,
+    ConfigError, ConstantStep, FeedConfig, FrictionCompensation, FrictionConfig, FuzzySets,
+    FuzzyStepLaw, LoopClosure, OperatingPoint, StepLaw, TrackingConfig, TrackingController,
+    Trapezoid, TravelDirection,
 };
 use crate::units::STANDARD_GRAVITY;
 
@@ -37,6 +38,29 @@ impl From<DirectionSpec> for TravelDirection {
         match spec {
             DirectionSpec::CounterClockwise => Self::CounterClockwise,
             DirectionSpec::Clockwise => Self::Clockwise,
+        }
+    }
+}
+
+/// How the tracking law finds the wall normal on a wall with friction, as written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionCompensationSpec {
+    /// The paper's law: the normal is the force direction.
+    #[default]
+    None,
+    /// The normal perpendicular to the measured motion.
+    Velocity,
+    /// The force turned by atan μ̂ toward the motion, μ̂ estimated online.
+    Estimated,
+}
+
+impl From<FrictionCompensationSpec> for FrictionCompensation {
+    fn from(spec: FrictionCompensationSpec) -> Self {
+        match spec {
+            FrictionCompensationSpec::None => Self::None,
+            FrictionCompensationSpec::Velocity => Self::Velocity,
+            FrictionCompensationSpec::Estimated => Self::Estimated,
         }
     }
 }
@@ -73,6 +97,13 @@ pub struct ControllerSpec {
     pub max_excursion_mm: f64,
     /// Time constant of the approach speed's ramp, ms. Default 50.
     pub approach_smoothing_ms: f64,
+    /// `none`, `velocity` or `estimated`. Default `none` (the paper's law).
+    pub friction_compensation: FrictionCompensationSpec,
+    /// Slowest motion along the wall that gives the tangent and feeds the μ estimate, mm/s.
+    /// Default 2.
+    pub friction_min_speed_mm_s: f64,
+    /// Forgetting factor of the μ estimate per control period. Default 0.995.
+    pub friction_forgetting: f64,
     /// The adaptive feed.
     pub feed: FeedSpec,
     /// When the run is complete.
@@ -100,6 +131,9 @@ impl Default for ControllerSpec {
             max_contact_loss_s: c.max_contact_loss_s,
             max_excursion_mm: c.max_excursion_m * 1e3,
             approach_smoothing_ms: c.approach_smoothing_s * 1e3,
+            friction_compensation: FrictionCompensationSpec::None,
+            friction_min_speed_mm_s: c.friction.min_speed_m_s * 1e3,
+            friction_forgetting: c.friction.forgetting,
             feed: FeedSpec::default(),
             loop_closure: LoopClosureSpec::default(),
             fuzzy: None,
@@ -303,6 +337,11 @@ impl ControllerSpec {
                 ),
                 smoothing_s: self.feed.smoothing_ms * 1e-3,
             },
+            friction: FrictionConfig {
+                compensation: self.friction_compensation.into(),
+                min_speed_m_s: self.friction_min_speed_mm_s * 1e-3,
+                forgetting: self.friction_forgetting,
+            },
             loop_closure: LoopClosure {
                 arm_distance_m: self.loop_closure.arm_distance_mm * 1e-3,
                 close_distance_m: self.loop_closure.close_distance_mm * 1e-3,
@@ -332,6 +371,8 @@ fn scenario_key(parameter: &str) -> (String, Option<f64>) {
         ("max_approach_distance_m", "max_approach_distance_mm", 1e3),
         ("max_excursion_m", "max_excursion_mm", 1e3),
         ("approach_smoothing_s", "approach_smoothing_ms", 1e3),
+        ("friction.min_speed_m_s", "friction_min_speed_mm_s", 1e3),
+        ("friction.forgetting", "friction_forgetting", 1.0),
         ("feed.max_speed_m_s", "feed.max_speed_mm_s", 1e3),
         ("feed.smoothing_s", "feed.smoothing_ms", 1e3),
         (

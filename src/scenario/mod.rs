@@ -17,7 +17,7 @@ use nalgebra::{Point2, Point3};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    RadiusCompensation, RejectionFilter, RejectionFilterConfig, TrackingController,
+    NormalSource, RadiusCompensation, RejectionFilter, RejectionFilterConfig, TrackingController,
 };
 use crate::robot::UrdfSource;
 use crate::sensor::SensorConfig;
@@ -25,8 +25,8 @@ use crate::workpiece::{Workpiece, WorkpieceSpec};
 use crate::world::WorldConfig;
 
 pub use controller_spec::{
-    ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec, FuzzySetsSpec, LawKind,
-    LoopClosureSpec,
+    ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec, FrictionCompensationSpec,
+    FuzzySetsSpec, LawKind, LoopClosureSpec,
 };
 pub use error::ScenarioError;
 pub use ranges::{KeyRange, RANGES};
@@ -139,6 +139,9 @@ pub struct PlantSpec {
     /// The compliance in the loop, N/mm: the sensor flexure in the rapier world, the contact
     /// in the ideal plant. Default 5 (5 kN/m).
     pub stiffness_n_per_mm: f64,
+    /// Coulomb friction coefficient μ between the probe and the wall (one coefficient: no
+    /// static/dynamic split). Default 0 (the paper's frictionless contact).
+    pub friction: f64,
     /// The arm's URDF, relative to the scenario file's folder. Default: the SCORBOT-ER VII
     /// the binary ships (`assets/scorbot_er7.urdf`, compiled in).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -160,6 +163,7 @@ impl Default for PlantSpec {
         Self {
             kind: PlantKind::Rapier,
             stiffness_n_per_mm: 5.0,
+            friction: 0.0,
             urdf: None,
             physics_step_ms: 1.0,
             solver_substeps: WorldConfig::DEFAULT_SOLVER_SUBSTEPS,
@@ -351,6 +355,13 @@ impl Scenario {
         }
         validate_report(&spec.report, &workpiece)
             .map_err(|(key, message)| invalid(key, message))?;
+        let normal = match spec.controller.friction_compensation {
+            FrictionCompensationSpec::None => NormalSource::Force,
+            FrictionCompensationSpec::Velocity => NormalSource::Controller,
+            FrictionCompensationSpec::Estimated => NormalSource::IdentifiedFriction {
+                direction: controller.config().direction,
+            },
+        };
         let urdf = match &spec.plant.urdf {
             None => UrdfSource::Bundled,
             Some(file) => UrdfSource::File(path.parent().unwrap_or(Path::new("")).join(file)),
@@ -373,6 +384,7 @@ impl Scenario {
             compensation: RadiusCompensation {
                 tool_radius_m,
                 compliance_m_per_n: 1.0 / stiffness_n_per_m,
+                normal,
             },
         })
     }
@@ -397,6 +409,7 @@ impl Scenario {
         WorldConfig {
             urdf: self.urdf.clone(),
             tool_radius_m: self.tool_radius_m,
+            friction: plant.friction,
             physics_step_s: self.physics_step_s,
             solver_substeps: plant.solver_substeps,
             solver_iterations: plant.solver_iterations,

@@ -128,6 +128,12 @@ pub const RANGES: &[KeyRange] = &[
     range!("controller.approach_smoothing_ms", 0.0, 1000.0, |s| {
         one(s.controller.approach_smoothing_ms)
     }),
+    range!("controller.friction_min_speed_mm_s", 0.01, 100.0, |s| {
+        one(s.controller.friction_min_speed_mm_s)
+    }),
+    range!("controller.friction_forgetting", 0.9, 1.0, |s| one(s
+        .controller
+        .friction_forgetting)),
     range!("controller.feed.max_speed_mm_s", 1e-6, 100.0, |s| one(s
         .controller
         .feed
@@ -198,6 +204,7 @@ pub const RANGES: &[KeyRange] = &[
     range!("plant.stiffness_n_per_mm", 0.1, 1000.0, |s| one(s
         .plant
         .stiffness_n_per_mm)),
+    range!("plant.friction", 0.0, 1.5, |s| one(s.plant.friction)),
     range!("plant.physics_step_ms", 0.1, 10.0, |s| one(s
         .plant
         .physics_step_ms)),

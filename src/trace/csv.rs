@@ -9,7 +9,7 @@ use crate::output::{self, OutputError};
 use crate::replay::LawRun;
 
 /// The columns, in order.
-pub const COLUMNS: [&str; 17] = [
+pub const COLUMNS: [&str; 26] = [
     "law",
     "time_s",
     "phase",
@@ -27,13 +27,27 @@ pub const COLUMNS: [&str; 17] = [
     "compensated_x_mm",
     "compensated_y_mm",
     "path_sample",
+    "normal_force_n",
+    "normal_x",
+    "normal_y",
+    "mu_estimate",
+    "mu_std_error",
+    "true_force_x_n",
+    "true_force_y_n",
+    "probe_x_mm",
+    "probe_y_mm",
 ];
 
 /// Writes every period of `runs` to `path` (atomically). Forces and positions are in the
 /// workpiece (task) frame; `force_n` is the controlled in-plane magnitude; `step_mm` is the
 /// normal step law's output (positive toward the wall); `compensated_*` is the rebuilt wall
 /// point of in-contact periods of the loop, and `path_sample` the rejection filter's verdict
-/// on it (`kept`, `rejected:<reason>`, or empty outside the loop's contact).
+/// on it (`kept`, `rejected:<reason>`, or empty outside the loop's contact);
+/// `normal_force_n` is the controlled force F·n̂ along the wall normal `normal_x/y` the
+/// controller used (`force_n` without friction compensation), `mu_estimate` its friction
+/// estimate and `mu_std_error` that estimate's standard error (empty before two sliding
+/// samples); `true_force_*` and `probe_*` are the ground truth of the plant: the force the
+/// wall exerted on the probe and where the probe's centre was.
 pub fn write(path: &Path, runs: &[LawRun]) -> Result<(), OutputError> {
     output::write_atomically(path, |out| write_rows(out, runs))
 }
@@ -70,6 +84,17 @@ fn write_rows(out: &mut dyn Write, runs: &[LawRun]) -> std::io::Result<()> {
                 compensated_x,
                 compensated_y,
                 verdict,
+                row.normal_force_n.to_string(),
+                row.wall_normal_t.x.to_string(),
+                row.wall_normal_t.y.to_string(),
+                row.friction.mu.to_string(),
+                row.friction
+                    .std_error
+                    .map_or(String::new(), |e| e.to_string()),
+                row.true_force_t.x.to_string(),
+                row.true_force_t.y.to_string(),
+                mm(row.probe_centre_t.x),
+                mm(row.probe_centre_t.y),
             ])?;
         }
     }

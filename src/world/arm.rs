@@ -151,6 +151,10 @@ impl Arm {
             // Each facet within it is a speculative manifold; 0.5 mm solved 12 % more
             // instructions for the same trace.
             normalized_prediction_distance: 0.0001,
+            // One Coulomb friction constraint per contact point, not rapier's default of one
+            // per four points plus a twist constraint: the probe rests on one or two points,
+            // and the friction force is part of the ground truth the report scores.
+            friction_model: FrictionModel::Coulomb,
             ..IntegrationParameters::default()
         };
         let mut arm = Self {
@@ -256,21 +260,26 @@ impl Arm {
             .insert(self.flange_body, self.tool_body, builder.build(), true);
     }
 
-    /// Adds the workpiece wall as a fixed collider at `base_from_task`.
+    /// Adds the workpiece wall as a fixed collider at `base_from_task`, with Coulomb
+    /// friction `friction` against the probe: both colliders carry μ and combine by `Min`,
+    /// so the pair's coefficient is μ exactly (one coefficient, no static/dynamic split).
     pub fn add_workpiece(
         &mut self,
         workpiece: &Workpiece,
         base_from_task: Isometry3<f64>,
+        friction: f64,
     ) -> Result<(), WorldError> {
         let shape = workpiece.wall_collider_shape()?;
         let collider = ColliderBuilder::new(shape)
             .position(convert::pose(&base_from_task))
             .collision_groups(workpiece_groups())
-            .friction(0.0)
+            .friction(friction as Real)
+            .friction_combine_rule(CoefficientCombineRule::Min)
             .build();
         self.wall_collider = Some(self.physics.colliders.insert(collider));
         if let Some(tool) = self.physics.colliders.get_mut(self.tool_collider) {
-            tool.set_friction(0.0);
+            tool.set_friction(friction as Real);
+            tool.set_friction_combine_rule(CoefficientCombineRule::Min);
         }
         Ok(())
     }
@@ -365,7 +374,8 @@ impl Arm {
     }
 
     /// The contact force the wall exerts on the tool, base frame, N, from the solver's
-    /// impulses over the last step.
+    /// impulses over the last step: the normal impulses along the manifolds' normals plus
+    /// every contact point's friction impulse.
     pub fn contact_force_b(&self, dt: f64) -> Vector3<f64> {
         let Some(wall) = self.wall_collider else {
             return Vector3::zeros();
@@ -377,8 +387,15 @@ impl Arm {
         else {
             return Vector3::zeros();
         };
-        let impulse = convert::vector(pair.total_impulse()) / dt;
-        // The impulse acts on collider2 along +normal.
+        let friction: Vector3<f64> = pair
+            .solver_manifolds()
+            .iter()
+            .flat_map(|m| &m.points)
+            .map(|point| convert::vector(point.data.warmstart_tangent_world))
+            .sum();
+        // The normal impulses act on collider2 along +normal; the friction impulses as
+        // stored act on collider1.
+        let impulse = (convert::vector(pair.total_impulse()) - friction) / dt;
         if pair.collider2 == self.tool_collider {
             impulse
         } else {

@@ -42,6 +42,8 @@ pub struct WorldConfig {
     /// Radius of the probe sphere, m: the URDF's `tool` collision sphere is resized to it, so
     /// the world simulates the tool the scenario describes.
     pub tool_radius_m: f64,
+    /// Coulomb friction coefficient between the probe and the wall. Default 0.
+    pub friction: f64,
     /// Longest physics step, s: each command's duration is split into the fewest equal
     /// steps no longer than this. Default 1 ms.
     pub physics_step_s: f64,
@@ -156,7 +158,7 @@ impl World {
             .ik_tool_down(target_b, 0.0, crate::robot::Elbow::Up)
             .map_err(|error| WorldError::Unreachable { time_s: 0.0, error })?;
         let mut arm = Arm::build(&config, &model, &q0)?;
-        arm.add_workpiece(workpiece, base_from_task)?;
+        arm.add_workpiece(workpiece, base_from_task, config.friction)?;
         let sensor = WrenchSensor::new(config.sensor, config.seed)?;
         let mut world = Self {
             config,
@@ -234,6 +236,16 @@ impl World {
             torque: sum.torque / n,
         });
         Ok(())
+    }
+}
+
+impl crate::runner::GroundTruth for World {
+    fn true_contact_force_t(&self) -> Vector3<f64> {
+        self.contact_force_t()
+    }
+
+    fn true_probe_centre_t(&self) -> Point3<f64> {
+        self.probe_centre_t()
     }
 }
 
