@@ -1,0 +1,166 @@
+//! Friction at the wall: the rapier contact against Coulomb's law, and the controller's
+//! compensation against the bias friction puts into the paper's law, on the ideal plant.
+
+use std::path::Path;
+
+use nalgebra::Vector2;
+use scorbot_sim::controller::Phase;
+use scorbot_sim::replay::{LawRun, replay};
+use scorbot_sim::scenario::{FrictionCompensationSpec, PlantKind, Scenario, SensorKind};
+
+const FIG07: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/scenarios/fig07_fuzzy_vs_constant.toml"
+);
+
+/// The Fig. 7 pocket's bottom wall (y = 0, from x = 0 to 160 mm), tracked by the fuzzy law for
+/// `travel_mm`, with friction `mu` and the compensation `compensation`.
+fn straight_wall(
+    mu: f64,
+    compensation: FrictionCompensationSpec,
+    plant: PlantKind,
+    travel_mm: f64,
+) -> LawRun {
+    let mut spec = Scenario::load(Path::new(FIG07)).unwrap().spec;
+    spec.report.compare_laws = false;
+    spec.plant.kind = plant;
+    spec.plant.sensor = SensorKind::Ideal;
+    spec.plant.friction = mu;
+    spec.controller.friction_compensation = compensation;
+    spec.controller.loop_closure.max_travel_mm = Some(travel_mm);
+    let scenario = Scenario::from_spec(Path::new(FIG07), spec).unwrap();
+    replay(&scenario, &mut ()).unwrap().remove(0)
+}
+
+/// A probe dragged along a straight wall at constant normal load feels Coulomb's law: the
+/// wall's tangential push over its normal push is μ, and it points against the probe's
+/// sliding. Ground truth from rapier's solver (normal impulses along the manifold normals
+/// plus every contact point's friction impulse, over the step), the probe's sliding from its
+/// true centre, on the steady middle 60 mm of a 100 mm drag.
+#[test]
+fn a_probe_dragged_along_a_wall_feels_mu_against_its_sliding() {
+    for mu in [0.1, 0.3, 0.6] {
+        let run = straight_wall(mu, FrictionCompensationSpec::None, PlantKind::Rapier, 100.0);
+        let rows: Vec<_> = run
+            .record
+            .rows
+            .iter()
+            .filter(|r| r.phase == Phase::Tracking)
+            .collect();
+        let (mut normal, mut tangential, mut worst_angle) = (0.0, 0.0, 0.0f64);
+        let mut count = 0;
+        for pair in rows.windows(2) {
+            let x_mm = pair[1].probe_centre_t.x * 1e3;
+            if !(40.0..100.0).contains(&x_mm) {
+                continue;
+            }
+            let force = pair[1].true_force_t.xy();
+            let sliding = (pair[1].probe_centre_t - pair[0].probe_centre_t).xy();
+            // The wall is y = 0: its normal is +y, its tangent x.
+            normal += force.y;
+            tangential += force.x.abs();
+            let against = -sliding.normalize();
+            let friction = Vector2::new(force.x, 0.0).normalize();
+            worst_angle = worst_angle.max(friction.angle(&against).to_degrees());
+            count += 1;
+        }
+        assert!(count > 500, "{mu}: {count} samples");
+        let ratio = tangential / normal;
+        assert!(
+            (ratio - mu).abs() <= 0.02 * mu,
+            "{mu}: tangential / normal = {ratio}"
+        );
+        assert!(
+            worst_angle <= 1.0,
+            "{mu}: friction {worst_angle}° off the sliding"
+        );
+    }
+}
+
+/// On the ideal plant with μ = 0.3 the paper's law rebuilds a wall r(1 − cos φ) = 0.21 mm too
+/// close (φ = atan 0.3, r = 5 mm) and the part feels |F| cos φ of the force the law holds
+/// (which, fighting the drift of its tilted tangent, sits below the set point); with the
+/// estimated compensation the rebuilt wall is exact to 5 µm (the ideal plant's force is
+/// exactly F_n (n̂ − μ ŝ), so what is left is the estimate's own error) and the true normal
+/// force within 2 % of the set point in RMS.
+#[test]
+fn the_estimated_compensation_removes_the_friction_bias_on_a_straight_wall() {
+    let setpoint = 0.55 * 9.806_65;
+    let phi = 0.3f64.atan();
+    let none = straight_wall(0.3, FrictionCompensationSpec::None, PlantKind::Ideal, 100.0);
+    let bias = 5.0 * (1.0 - phi.cos());
+    let path = &none.metrics.path;
+    assert!(
+        (path.rms_error_mm - bias).abs() < 0.02,
+        "uncompensated path RMS {} mm, expected about {bias} mm",
+        path.rms_error_mm
+    );
+    let true_mean = none.metrics.true_force.normal_mean_n;
+    let held = none.metrics.force.mean_n;
+    assert!(
+        (true_mean - held * phi.cos()).abs() < 0.01,
+        "uncompensated normal force {true_mean} N, expected |F| cos φ = {}",
+        held * phi.cos()
+    );
+
+    let estimated = straight_wall(
+        0.3,
+        FrictionCompensationSpec::Estimated,
+        PlantKind::Ideal,
+        100.0,
+    );
+    assert!(estimated.metrics.completed);
+    let path = &estimated.metrics.path;
+    assert!(
+        path.max_error_mm <= 0.005,
+        "compensated path max {} mm",
+        path.max_error_mm
+    );
+    let true_rms = estimated.metrics.true_force.normal_rms_error_n;
+    assert!(
+        true_rms <= 0.02 * setpoint,
+        "true normal force RMS error {true_rms} N"
+    );
+    let mu_hat = estimated.metrics.friction.mu_estimate_final;
+    assert!((mu_hat - 0.3).abs() <= 0.01, "μ̂ = {mu_hat}");
+}
+
+/// The same on a circular pocket (r 40 mm, traced all round, both directions): the bias of
+/// the paper's law does not depend on the wall's curvature, and neither does the
+/// compensation's removal of it.
+#[test]
+fn the_estimated_compensation_removes_the_friction_bias_on_a_circle() {
+    let text = |direction: &str, compensation: &str| {
+        format!(
+            "name = \"circle\"\n[workpiece]\norigin_mm = [420.0, 0.0]\nstart_mm = [0.0, -40.0]\n\
+             segments = [{{ arc_radius_mm = 40.0, sweep_deg = 360.0 }}]\n\
+             [controller]\ndirection = \"{direction}\"\nfriction_compensation = \"{compensation}\"\n\
+             [plant]\nkind = \"ideal\"\nfriction = 0.3\n[run]\nstart_mm = [0.0, -20.0]\n"
+        )
+    };
+    let run = |direction: &str, compensation: &str| {
+        let scenario =
+            Scenario::from_toml(Path::new("circle.toml"), &text(direction, compensation)).unwrap();
+        replay(&scenario, &mut ()).unwrap().remove(0)
+    };
+    let bias = 5.0 * (1.0 - 0.3f64.atan().cos());
+    for direction in ["counter_clockwise", "clockwise"] {
+        let none = run(direction, "none");
+        assert!(none.metrics.completed, "{direction}");
+        assert!(
+            (none.metrics.path.rms_error_mm - bias).abs() < 0.02,
+            "{direction}: uncompensated path RMS {} mm",
+            none.metrics.path.rms_error_mm
+        );
+        let estimated = run(direction, "estimated");
+        assert!(estimated.metrics.completed, "{direction}");
+        let path = &estimated.metrics.path;
+        assert!(
+            path.max_error_mm <= 0.005,
+            "{direction}: path max {} mm",
+            path.max_error_mm
+        );
+        let mu_hat = estimated.metrics.friction.mu_estimate_final;
+        assert!((mu_hat - 0.3).abs() <= 0.01, "{direction}: μ̂ = {mu_hat}");
+    }
+}
