@@ -104,6 +104,12 @@ fn rapier_replay_records_every_entity_in_a_valid_file() {
         "plots/setpoint",
         "plots/error/fuzzy",
         "plots/step/fuzzy",
+        "world/friction",
+        "world/normal",
+        "plots/friction/fuzzy",
+        "part/contour",
+        "part/tool_centre",
+        "part/compensated",
     ] {
         assert!(
             listing.contains(&format!(" - /{entity} - ")),
@@ -145,4 +151,56 @@ fn a_file_in_a_missing_folder_is_one_line_naming_it() {
     let message = error.to_string();
     assert!(message.contains(file.to_str().unwrap()), "{message}");
     assert_eq!(message.lines().count(), 1, "{message}");
+}
+
+/// The viewer opens the recording and draws it: rerun's headless viewer (software-rendered
+/// through lavapipe, which the test tools install) takes a screenshot of the blueprint's
+/// views, and the picture holds the scene, the part from above and the plots, not a blank
+/// window.
+#[test]
+fn the_viewer_draws_the_recording_headless() {
+    let scenario = fig08(6.0, PlantKind::Rapier);
+    let dir = scratch("recording_screenshot");
+    let file = dir.join("recording.rrd");
+    let mut recorder = Recorder::new(&scenario, RecordingTarget::File(file.clone())).unwrap();
+    let runs = replay(&scenario, &mut recorder).unwrap();
+    recorder.finish(&runs).unwrap();
+    let shot = dir.join("shot.png");
+    let output = Command::new("timeout")
+        .args([
+            "300",
+            "rerun",
+            "--headless",
+            "--window-size",
+            "1280x720",
+            "--screenshot-to",
+        ])
+        .arg(&shot)
+        .arg(&file)
+        .current_dir(&dir)
+        .output()
+        .expect("timeout and rerun run");
+    assert!(
+        output.status.success(),
+        "rerun --headless --screenshot-to failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut pixels).unwrap();
+    assert!(
+        info.width >= 1280 && info.height >= 720,
+        "{}x{}",
+        info.width,
+        info.height
+    );
+    let channels = info.line_size / info.width as usize;
+    let colours: std::collections::HashSet<&[u8]> =
+        pixels[..info.buffer_size()].chunks(channels).collect();
+    assert!(
+        colours.len() > 1000,
+        "{} colours: a blank window",
+        colours.len()
+    );
 }

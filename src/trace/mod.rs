@@ -3,9 +3,12 @@
 //! - [`csv`]: `trace.csv`, one row per control period of every run.
 //! - [`recording`]: the rerun sink. A [`Recorder`] watches a replay as an
 //!   [`Observer`](crate::replay::Observer) and writes the 3D scene (arm, probe, force, wall,
-//!   paths) and the force, error and step time series to an `.rrd` file or a live viewer.
+//!   paths, friction and normal) and the force, error, step and μ̂ time series to an `.rrd`
+//!   file or a live viewer.
+//! - [`part_view`]: the recording's top-down view of the part (Fig. 8, live).
 
 pub mod csv;
+pub mod part_view;
 pub mod recording;
 
 pub use recording::{Recorder, RecordingError, RecordingTarget};

@@ -17,6 +17,8 @@
 //! | `world/robot/<link>/visual_<i>` | the URDF visual's origin and its box, cylinder, sphere or capsule | static, rapier plant |
 //! | `world/tool` | the probe sphere at the measured tool centre | every period |
 //! | `world/force` | arrow from the tool centre along the measured in-plane force, 10 mm per N | every period |
+//! | `world/friction` | arrow from the tool centre along the force's part along the wall (F − (F·n̂)n̂, n̂ the controller's normal): the friction as the controller sees it, 10 mm per N | every period |
+//! | `world/normal` | arrow from the tool centre along the controller's wall normal, 20 mm long | every period |
 //! | `world/workpiece/wall` | the exact contour at the floor and at the top of the wall, with vertical ribs every 10 mm and at every junction | static |
 //! | `world/workpiece/contour` | the exact contour at the tool height | static |
 //! | `world/workpiece/features` | each feature's middle at the tool height, labelled with its name | static |
@@ -24,7 +26,9 @@
 //! | `world/paths/compensated` | the kept radius-compensated wall points, at the tool height | at finish |
 //! | `plots/force/<law>` | contact force \|F\|, N | every period |
 //! | `plots/setpoint` | force set point, N | every period |
-//! | `plots/error/<law>` | force error e(k) = F_set − \|F\|, N | every period |
+//! | `plots/error/<law>` | force error e(k) = F_set − F·n̂, N | every period from the settled contact on (the first contact's swing would flatten the plot) |
+//! | `plots/friction/<law>` | the controller's friction estimate μ̂ | every period |
+//! | `part/…` | the top-down view of the part, workpiece frame, mm (see [`super::part_view`]) | |
 //! | `plots/step/<law>` | normal step Δx, mm (positive toward the wall) | every period |
 //!
 //! Time is the [`TIMELINE`] timeline, a duration in seconds of simulated time. The per-period
@@ -40,7 +44,9 @@ use std::time::Duration;
 
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 use rerun::blueprint::components::{PanelState, PlayState};
-use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TimePanel, TimeSeriesView, Vertical};
+use rerun::blueprint::{
+    Blueprint, Horizontal, Spatial2DView, Spatial3DView, TimePanel, TimeSeriesView, Vertical,
+};
 use rerun::{
     Arrows3D, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, EntityPath, EntityPathPart,
     FillMode, LineStrips3D, Points3D, Quaternion, RecordingStream, RecordingStreamBuilder,
@@ -48,6 +54,8 @@ use rerun::{
     SeriesLines, TimeColumn, Transform3D, ViewCoordinates,
 };
 
+use super::part_view::{PART_ROOT, PartView};
+use crate::controller::{Phase, SETTLED_FRACTION};
 use crate::output;
 use crate::replay::{LawRun, Observer};
 use crate::report::PathSample;
@@ -65,6 +73,9 @@ pub const TIMELINE: &str = "sim_time";
 /// Length of the `world/force` arrow per newton of measured force, m/N (10 mm per N: the
 /// 5.39 N set point draws a 54 mm arrow).
 pub const FORCE_ARROW_M_PER_N: f64 = 0.01;
+
+/// Length of the `world/normal` arrow, m.
+const NORMAL_ARROW_M: f64 = 0.02;
 
 /// The growing tool-centre path takes one point, and is logged again, every this many
 /// periods (1 mm apart at 10 mm/s and 100 Hz); the whole path comes at finish.
@@ -101,9 +112,13 @@ const SERIES_WIDTH: f32 = 1.5;
 
 const WALL_COLOUR: Color = Color(Rgba32::from_rgb(150, 150, 160));
 const CONTOUR_COLOUR: Color = Color(Rgba32::from_rgb(40, 40, 40));
+/// The contour in the top-down view, on the viewer's dark 2D background.
+const PART_CONTOUR_COLOUR: Color = Color(Rgba32::from_rgb(210, 210, 210));
 const FEATURE_COLOUR: Color = Color(Rgba32::from_rgb(200, 30, 30));
 const TOOL_COLOUR: Color = Color(Rgba32::from_rgb(140, 145, 155));
 const FORCE_COLOUR: Color = Color(Rgba32::from_rgb(220, 40, 160));
+const FRICTION_COLOUR: Color = Color(Rgba32::from_rgb(230, 140, 20));
+const NORMAL_COLOUR: Color = Color(Rgba32::from_rgb(20, 150, 200));
 const SETPOINT_COLOUR: Color = Color(Rgba32::from_rgb(120, 120, 120));
 /// A link visual without a URDF colour.
 const LINK_COLOUR: Color = Color(Rgba32::from_rgb(180, 180, 180));
@@ -224,8 +239,13 @@ pub struct Recorder {
     links: HashMap<String, Track<Pose>>,
     /// `world/tool` positions (base frame), buffered.
     tool: Track<[f32; 3]>,
-    /// `world/force` arrows (origin, vector; base frame), buffered.
+    /// `world/force`, `world/friction` and `world/normal` arrows (origin, vector; base
+    /// frame), buffered.
     force_arrow: Track<([f32; 3], [f32; 3])>,
+    friction_arrow: Track<([f32; 3], [f32; 3])>,
+    normal_arrow: Track<([f32; 3], [f32; 3])>,
+    /// The top-down view of the part (first run).
+    part: Option<PartView>,
     /// The first logging error, returned by `finish`.
     error: Option<RecordingError>,
 }
@@ -250,10 +270,14 @@ struct FixedMount {
 struct RunState {
     /// Its place in the scenario's controllers; only run 0 draws the 3D scene.
     index: usize,
-    /// `plots/force/<law>` (N), `plots/error/<law>` (N), `plots/step/<law>` (mm), buffered.
+    /// `plots/force/<law>` (N), `plots/error/<law>` (N), `plots/step/<law>` (mm),
+    /// `plots/friction/<law>` (μ̂), buffered.
     force: Track<f64>,
     error: Track<f64>,
     step: Track<f64>,
+    friction: Track<f64>,
+    /// Whether the contact has settled: the error plot starts there.
+    settled: bool,
     /// Periods seen so far.
     periods: usize,
     /// The growing tool-centre path, one point every [`PATH_UPDATE_PERIODS`], world frame.
@@ -265,7 +289,8 @@ impl RunState {
     fn send_series(&mut self, rec: &RecordingStream) -> RecordingStreamResult<()> {
         self.force.send_scalars(rec)?;
         self.error.send_scalars(rec)?;
-        self.step.send_scalars(rec)
+        self.step.send_scalars(rec)?;
+        self.friction.send_scalars(rec)
     }
 }
 
@@ -371,7 +396,7 @@ impl Recorder {
                     origin: isometry(&joint.origin),
                 })
         });
-        let recorder = Self {
+        let mut recorder = Self {
             stream,
             target: described,
             file,
@@ -385,11 +410,23 @@ impl Recorder {
             links: HashMap::new(),
             tool: Track::new(EntityPath::from("world/tool")),
             force_arrow: Track::new(EntityPath::from("world/force")),
+            friction_arrow: Track::new(EntityPath::from("world/friction")),
+            normal_arrow: Track::new(EntityPath::from("world/normal")),
+            part: None,
             error: None,
         };
         recorder
             .log_static(scenario, robot.as_ref())
             .map_err(|e| recorder.log_error(&e))?;
+        let (path_colour, compensated_colour) = RUN_COLOURS[0];
+        let part = PartView::new(
+            &recorder.stream,
+            &outline(scenario.workpiece.contour()),
+            scenario.compensation,
+            (PART_CONTOUR_COLOUR, path_colour, compensated_colour),
+        )
+        .map_err(|e| recorder.log_error(&e))?;
+        recorder.part = Some(part);
         Ok(recorder)
     }
 
@@ -437,6 +474,11 @@ impl Recorder {
     fn world(&self, p_t: Point3<f64>) -> [f32; 3] {
         let p = self.base_from_task * p_t;
         [p.x as f32, p.y as f32, p.z as f32]
+    }
+
+    /// A world vector for rerun.
+    fn world_vector(&self, v: Vector3<f64>) -> [f32; 3] {
+        [v.x as f32, v.y as f32, v.z as f32]
     }
 
     /// The world point of a task-plane point at height `z` above the floor, m.
@@ -527,6 +569,18 @@ impl Recorder {
                 .with_colors([FORCE_COLOUR])
                 .with_radii([FORCE_ARROW_RADIUS_M]),
         )?;
+        // Unlabelled: three labels at one point hide each other; the entity names say it.
+        for (path, colour) in [
+            ("world/friction", FRICTION_COLOUR),
+            ("world/normal", NORMAL_COLOUR),
+        ] {
+            rec.log_static(
+                path,
+                &Arrows3D::update_fields()
+                    .with_colors([colour])
+                    .with_radii([FORCE_ARROW_RADIUS_M]),
+            )?;
+        }
         let (path_colour, _) = RUN_COLOURS[0];
         rec.log_static(
             TOOL_CENTRE_PATH,
@@ -568,8 +622,13 @@ impl Recorder {
     ) -> RecordingStreamResult<()> {
         let t = row.time_s;
         run.force.push(t, row.contact_force_n());
-        run.error.push(t, row.error_n);
+        run.settled |=
+            row.phase == Phase::Tracking && row.error_n.abs() <= SETTLED_FRACTION * self.setpoint_n;
+        if run.settled {
+            run.error.push(t, row.error_n);
+        }
         run.step.push(t, row.normal_step_m * 1e3);
+        run.friction.push(t, row.friction.mu);
         if t > self.setpoint_until_s {
             self.setpoint.push(t, self.setpoint_n);
             self.setpoint_until_s = t;
@@ -613,15 +672,29 @@ impl Recorder {
         let force_b = self.base_from_task.rotation
             * Vector3::new(row.force_t.x, row.force_t.y, 0.0)
             * FORCE_ARROW_M_PER_N;
-        let vector = [force_b.x as f32, force_b.y as f32, force_b.z as f32];
-        self.force_arrow.push(t, (centre, vector));
-        if run.periods.is_multiple_of(PATH_UPDATE_PERIODS) {
+
+        self.force_arrow
+            .push(t, (centre, self.world_vector(force_b)));
+        let normal = Vector3::new(row.wall_normal_t.x, row.wall_normal_t.y, 0.0);
+        let force_t = Vector3::new(row.force_t.x, row.force_t.y, 0.0);
+        let along_wall = force_t - normal * force_t.dot(&normal);
+        let friction_b = self.base_from_task.rotation * along_wall * FORCE_ARROW_M_PER_N;
+        self.friction_arrow
+            .push(t, (centre, self.world_vector(friction_b)));
+        let normal_b = self.base_from_task.rotation * normal * NORMAL_ARROW_M;
+        self.normal_arrow
+            .push(t, (centre, self.world_vector(normal_b)));
+        let log_paths = run.periods.is_multiple_of(PATH_UPDATE_PERIODS);
+        if log_paths {
             run.path_w.push(centre);
             self.stream.set_duration_secs(TIMELINE, t);
             self.stream.log(
                 TOOL_CENTRE_PATH,
                 &LineStrips3D::new([run.path_w.as_slice()]),
             )?;
+        }
+        if let Some(part) = &mut self.part {
+            part.period(&self.stream, row, log_paths)?;
         }
         Ok(())
     }
@@ -644,13 +717,20 @@ impl Recorder {
                 .with_many_translation(centres)
                 .columns_of_unit_batches()
         })?;
-        self.force_arrow.send(rec, |arrows| {
-            let (origins, vectors): (Vec<_>, Vec<_>) = arrows.into_iter().unzip();
-            Arrows3D::update_fields()
-                .with_vectors(vectors)
-                .with_origins(origins)
-                .columns_of_unit_batches()
-        })
+        for arrows in [
+            &mut self.force_arrow,
+            &mut self.friction_arrow,
+            &mut self.normal_arrow,
+        ] {
+            arrows.send(rec, |arrows| {
+                let (origins, vectors): (Vec<_>, Vec<_>) = arrows.into_iter().unzip();
+                Arrows3D::update_fields()
+                    .with_vectors(vectors)
+                    .with_origins(origins)
+                    .columns_of_unit_batches()
+            })?;
+        }
+        Ok(())
     }
 
     /// The finished paths of run `index`.
@@ -674,6 +754,11 @@ impl Recorder {
         };
         if let Some(last) = rows.last() {
             self.stream.set_duration_secs(TIMELINE, last.time_s);
+        }
+        if index == 0
+            && let Some(part) = &self.part
+        {
+            part.finish(&self.stream, rows, &run.path.samples)?;
         }
         let (path_colour, compensated_colour) = RUN_COLOURS[index % RUN_COLOURS.len()];
         let strip: Vec<[f32; 3]> = rows.iter().map(|r| self.world(r.tool_centre_t)).collect();
@@ -717,6 +802,8 @@ impl Observer for Recorder {
             force: Track::new(plot("force")),
             error: Track::new(plot("error")),
             step: Track::new(plot("step")),
+            friction: Track::new(plot("friction")),
+            settled: false,
             periods: 0,
             path_w: Vec::new(),
         };
@@ -725,6 +812,7 @@ impl Observer for Recorder {
             (&run.force.path, format!("|F| {law} (N)")),
             (&run.error.path, format!("e(k) {law} (N)")),
             (&run.step.path, format!("Δx {law} (mm)")),
+            (&run.friction.path, format!("μ̂ {law}")),
         ];
         let result = styles.into_iter().try_for_each(|(path, name)| {
             self.stream.log_static(
@@ -801,19 +889,38 @@ fn mounted_poses<'a>(
 /// set point, the error and the step over time; a time panel that follows the newest data.
 fn blueprint() -> Blueprint {
     let scene = Spatial3DView::new("scene (robot base frame, m)").with_origin("world");
-    let force = TimeSeriesView::new("contact force |F| and set point (N)")
+    // A view frames what it shows: without the arm, the part fills this one.
+    let part_3d = Spatial3DView::new("part, probe and forces (robot base frame, m)")
+        .with_origin("world")
+        .with_contents([
+            "world/workpiece/**",
+            "world/tool",
+            "world/force",
+            "world/friction",
+            "world/normal",
+            "world/paths/**",
+        ]);
+    let part_2d = Spatial2DView::new("part from above (workpiece frame, mm, y up): Fig. 8")
+        .with_origin(PART_ROOT);
+    let force = TimeSeriesView::new("contact force F·n̂ and set point (N)")
         .with_contents(["plots/force/**", "plots/setpoint"]);
-    let error = TimeSeriesView::new("force error e(k) (N)").with_origin("plots/error");
+    let error =
+        TimeSeriesView::new("force error e(k), settled contact (N)").with_origin("plots/error");
     let step = TimeSeriesView::new("normal step Δx (mm)").with_origin("plots/step");
-    let plots = Vertical::new([force.into(), error.into(), step.into()]);
-    Blueprint::new(Horizontal::new([scene.into(), plots.into()]).with_column_shares([0.55, 0.45]))
-        .with_auto_views(false)
-        .with_time_panel(
-            TimePanel::new()
-                .with_state(PanelState::Expanded)
-                .with_timeline(TIMELINE)
-                .with_play_state(PlayState::Following),
-        )
+    let friction = TimeSeriesView::new("friction estimate μ̂").with_origin("plots/friction");
+    let views = Vertical::new([scene.into(), part_3d.into()]);
+    let plots = Vertical::new([force.into(), error.into(), step.into(), friction.into()]);
+    Blueprint::new(
+        Horizontal::new([views.into(), part_2d.into(), plots.into()])
+            .with_column_shares([0.35, 0.3, 0.35]),
+    )
+    .with_auto_views(false)
+    .with_time_panel(
+        TimePanel::new()
+            .with_state(PanelState::Expanded)
+            .with_timeline(TIMELINE)
+            .with_play_state(PlayState::Following),
+    )
 }
 
 /// Logs one URDF visual as a static entity: its origin in the link frame and its shape, solid,
