@@ -78,6 +78,10 @@ pub struct ToolSpec {
     /// keep the probe off the floor (above its radius) and below the top of the wall.
     /// Default 10.
     pub centre_height_mm: f64,
+    /// The radius radius compensation assumes, mm: a calibration, which may be off from the
+    /// probe's true `radius_mm`. Default: the true radius.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibrated_radius_mm: Option<f64>,
 }
 
 impl Default for ToolSpec {
@@ -85,6 +89,7 @@ impl Default for ToolSpec {
         Self {
             radius_mm: 5.0,
             centre_height_mm: 10.0,
+            calibrated_radius_mm: None,
         }
     }
 }
@@ -139,6 +144,11 @@ pub struct PlantSpec {
     /// The compliance in the loop, N/mm: the sensor flexure in the rapier world, the contact
     /// in the ideal plant. Default 5 (5 kN/m).
     pub stiffness_n_per_mm: f64,
+    /// The stiffness the controller believes, N/mm: a calibration, which may be off from the
+    /// true `stiffness_n_per_mm`. Radius compensation takes out its compliance, and the fuzzy
+    /// sets are scaled to it. Default: the true stiffness.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibrated_stiffness_n_per_mm: Option<f64>,
     /// Coulomb friction coefficient μ between the probe and the wall (one coefficient: no
     /// static/dynamic split). Default 0 (the paper's frictionless contact).
     pub friction: f64,
@@ -163,6 +173,7 @@ impl Default for PlantSpec {
         Self {
             kind: PlantKind::Rapier,
             stiffness_n_per_mm: 5.0,
+            calibrated_stiffness_n_per_mm: None,
             friction: 0.0,
             urdf: None,
             physics_step_ms: 1.0,
@@ -225,8 +236,9 @@ pub struct Scenario {
     /// The rejection filter for the recorded path, set for the controller's direction and
     /// contact threshold.
     pub filter: RejectionFilter,
-    /// Radius compensation of the recorded path: the probe radius, and the plant's compliance
-    /// 1/k as an operator would calibrate it.
+    /// Radius compensation of the recorded path: the calibrated probe radius and compliance
+    /// 1/k (`tool.calibrated_radius_mm`, `plant.calibrated_stiffness_n_per_mm`; by default the
+    /// true ones).
     pub compensation: RadiusCompensation,
 }
 
@@ -266,6 +278,16 @@ impl Scenario {
         let tool_radius_m = positive("tool.radius_mm", spec.tool.radius_mm)? * 1e-3;
         let stiffness_n_per_m =
             positive("plant.stiffness_n_per_mm", spec.plant.stiffness_n_per_mm)? * 1e3;
+        // What the controller and the compensation believe: the calibrations, by default the
+        // true values (the ranges check them).
+        let calibrated_stiffness_n_per_m = spec
+            .plant
+            .calibrated_stiffness_n_per_mm
+            .map_or(stiffness_n_per_m, |k| k * 1e3);
+        let calibrated_radius_m = spec
+            .tool
+            .calibrated_radius_mm
+            .map_or(tool_radius_m, |r| r * 1e-3);
         let max_duration_s = positive("run.max_duration_s", spec.run.max_duration_s)?;
         let physics_step_s = positive("plant.physics_step_ms", spec.plant.physics_step_ms)? * 1e-3;
         for (key, count) in [
@@ -292,7 +314,7 @@ impl Scenario {
         }
         let controller = spec
             .controller
-            .build(stiffness_n_per_m)
+            .build(calibrated_stiffness_n_per_m)
             .map_err(|e| invalid(&format!("controller.{}", e.key), e.message))?;
         check_run_length(&spec, physics_step_s)
             .map_err(|message| invalid("run.max_duration_s", message))?;
@@ -306,7 +328,7 @@ impl Scenario {
             };
             Some(
                 other
-                    .build(stiffness_n_per_m)
+                    .build(calibrated_stiffness_n_per_m)
                     .map_err(|e| invalid(&format!("controller.{}", e.key), e.message))?,
             )
         } else {
@@ -382,8 +404,8 @@ impl Scenario {
             sensor,
             filter,
             compensation: RadiusCompensation {
-                tool_radius_m,
-                compliance_m_per_n: 1.0 / stiffness_n_per_m,
+                tool_radius_m: calibrated_radius_m,
+                compliance_m_per_n: 1.0 / calibrated_stiffness_n_per_m,
                 normal,
             },
         })

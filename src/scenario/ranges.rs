@@ -92,6 +92,9 @@ pub const RANGES: &[KeyRange] = &[
         segments(s, |g| g.corner_deg)
     }),
     range!("tool.radius_mm", 0.5, 25.0, |s| one(s.tool.radius_mm)),
+    range!("tool.calibrated_radius_mm", 0.5, 25.0, |s| vec![
+        s.tool.calibrated_radius_mm
+    ]),
     range!("tool.centre_height_mm", 0.5, 200.0, |s| one(s
         .tool
         .centre_height_mm)),
@@ -204,6 +207,9 @@ pub const RANGES: &[KeyRange] = &[
     range!("plant.stiffness_n_per_mm", 0.1, 1000.0, |s| one(s
         .plant
         .stiffness_n_per_mm)),
+    range!("plant.calibrated_stiffness_n_per_mm", 0.1, 1000.0, |s| {
+        vec![s.plant.calibrated_stiffness_n_per_mm]
+    }),
     range!("plant.friction", 0.0, 1.5, |s| one(s.plant.friction)),
     range!("plant.physics_step_ms", 0.1, 10.0, |s| one(s
         .plant
