@@ -14,6 +14,7 @@ pub mod robot;
 pub mod runner;
 pub mod scenario;
 pub mod sensor;
+pub mod sweep;
 pub mod trace;
 pub mod units;
 pub mod workpiece;

@@ -6,6 +6,7 @@ mod outputs;
 mod parallel;
 mod run;
 mod suite;
+mod sweep;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -29,6 +30,8 @@ Examples:
   rerun runs/fig08_path/recording.rrd
   scorbot-sim controller-curve --format json > curve.json
   scorbot-sim controller-curve --scenario scenarios/fig08_path.toml
+  scorbot-sim sweep plan sweeps/fig08_robustness.toml --out runs/sweep
+  scorbot-sim sweep run runs/sweep && scorbot-sim sweep report runs/sweep
 
 Exit codes: 0 success, 1 the run ended in a safety stop or did not meet its goal,
 2 bad input (the message names the file and the key or line).";
@@ -90,6 +93,11 @@ enum Command {
         /// Worker threads. Default: the available cores.
         #[arg(long)]
         jobs: Option<usize>,
+    },
+    /// Robustness sweeps: plan, run (one variant, or all here), status, report.
+    Sweep {
+        #[command(subcommand)]
+        command: sweep::SweepCommand,
     },
     /// Print the normal step law's transfer curve, e(k) in N → Δx in m, and its fuzzy sets.
     ControllerCurve {
@@ -201,6 +209,7 @@ pub fn main() -> ExitCode {
                 check::CheckOutcome::BadInput => ExitCode::from(EXIT_BAD_INPUT),
             }
         }
+        Command::Sweep { command } => sweep::sweep(command, available_cores()),
         Command::ControllerCurve { scenario, format } => {
             let (law, setpoint_n) = match scenario {
                 Some(path) => match Scenario::load(&path) {

@@ -772,3 +772,93 @@ fn feature_figure(
     setpoint_legend(&mut chart, setpoint)?;
     legend(&mut chart, SeriesLabelPosition::UpperRight)
 }
+
+/// One panel of a [`panels`] figure.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Its title.
+    pub title: String,
+    /// What the x axis shows, with its unit.
+    pub x_desc: String,
+    /// What it draws.
+    pub kind: PanelKind,
+}
+
+/// What a [`Panel`] draws.
+#[derive(Debug, Clone)]
+pub enum PanelKind {
+    /// A histogram of the values in 20 bins (counts on the y axis).
+    Histogram(Vec<f64>),
+    /// Points (x, y), with what y shows.
+    Scatter {
+        /// The points.
+        points: Vec<(f64, f64)>,
+        /// What the y axis shows, with its unit.
+        y_desc: String,
+    },
+}
+
+/// Bins of a [`PanelKind::Histogram`].
+const HISTOGRAM_BINS: usize = 20;
+
+/// Draws `panels` on a grid of two columns under `title` into the PNG `path` (written whole).
+pub fn panels(path: &Path, title: &str, panels: &[Panel]) -> Result<(), FigureError> {
+    let rows = panels.len().div_ceil(2).max(1);
+    let rgb = render(path, |area| {
+        let area = titled(area, title)?;
+        let cells = area.split_evenly((rows, 2));
+        for (panel, cell) in panels.iter().zip(&cells) {
+            draw_panel(cell, panel)?;
+        }
+        Ok(())
+    })?;
+    write_png(path, &rgb)
+}
+
+fn draw_panel(area: &Area, panel: &Panel) -> Result<(), Plot> {
+    let finite = |v: &f64| v.is_finite();
+    let area = area.titled(&panel.title, font(LEGEND_PX))?;
+    match &panel.kind {
+        PanelKind::Histogram(values) => {
+            let values: Vec<f64> = values.iter().copied().filter(finite).collect();
+            let low = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let high = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let (low, high) = if low.is_finite() && high > low {
+                (low, high)
+            } else {
+                (low.min(0.0), low.max(0.0) + 1.0)
+            };
+            let width = (high - low) / HISTOGRAM_BINS as f64;
+            let mut counts = [0usize; HISTOGRAM_BINS];
+            for v in &values {
+                let bin = (((v - low) / width) as usize).min(HISTOGRAM_BINS - 1);
+                counts[bin] += 1;
+            }
+            let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64;
+            let mut chart = chart(&area, low..high, 0.0..top * 1.1)?;
+            axes(&mut chart, &panel.x_desc, "variants")?;
+            chart.draw_series(counts.iter().enumerate().map(|(i, &n)| {
+                let x0 = low + i as f64 * width;
+                Rectangle::new([(x0, 0.0), (x0 + width, n as f64)], RUN_COLOURS[0].filled())
+            }))?;
+        }
+        PanelKind::Scatter { points, y_desc } => {
+            let points: Vec<(f64, f64)> = points
+                .iter()
+                .copied()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+            let [x, y] = bounds(points.iter().copied()).unwrap_or([0.0..1.0, 0.0..1.0]);
+            let x = padded(x.start, x.end, 0.05, 1e-9);
+            let y = padded(y.start, y.end, 0.05, 1e-9);
+            let mut chart = chart(&area, x, y)?;
+            axes(&mut chart, &panel.x_desc, y_desc)?;
+            chart.draw_series(
+                points
+                    .iter()
+                    .map(|&p| Circle::new(p, 2, RUN_COLOURS[0].filled())),
+            )?;
+        }
+    }
+    Ok(())
+}

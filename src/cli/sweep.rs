@@ -1,0 +1,245 @@
+//! `scorbot-sim sweep …`: plan a sweep, run one variant (what a cluster engine launches), run
+//! them all locally on every core, say where a sweep stands, and report it.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::{EXIT_BAD_INPUT, EXIT_RUN_FAILED, bad_input, parallel};
+use crate::sweep::{self, SweepDir, SweepSpec, array_syntax};
+
+/// The environment variables cluster engines pass an array task's index in, in the order
+/// they are tried: Slurm, HyperQueue, PBS.
+const INDEX_VARIABLES: [&str; 3] = ["SLURM_ARRAY_TASK_ID", "HQ_TASK_ID", "PBS_ARRAY_INDEX"];
+
+/// What a `sweep` subcommand does.
+#[derive(Debug, clap::Subcommand)]
+pub enum SweepCommand {
+    /// Expand a sweep file into DIR: manifest.jsonl, one scenario per variant, sweep.json,
+    /// slurm.sbatch and hq-job.toml.
+    Plan {
+        /// The sweep file (TOML).
+        sweep: PathBuf,
+        /// The sweep folder to create.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run one variant into DIR/results/<index>.json (skipped when done). The index comes
+    /// from --index, else SLURM_ARRAY_TASK_ID, HQ_TASK_ID or PBS_ARRAY_INDEX.
+    RunOne {
+        /// The sweep folder.
+        dir: PathBuf,
+        /// The variant.
+        #[arg(long)]
+        index: Option<usize>,
+    },
+    /// Run every variant not done yet on this machine's cores; stop it and run it again, and
+    /// it carries on.
+    Run {
+        /// The sweep folder.
+        dir: PathBuf,
+        /// Worker threads. Default: the available cores.
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Print how many variants are done, passed, failed and missing, with the failed and
+    /// missing indices in array syntax for `sbatch --array=` / `hq submit --array=`.
+    Status {
+        /// The sweep folder.
+        dir: PathBuf,
+    },
+    /// Write report.json, report.md, histograms.png and sensitivity.png and print the table.
+    Report {
+        /// The sweep folder.
+        dir: PathBuf,
+    },
+}
+
+/// Runs a `sweep` subcommand.
+pub fn sweep(command: SweepCommand, jobs_default: usize) -> ExitCode {
+    let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("scorbot-sim"));
+    match command {
+        SweepCommand::Plan { sweep, out } => plan(&sweep, &out, &exe),
+        SweepCommand::RunOne { dir, index } => run_one(&dir, index),
+        SweepCommand::Run { dir, jobs } => run(&dir, jobs.unwrap_or(jobs_default)),
+        SweepCommand::Status { dir } => status(&dir),
+        SweepCommand::Report { dir } => report(&dir, &exe),
+    }
+}
+
+fn plan(path: &Path, out: &Path, exe: &Path) -> ExitCode {
+    let spec = match SweepSpec::load(path) {
+        Ok(spec) => spec,
+        Err(error) => return bad_input(&error),
+    };
+    match sweep::plan(&spec, path, out, exe) {
+        Ok(variants) => {
+            println!(
+                "sweep {}: {} variants planned into {}\n  run here:   scorbot-sim sweep run {}\n  on Slurm:   sbatch {}\n  on HQ:      hq job submit-file {}",
+                spec.name,
+                variants.len(),
+                out.display(),
+                out.display(),
+                out.join("slurm.sbatch").display(),
+                out.join("hq-job.toml").display(),
+            );
+            ExitCode::SUCCESS
+        }
+        Err(error) => bad_input(&error),
+    }
+}
+
+fn open(dir: &Path) -> Result<SweepDir, ExitCode> {
+    SweepDir::open(dir).map_err(|error| bad_input(&error))
+}
+
+fn run_one(dir: &Path, index: Option<usize>) -> ExitCode {
+    let index = match index.map(Ok).or_else(index_from_environment) {
+        Some(Ok(index)) => index,
+        Some(Err(message)) => return bad_input(&message),
+        None => {
+            return bad_input(&format!(
+                "{}: no variant index: give --index or set one of {}",
+                dir.display(),
+                INDEX_VARIABLES.join(", ")
+            ));
+        }
+    };
+    let sweep = match open(dir) {
+        Ok(sweep) => sweep,
+        Err(code) => return code,
+    };
+    match sweep.run_one(index) {
+        Ok((result, ran)) => {
+            println!(
+                "variant {index}: {}{}",
+                if result.error.is_some() {
+                    "could not run"
+                } else if result.pass {
+                    "passed"
+                } else {
+                    "did not pass"
+                },
+                if ran { "" } else { " (already done)" }
+            );
+            if result.error.is_some() {
+                ExitCode::from(EXIT_RUN_FAILED)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(error) => bad_input(&error),
+    }
+}
+
+/// The index an engine set, or why the variable holds no index.
+fn index_from_environment() -> Option<Result<usize, String>> {
+    INDEX_VARIABLES.iter().find_map(|name| {
+        let value = std::env::var(name).ok()?;
+        Some(
+            value
+                .trim()
+                .parse()
+                .map_err(|_| format!("{name}={value:?} is not a variant index")),
+        )
+    })
+}
+
+fn run(dir: &Path, jobs: usize) -> ExitCode {
+    let sweep = match open(dir) {
+        Ok(sweep) => sweep,
+        Err(code) => return code,
+    };
+    let todo = sweep.status().missing;
+    let already = sweep.variants.len() - todo.len();
+    let progress = ProgressBar::new(sweep.variants.len() as u64);
+    progress.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} variants, {elapsed} elapsed, ETA {eta}  {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    progress.set_position(already as u64);
+    let (passed, failed) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let errors = parallel::map(&todo, jobs, |&index| {
+        let outcome = sweep.run_one(index);
+        match &outcome {
+            Ok((result, _)) if result.pass => {
+                passed.fetch_add(1, Ordering::Relaxed);
+            }
+            _ => {
+                failed.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        progress.set_message(format!(
+            "this run: {} passed, {} not",
+            passed.load(Ordering::Relaxed),
+            failed.load(Ordering::Relaxed)
+        ));
+        progress.inc(1);
+        outcome.err().map(|e| e.to_string())
+    });
+    progress.finish();
+    if let Some(error) = errors.into_iter().flatten().next() {
+        eprintln!("scorbot-sim: {error}");
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
+    status(dir)
+}
+
+fn status(dir: &Path) -> ExitCode {
+    let sweep = match open(dir) {
+        Ok(sweep) => sweep,
+        Err(code) => return code,
+    };
+    let status = sweep.status();
+    println!(
+        "sweep {}: {} variants; done {} (passed {}), failed {}, missing {}",
+        sweep.sweep.name,
+        sweep.variants.len(),
+        status.done,
+        status.passed,
+        status.failed.len(),
+        status.missing.len()
+    );
+    if !status.failed.is_empty() {
+        println!("  failed:  {}", array_syntax(&status.failed));
+    }
+    if !status.missing.is_empty() {
+        println!("  missing: {}", array_syntax(&status.missing));
+    }
+    let mut again: Vec<usize> = status.failed.clone();
+    again.extend(&status.missing);
+    if !again.is_empty() {
+        println!(
+            "  resubmit: sbatch --array={} {}",
+            array_syntax(&again),
+            dir.join("slurm.sbatch").display()
+        );
+    }
+    if status.failed.is_empty() && status.missing.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_RUN_FAILED)
+    }
+}
+
+fn report(dir: &Path, exe: &Path) -> ExitCode {
+    let sweep = match open(dir) {
+        Ok(sweep) => sweep,
+        Err(code) => return code,
+    };
+    let report = sweep::report::build(&sweep, exe);
+    match sweep::report::write(&sweep, &report) {
+        Ok(files) => {
+            print!("{}", sweep::report::table(&report));
+            for file in files {
+                println!("  {}", file.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(error) => bad_input(&error),
+    }
+}

@@ -1,0 +1,328 @@
+//! Running one variant and keeping its outcome: `results/<index>.json`, written under a
+//! temporary name and renamed whole, so a task killed half-way and restarted (both Slurm and
+//! HyperQueue restart tasks lost with a node) loses nothing and duplicates nothing, and a
+//! variant already done is skipped.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::plan::{MANIFEST, SWEEP, Variant};
+use super::spec::{PassCriterion, SweepSpec};
+use crate::output::{self, OutputError};
+use crate::replay::{LawRun, replay};
+use crate::scenario::{Scenario, ScenarioError};
+
+/// The figures of one variant's run that a sweep reports.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantMetrics {
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Force RMS error over the loop, N.
+    pub force_rms_n: f64,
+    /// Largest force error, N.
+    pub force_max_n: f64,
+    /// Compensated path RMS error away from sharp corners, mm.
+    pub path_away_rms_mm: f64,
+    /// Largest path error away from sharp corners, mm.
+    pub path_away_max_mm: f64,
+    /// Largest path error anywhere, mm.
+    pub path_max_mm: f64,
+    /// Contact losses.
+    pub contact_losses: usize,
+    /// True normal-force RMS error, N.
+    pub true_normal_rms_n: f64,
+    /// Normal angle RMS error, degrees.
+    pub normal_angle_rms_deg: f64,
+    /// Wall-clock time of the run, s.
+    pub wall_time_s: f64,
+}
+
+impl VariantMetrics {
+    /// The names and values of the figures, in the order the report lists them.
+    pub fn named(&self) -> [(&'static str, f64); 8] {
+        [
+            ("force_rms_n", self.force_rms_n),
+            ("force_max_n", self.force_max_n),
+            ("path_away_rms_mm", self.path_away_rms_mm),
+            ("path_away_max_mm", self.path_away_max_mm),
+            ("path_max_mm", self.path_max_mm),
+            ("true_normal_rms_n", self.true_normal_rms_n),
+            ("normal_angle_rms_deg", self.normal_angle_rms_deg),
+            ("sim_time_s", self.sim_time_s),
+        ]
+    }
+
+    fn of(run: &LawRun) -> Self {
+        let m = &run.metrics;
+        Self {
+            sim_time_s: m.sim_time_s,
+            force_rms_n: m.force.rms_error_n,
+            force_max_n: m.force.max_abs_error_n,
+            path_away_rms_mm: m.path.rms_error_away_from_sharp_corners_mm,
+            path_away_max_mm: m.path.max_error_away_from_sharp_corners_mm,
+            path_max_mm: m.path.max_error_mm,
+            contact_losses: m.contact_loss.count,
+            true_normal_rms_n: m.true_force.normal_rms_error_n,
+            normal_angle_rms_deg: m.normal.angle_error_rms_deg,
+            wall_time_s: run.wall_time_s,
+        }
+    }
+}
+
+/// What became of one variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantResult {
+    /// The variant's index.
+    pub index: usize,
+    /// Whether the run completed (loop closed or travel done).
+    pub completed: bool,
+    /// Why it did not, if it did not.
+    pub stop_reason: Option<String>,
+    /// Whether it met the sweep's pass criterion.
+    pub pass: bool,
+    /// Which bounds it broke.
+    pub failures: Vec<String>,
+    /// Its figures (absent when the run could not be made at all).
+    pub metrics: Option<VariantMetrics>,
+    /// Why the run could not be made (a plant error), if it could not.
+    pub error: Option<String>,
+}
+
+/// Why `run-one` could not do its work.
+#[derive(Debug, thiserror::Error)]
+pub enum OutcomeError {
+    /// The sweep folder is not a planned sweep, or a variant is bad input.
+    #[error(transparent)]
+    Input(#[from] ScenarioError),
+    /// No such variant.
+    #[error("{}: the sweep has {count} variants, there is no index {index}", dir.display())]
+    NoSuchIndex {
+        /// The sweep folder.
+        dir: PathBuf,
+        /// The index asked for.
+        index: usize,
+        /// How many variants there are.
+        count: usize,
+    },
+    /// The result could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// A planned sweep folder: the sweep and its variants.
+#[derive(Debug, Clone)]
+pub struct SweepDir {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The sweep as planned.
+    pub sweep: SweepSpec,
+    /// Its variants, by index.
+    pub variants: Vec<Variant>,
+}
+
+impl SweepDir {
+    /// Reads a planned sweep folder; errors name the file and line.
+    pub fn open(dir: &Path) -> Result<Self, ScenarioError> {
+        let read = |name: &str| {
+            let path = dir.join(name);
+            std::fs::read_to_string(&path)
+                .map(|text| (path.clone(), text))
+                .map_err(|source| ScenarioError::Read { path, source })
+        };
+        let bad = |path: &Path, line: usize, message: String| ScenarioError::Invalid {
+            path: path.to_owned(),
+            key: format!("line {line}"),
+            message,
+        };
+        let (sweep_path, sweep_text) = read(SWEEP)?;
+        let sweep: SweepSpec = serde_json::from_str(&sweep_text)
+            .map_err(|e| bad(&sweep_path, e.line(), e.to_string()))?;
+        let (manifest_path, manifest) = read(MANIFEST)?;
+        let variants = manifest
+            .lines()
+            .enumerate()
+            .map(|(i, line)| {
+                serde_json::from_str::<Variant>(line)
+                    .map_err(|e| bad(&manifest_path, i + 1, e.to_string()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        if let Some((i, v)) = variants.iter().enumerate().find(|(i, v)| v.index != *i) {
+            return Err(bad(
+                &manifest_path,
+                i + 1,
+                format!("holds index {}, expected {i}", v.index),
+            ));
+        }
+        Ok(Self {
+            dir: dir.to_owned(),
+            sweep,
+            variants,
+        })
+    }
+
+    /// Where variant `index`'s result goes.
+    pub fn result_path(&self, index: usize) -> PathBuf {
+        self.dir.join("results").join(format!("{index}.json"))
+    }
+
+    /// Variant `index`'s result, if it has one.
+    pub fn result(&self, index: usize) -> Option<VariantResult> {
+        let text = std::fs::read_to_string(self.result_path(index)).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// Runs variant `index` unless it is done; returns its result and whether it ran now.
+    pub fn run_one(&self, index: usize) -> Result<(VariantResult, bool), OutcomeError> {
+        let Some(variant) = self.variants.get(index) else {
+            return Err(OutcomeError::NoSuchIndex {
+                dir: self.dir.clone(),
+                index,
+                count: self.variants.len(),
+            });
+        };
+        if let Some(done) = self.result(index) {
+            return Ok((done, false));
+        }
+        let file = self.dir.join(&variant.scenario_file);
+        let scenario = Scenario::from_spec(&file, variant.scenario.clone())?;
+        let result = match replay(&scenario, &mut ()) {
+            Ok(runs) => judge(index, &runs[0], &self.sweep.pass),
+            Err(error) => VariantResult {
+                index,
+                completed: false,
+                stop_reason: None,
+                pass: false,
+                failures: vec!["the run could not be made".to_owned()],
+                metrics: None,
+                error: Some(error.to_string()),
+            },
+        };
+        let text = serde_json::to_string_pretty(&result).unwrap_or_default();
+        output::write_atomically(&self.result_path(index), |out| {
+            out.write_all(text.as_bytes())
+        })?;
+        Ok((result, true))
+    }
+
+    /// Every variant's state: done (with a result), failed (its run could not be made) or
+    /// missing.
+    pub fn status(&self) -> Status {
+        let mut status = Status::default();
+        for variant in &self.variants {
+            match self.result(variant.index) {
+                Some(result) if result.error.is_some() => status.failed.push(variant.index),
+                Some(result) => {
+                    status.done += 1;
+                    if result.pass {
+                        status.passed += 1;
+                    }
+                }
+                None => status.missing.push(variant.index),
+            }
+        }
+        status
+    }
+}
+
+/// Where a sweep stands.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Status {
+    /// Variants with a result.
+    pub done: usize,
+    /// Of those, the ones that passed.
+    pub passed: usize,
+    /// Variants whose run could not be made.
+    pub failed: Vec<usize>,
+    /// Variants without a result.
+    pub missing: Vec<usize>,
+}
+
+/// Indices in array syntax, as `sbatch --array=` and `hq submit --array=` take them:
+/// `3,7,10-12`.
+pub fn array_syntax(indices: &[usize]) -> String {
+    let mut sorted = indices.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let mut parts = Vec::new();
+    let mut i = 0;
+    while i < sorted.len() {
+        let start = sorted[i];
+        let mut end = start;
+        while i + 1 < sorted.len() && sorted[i + 1] == end + 1 {
+            i += 1;
+            end = sorted[i];
+        }
+        parts.push(if start == end {
+            start.to_string()
+        } else {
+            format!("{start}-{end}")
+        });
+        i += 1;
+    }
+    parts.join(",")
+}
+
+/// Scores a run against the pass criterion.
+fn judge(index: usize, run: &LawRun, pass: &PassCriterion) -> VariantResult {
+    let metrics = VariantMetrics::of(run);
+    let mut failures = Vec::new();
+    if pass.completed && !run.metrics.completed {
+        failures.push(format!(
+            "not completed: {}",
+            run.metrics.stop_reason.as_deref().unwrap_or("")
+        ));
+    }
+    if let Some(max) = pass.max_contact_losses
+        && metrics.contact_losses > max
+    {
+        failures.push(format!("{} contact losses > {max}", metrics.contact_losses));
+    }
+    let bounds = [
+        ("force RMS", "N", metrics.force_rms_n, pass.max_force_rms_n),
+        (
+            "path away from sharp corners",
+            "mm",
+            metrics.path_away_max_mm,
+            pass.max_path_away_mm,
+        ),
+        (
+            "true normal-force RMS",
+            "N",
+            metrics.true_normal_rms_n,
+            pass.max_true_normal_rms_n,
+        ),
+    ];
+    for (what, unit, value, bound) in bounds {
+        if let Some(max) = bound
+            // A NaN figure fails the bound too.
+            && !matches!(
+                value.partial_cmp(&max),
+                Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+            )
+        {
+            failures.push(format!("{what} {value:.4} {unit} > {max} {unit}"));
+        }
+    }
+    VariantResult {
+        index,
+        completed: run.metrics.completed,
+        stop_reason: run.metrics.stop_reason.clone(),
+        pass: failures.is_empty(),
+        failures,
+        metrics: Some(metrics),
+        error: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::array_syntax;
+
+    #[test]
+    fn indices_fold_into_ranges() {
+        assert_eq!(array_syntax(&[12, 3, 10, 7, 11]), "3,7,10-12");
+        assert_eq!(array_syntax(&[]), "");
+        assert_eq!(array_syntax(&[0, 1, 2, 3]), "0-3");
+    }
+}

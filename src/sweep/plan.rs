@@ -1,0 +1,328 @@
+//! Expanding a sweep into its variants, and the files a sweep folder holds:
+//!
+//! - `sweep.json`: the sweep as planned (its perturbations and pass criterion);
+//! - `manifest.jsonl`: one line per variant: index, seed, the perturbed values, its scenario
+//!   file and the whole scenario it runs;
+//! - `scenarios/<index>.toml`: each variant as a scenario of its own (what `run` replays);
+//! - `slurm.sbatch`: an `sbatch --array` script; `hq-job.toml`: a HyperQueue job file.
+//!
+//! Each variant's draws come from a ChaCha8 stream seeded with the sweep's seed and numbered
+//! by the variant's index, so a variant is the same whatever the count and whoever plans it.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution as _, Normal};
+use serde::{Deserialize, Serialize};
+
+use super::spec::{Apply, Distribution, SweepSpec};
+use crate::output::{self, OutputError};
+use crate::scenario::{Scenario, ScenarioError, ScenarioSpec};
+
+/// One planned variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Variant {
+    /// Its index, 0 … count − 1 (the array task id).
+    pub index: usize,
+    /// The seed of its scenario (sensor noise).
+    pub seed: u64,
+    /// The perturbed keys and the values they got, in the keys' units.
+    pub values: BTreeMap<String, f64>,
+    /// Its scenario file, relative to the sweep folder.
+    pub scenario_file: PathBuf,
+    /// The whole scenario it runs.
+    pub scenario: ScenarioSpec,
+}
+
+/// Why a sweep could not be planned.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// The sweep file or the base scenario is bad input.
+    #[error(transparent)]
+    Input(#[from] ScenarioError),
+    /// A file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// Plans every variant of `sweep` (read from `sweep_path`): each one validated as a scenario,
+/// so a perturbation that leaves a key's range is an error naming the variant's file and the
+/// key.
+pub fn variants(
+    sweep: &SweepSpec,
+    sweep_path: &Path,
+    dir: &Path,
+) -> Result<Vec<Variant>, ScenarioError> {
+    let base_path = sweep.base_path(sweep_path);
+    let base = Scenario::load(&base_path)?.spec;
+    let base_doc = toml::Value::try_from(&base).map_err(|e| invalid(sweep_path, "base", &e))?;
+    let grids: Vec<usize> = sweep
+        .perturbations
+        .iter()
+        .filter_map(|p| match p.rule() {
+            Some((_, Distribution::Grid { steps, .. })) => Some(*steps),
+            _ => None,
+        })
+        .collect();
+    (0..sweep.count)
+        .map(|index| {
+            let mut rng = ChaCha8Rng::seed_from_u64(sweep.seed);
+            rng.set_stream(index as u64);
+            // TOML integers are i64: a seed of 63 bits.
+            let seed = rng.next_u64() >> 1;
+            let mut doc = base_doc.clone();
+            let mut values = BTreeMap::new();
+            let mut grid_index = index;
+            let mut grid = grids.iter();
+            for (i, p) in sweep.perturbations.iter().enumerate() {
+                let Some((apply, distribution)) = p.rule() else {
+                    continue;
+                };
+                let drawn = match distribution {
+                    Distribution::Uniform([low, high]) => {
+                        if low == high {
+                            *low
+                        } else {
+                            rng.random_range(*low..=*high)
+                        }
+                    }
+                    Distribution::Normal { mean, sd } => {
+                        Normal::new(*mean, *sd).map_or(*mean, |normal| normal.sample(&mut rng))
+                    }
+                    Distribution::Values(list) => list[rng.random_range(0..list.len())],
+                    Distribution::Grid { from, to, steps } => {
+                        let radix = *grid.next().unwrap_or(steps);
+                        let k = grid_index % radix;
+                        grid_index /= radix;
+                        from + (to - from) * k as f64 / (steps - 1) as f64
+                    }
+                };
+                let base_key = p.relative_to.as_deref().unwrap_or(&p.key);
+                let value = match apply {
+                    Apply::Set => drawn,
+                    Apply::Offset | Apply::Scale => {
+                        let base_value = get(&doc, base_key).ok_or_else(|| {
+                            invalid(
+                                sweep_path,
+                                &format!("perturbation[{i}]"),
+                                &format!("the base scenario has no number at `{base_key}`"),
+                            )
+                        })?;
+                        if apply == Apply::Offset {
+                            base_value + drawn
+                        } else {
+                            base_value * drawn
+                        }
+                    }
+                };
+                set(&mut doc, &p.key, value).map_err(|message| {
+                    invalid(sweep_path, &format!("perturbation[{i}].key"), &message)
+                })?;
+                values.insert(p.key.clone(), value);
+            }
+            let scenario_file = PathBuf::from("scenarios").join(format!("{index}.toml"));
+            let file = dir.join(&scenario_file);
+            set_text(&mut doc, "name", format!("{}_{index}", sweep.name));
+            set_integer(&mut doc, "seed", seed);
+            let scenario: ScenarioSpec = doc
+                .try_into()
+                .map_err(|e: toml::de::Error| invalid(&file, "scenario", &e))?;
+            // Validated now, so no bad variant reaches a cluster.
+            Scenario::from_spec(&file, scenario.clone())?;
+            Ok(Variant {
+                index,
+                seed,
+                values,
+                scenario_file,
+                scenario,
+            })
+        })
+        .collect()
+}
+
+/// Plans `sweep` into `dir` (created): the manifest, each variant's scenario, the sweep as
+/// planned, the Slurm script and the HyperQueue job file, each written whole. `exe` is the
+/// binary the cluster tasks run.
+pub fn plan(
+    sweep: &SweepSpec,
+    sweep_path: &Path,
+    dir: &Path,
+    exe: &Path,
+) -> Result<Vec<Variant>, PlanError> {
+    let variants = variants(sweep, sweep_path, dir)?;
+    output::create_dir(&dir.join("scenarios"))?;
+    output::create_dir(&dir.join("results"))?;
+    output::create_dir(&dir.join("logs"))?;
+    for variant in &variants {
+        let text = toml::to_string(&variant.scenario).unwrap_or_default();
+        output::write_atomically(&dir.join(&variant.scenario_file), |out| {
+            out.write_all(text.as_bytes())
+        })?;
+    }
+    output::write_atomically(&dir.join(MANIFEST), |out| {
+        for variant in &variants {
+            serde_json::to_writer(&mut *out, variant)?;
+            writeln!(out)?;
+        }
+        Ok(())
+    })?;
+    output::write_atomically(&dir.join(SWEEP), |out| {
+        serde_json::to_writer_pretty(&mut *out, sweep).map_err(std::io::Error::from)
+    })?;
+    let dir_abs = std::path::absolute(dir).unwrap_or_else(|_| dir.to_owned());
+    output::write_atomically(&dir.join("slurm.sbatch"), |out| {
+        out.write_all(slurm_script(&sweep.name, variants.len(), exe, &dir_abs).as_bytes())
+    })?;
+    output::write_atomically(&dir.join("hq-job.toml"), |out| {
+        out.write_all(hq_job(&sweep.name, variants.len(), exe, &dir_abs).as_bytes())
+    })?;
+    Ok(variants)
+}
+
+/// The manifest's file name in a sweep folder.
+pub const MANIFEST: &str = "manifest.jsonl";
+/// The planned sweep's file name in a sweep folder.
+pub const SWEEP: &str = "sweep.json";
+
+/// An `sbatch --array` script running `run-one` for every variant (Slurm sets
+/// `SLURM_ARRAY_TASK_ID`); `--requeue` lets Slurm restart a task lost with its node, which
+/// `run-one` survives.
+pub fn slurm_script(name: &str, count: usize, exe: &Path, dir: &Path) -> String {
+    format!(
+        "#!/bin/bash\n\
+         # Generated by scorbot-sim sweep plan: one array task per variant.\n\
+         # Submit with: sbatch slurm.sbatch   (resubmit failed or missing ones with\n\
+         # sbatch --array=<indices from `scorbot-sim sweep status`> slurm.sbatch)\n\
+         #SBATCH --job-name={name}\n\
+         #SBATCH --array=0-{last}\n\
+         #SBATCH --ntasks=1\n\
+         #SBATCH --cpus-per-task=1\n\
+         #SBATCH --requeue\n\
+         #SBATCH --output={logs}/slurm-%A_%a.out\n\
+         exec {exe} sweep run-one {dir}\n",
+        last = count.saturating_sub(1),
+        // #SBATCH lines are not read by a shell: no quoting there.
+        logs = dir.join("logs").display(),
+        exe = shell_quote(exe),
+        dir = shell_quote(dir),
+    )
+}
+
+/// A HyperQueue job file (`hq job submit-file hq-job.toml`) with one array task per variant
+/// (HQ sets `HQ_TASK_ID`); a task lost with its worker is restarted up to `crash_limit`
+/// times.
+pub fn hq_job(name: &str, count: usize, exe: &Path, dir: &Path) -> String {
+    let toml_string = |s: &str| toml::Value::String(s.to_owned()).to_string();
+    format!(
+        "# Generated by scorbot-sim sweep plan: one array task per variant.\n\
+         # Submit with: hq job submit-file hq-job.toml\n\
+         name = {name}\n\
+         \n\
+         [array]\n\
+         ids = \"0-{last}\"\n\
+         crash_limit = 3\n\
+         command = [{exe}, \"sweep\", \"run-one\", {dir}]\n\
+         stdout = {stdout}\n\
+         stderr = {stderr}\n",
+        name = toml_string(name),
+        last = count.saturating_sub(1),
+        exe = toml_string(&exe.display().to_string()),
+        dir = toml_string(&dir.display().to_string()),
+        stdout = toml_string(&dir.join("logs/hq-%{TASK_ID}.out").display().to_string()),
+        stderr = toml_string(&dir.join("logs/hq-%{TASK_ID}.err").display().to_string()),
+    )
+}
+
+/// `path` quoted for a POSIX shell.
+fn shell_quote(path: &Path) -> String {
+    format!("'{}'", path.display().to_string().replace('\'', "'\\''"))
+}
+
+fn invalid(path: &Path, key: &str, message: &dyn std::fmt::Display) -> ScenarioError {
+    ScenarioError::Invalid {
+        path: path.to_owned(),
+        key: key.to_owned(),
+        message: message.to_string(),
+    }
+}
+
+/// One step of a dotted key: a table field, optionally indexed.
+fn steps(key: &str) -> Vec<(&str, Option<usize>)> {
+    key.split('.')
+        .map(|part| match part.split_once('[') {
+            Some((name, rest)) => (name, rest.trim_end_matches(']').parse().ok()),
+            None => (part, None),
+        })
+        .collect()
+}
+
+/// The number at `key` in `doc`, if there is one.
+fn get(doc: &toml::Value, key: &str) -> Option<f64> {
+    let mut value = doc;
+    for (name, index) in steps(key) {
+        value = value.get(name)?;
+        if let Some(i) = index {
+            value = value.get(i)?;
+        }
+    }
+    value
+        .as_float()
+        .or_else(|| value.as_integer().map(|i| i as f64))
+}
+
+/// Writes `value` at `key`, creating missing tables and the leaf; an index must name an
+/// existing array element. An integer key gets the value rounded.
+fn set(doc: &mut toml::Value, key: &str, value: f64) -> Result<(), String> {
+    let path = steps(key);
+    let mut node = doc;
+    for (depth, (name, index)) in path.iter().enumerate() {
+        let table = node
+            .as_table_mut()
+            .ok_or_else(|| format!("`{key}`: `{name}` is not inside a table"))?;
+        let last = depth + 1 == path.len();
+        if last && index.is_none() {
+            let integer = matches!(table.get(*name), Some(toml::Value::Integer(_)));
+            let leaf = if integer {
+                toml::Value::Integer(value.round() as i64)
+            } else {
+                toml::Value::Float(value)
+            };
+            table.insert((*name).to_owned(), leaf);
+            return Ok(());
+        }
+        let child = table
+            .entry(*name)
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        node = match index {
+            Some(i) => {
+                let len = child.as_array().map_or(0, Vec::len);
+                child
+                    .as_array_mut()
+                    .and_then(|a| a.get_mut(*i))
+                    .ok_or_else(|| format!("`{key}`: `{name}` has no element {i} (it has {len})"))?
+            }
+            None => child,
+        };
+        if last {
+            *node = toml::Value::Float(value);
+        }
+    }
+    Ok(())
+}
+
+fn set_text(doc: &mut toml::Value, key: &str, text: String) {
+    if let Some(table) = doc.as_table_mut() {
+        table.insert(key.to_owned(), toml::Value::String(text));
+    }
+}
+
+fn set_integer(doc: &mut toml::Value, key: &str, value: u64) {
+    if let Some(table) = doc.as_table_mut() {
+        table.insert(
+            key.to_owned(),
+            toml::Value::Integer(i64::try_from(value).unwrap_or(i64::MAX)),
+        );
+    }
+}

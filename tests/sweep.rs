@@ -1,0 +1,347 @@
+//! Robustness sweeps end to end: planning is deterministic, bad sweep files are one-line
+//! errors naming the key, run-one is idempotent and survives being killed, the local backend
+//! and a real single-node Slurm cluster give the same results, and the generated job files
+//! are what the engines expect.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+mod common;
+use common::{scorbot, scratch};
+use scorbot_sim::sweep::{SweepDir, VariantResult};
+
+/// A sweep of 20 short variants on the ideal plant (Fig. 8's part), with a random and a grid
+/// perturbation, written into `dir` with its base scenario.
+fn small_sweep(dir: &Path) -> PathBuf {
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml"),
+    )
+    .unwrap()
+    .replace("kind = \"rapier\"", "kind = \"ideal\"");
+    std::fs::write(dir.join("base.toml"), base).unwrap();
+    let sweep = dir.join("small.toml");
+    std::fs::write(
+        &sweep,
+        "name = \"small\"\nbase = \"base.toml\"\ncount = 20\nseed = 3\n\
+         [[perturbation]]\nkey = \"plant.stiffness_n_per_mm\"\nscale = { uniform = [0.8, 1.2] }\n\
+         [[perturbation]]\nkey = \"controller.feed.max_speed_mm_s\"\n\
+         set = { grid = { from = 5.0, to = 20.0, steps = 4 } }\n\
+         [pass]\nmax_force_rms_n = 0.05\n",
+    )
+    .unwrap();
+    sweep
+}
+
+fn plan(sweep: &Path, out: &Path) {
+    let output = scorbot(&[
+        "sweep",
+        "plan",
+        sweep.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+}
+
+fn text(output: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+/// Every variant's result without its wall-clock time (the one thing that differs between
+/// identical runs).
+fn results(dir: &Path) -> Vec<VariantResult> {
+    let sweep = SweepDir::open(dir).unwrap();
+    (0..sweep.variants.len())
+        .map(|i| {
+            let mut r = sweep
+                .result(i)
+                .unwrap_or_else(|| panic!("variant {i} has no result"));
+            if let Some(m) = &mut r.metrics {
+                m.wall_time_s = 0.0;
+            }
+            r
+        })
+        .collect()
+}
+
+#[test]
+fn planning_is_deterministic_and_grids_go_through_their_values() {
+    let dir = scratch("sweep_plan");
+    let sweep = small_sweep(&dir);
+    plan(&sweep, &dir.join("a"));
+    plan(&sweep, &dir.join("b"));
+    let a = std::fs::read_to_string(dir.join("a/manifest.jsonl")).unwrap();
+    let b = std::fs::read_to_string(dir.join("b/manifest.jsonl")).unwrap();
+    assert_eq!(a, b);
+    let planned = SweepDir::open(&dir.join("a")).unwrap();
+    assert_eq!(planned.variants.len(), 20);
+    let feeds: Vec<f64> = planned
+        .variants
+        .iter()
+        .map(|v| v.values["controller.feed.max_speed_mm_s"])
+        .collect();
+    assert_eq!(&feeds[..5], &[5.0, 10.0, 15.0, 20.0, 5.0]);
+    for v in &planned.variants {
+        let k = v.values["plant.stiffness_n_per_mm"];
+        assert!((4.0..=6.0).contains(&k), "{k}");
+        assert_eq!(v.scenario.plant.stiffness_n_per_mm, k);
+        assert_eq!(v.scenario.name, format!("small_{}", v.index));
+    }
+    let seeds: std::collections::HashSet<u64> = planned.variants.iter().map(|v| v.seed).collect();
+    assert_eq!(seeds.len(), 20, "every variant has its own seed");
+    // Each variant is a scenario of its own that `run` takes.
+    let scenario = dir.join("a/scenarios/7.toml");
+    assert!(scorbot_sim::scenario::Scenario::load(&scenario).is_ok());
+}
+
+#[test]
+fn bad_sweep_files_name_the_key() {
+    let dir = scratch("sweep_bad");
+    let sweep = small_sweep(&dir);
+    let good = std::fs::read_to_string(&sweep).unwrap();
+    let cases = [
+        (
+            "count_zero",
+            good.replace("count = 20", "count = 0"),
+            "count",
+        ),
+        (
+            "two_rules",
+            good.replace(
+                "scale = { uniform",
+                "set = { uniform = [1.0, 2.0] }\nscale = { uniform",
+            ),
+            "perturbation[0]",
+        ),
+        (
+            "bad_uniform",
+            good.replace("[0.8, 1.2]", "[1.2, 0.8]"),
+            "perturbation[0].scale",
+        ),
+        (
+            "out_of_range",
+            good.replace("[0.8, 1.2]", "[0.8, 1000.0]"),
+            "plant.stiffness_n_per_mm",
+        ),
+        (
+            "no_such_element",
+            good.replace("plant.stiffness_n_per_mm", "workpiece.origin_mm[5]"),
+            "perturbation[0]: the base scenario has no number at `workpiece.origin_mm[5]`",
+        ),
+        (
+            "unknown_key",
+            good.replace("seed = 3", "sed = 3"),
+            "unknown field `sed`",
+        ),
+    ];
+    for (case, text_, needle) in cases {
+        let file = dir.join(format!("{case}.toml"));
+        std::fs::write(&file, text_).unwrap();
+        let out = dir.join(format!("{case}_out"));
+        let output = scorbot(&[
+            "sweep",
+            "plan",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{case}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{case}: {err}");
+        assert!(err.contains(needle), "{case}: names {needle}: {err}");
+        assert!(
+            !out.join("manifest.jsonl").exists(),
+            "{case}: nothing planned"
+        );
+    }
+}
+
+#[test]
+fn run_one_takes_its_index_from_the_engine_and_skips_a_variant_done() {
+    let dir = scratch("sweep_run_one");
+    let sweep = small_sweep(&dir);
+    let planned = dir.join("planned");
+    plan(&sweep, &planned);
+    for variable in ["SLURM_ARRAY_TASK_ID", "HQ_TASK_ID", "PBS_ARRAY_INDEX"] {
+        let output = Command::new(env!("CARGO_BIN_EXE_scorbot-sim"))
+            .args(["sweep", "run-one", planned.to_str().unwrap()])
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env(variable, "4")
+            .output()
+            .unwrap();
+        assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    }
+    let status = scorbot(&["sweep", "status", planned.to_str().unwrap()]);
+    let listing = text(&status);
+    assert!(
+        listing.contains("done 1 "),
+        "ran once, skipped twice: {listing}"
+    );
+    assert!(listing.contains("missing: 0-3,5-19"), "{listing}");
+    let output = scorbot(&[
+        "sweep",
+        "run-one",
+        planned.to_str().unwrap(),
+        "--index",
+        "20",
+    ]);
+    assert_eq!(output.status.code(), Some(2), "{}", text(&output));
+}
+
+/// Stops the test cluster however the test ends.
+struct Cluster {
+    dir: PathBuf,
+    conf: String,
+}
+
+impl Cluster {
+    fn start(dir: PathBuf) -> Self {
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm-cluster");
+        let output = Command::new(&script)
+            .args(["start", dir.to_str().unwrap()])
+            .output()
+            .expect("scripts/slurm-cluster runs");
+        assert!(
+            output.status.success(),
+            "the Slurm test cluster did not start (run ./scripts/install-test-tools): {}",
+            text(&output)
+        );
+        let conf = String::from_utf8_lossy(&output.stdout).trim().to_owned();
+        Self { dir, conf }
+    }
+
+    fn sbatch(&self, args: &[&str]) -> Output {
+        Command::new("timeout")
+            .arg("120")
+            .arg("sbatch")
+            .args(args)
+            .env("SLURM_CONF", &self.conf)
+            .output()
+            .expect("sbatch runs")
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm-cluster");
+        let _ = Command::new(script)
+            .args(["stop", self.dir.to_str().unwrap()])
+            .output();
+    }
+}
+
+/// The generated `slurm.sbatch` through a real Slurm (single node, loopback): every variant's
+/// result equals the local backend's for the same index (runs are deterministic). Then a
+/// task killed mid-run leaves no result, `sweep status` names it in array syntax, and
+/// resubmitting exactly those indices finishes the sweep with the same results.
+#[test]
+fn a_sweep_through_real_slurm_equals_the_local_backend() {
+    let dir = scratch("sweep_slurm");
+    let sweep = small_sweep(&dir);
+    let local = dir.join("local");
+    let cluster_dir = dir.join("cluster");
+    plan(&sweep, &local);
+    plan(&sweep, &cluster_dir);
+    let output = scorbot(&["sweep", "run", local.to_str().unwrap(), "--jobs", "2"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    let expected = results(&local);
+
+    let cluster = Cluster::start(dir.join("slurm"));
+    let output = cluster.sbatch(&["--wait", cluster_dir.join("slurm.sbatch").to_str().unwrap()]);
+    assert!(output.status.success(), "sbatch --wait: {}", text(&output));
+    assert_eq!(results(&cluster_dir), expected);
+
+    // Tasks lost half-way: their results gone (one left as a half-written temporary file, one
+    // killed mid-run), listed by status in array syntax, resubmitted from what it prints.
+    let killed = dir.join("killed");
+    plan(&sweep, &killed);
+    let output = scorbot(&["sweep", "run", killed.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    for index in [3, 7, 10, 11, 12] {
+        std::fs::remove_file(killed.join(format!("results/{index}.json"))).unwrap();
+    }
+    std::fs::write(
+        killed.join("results/.7.json.partial.json"),
+        "{\"index\": 7, \"comp",
+    )
+    .unwrap();
+    let mut task = Command::new(env!("CARGO_BIN_EXE_scorbot-sim"))
+        .args(["sweep", "run-one", killed.to_str().unwrap(), "--index", "3"])
+        .spawn()
+        .unwrap();
+    task.kill().ok();
+    task.wait().ok();
+    let finished_before_the_kill = killed.join("results/3.json").exists();
+    let status = scorbot(&["sweep", "status", killed.to_str().unwrap()]);
+    assert_eq!(status.status.code(), Some(1), "{}", text(&status));
+    let listing = text(&status);
+    let line = listing
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("resubmit: sbatch --array="))
+        .unwrap_or_else(|| panic!("status names the indices to resubmit: {listing}"));
+    let array = line.split_whitespace().next().unwrap();
+    let expected_array = if finished_before_the_kill {
+        "7,10-12"
+    } else {
+        "3,7,10-12"
+    };
+    assert_eq!(array, expected_array, "{listing}");
+    let output = cluster.sbatch(&[
+        "--wait",
+        &format!("--array={array}"),
+        killed.join("slurm.sbatch").to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "resubmission: {}", text(&output));
+    assert_eq!(results(&killed), expected);
+    let status = scorbot(&["sweep", "status", killed.to_str().unwrap()]);
+    assert_eq!(status.status.code(), Some(0), "{}", text(&status));
+}
+
+/// The job files, against golden copies: what `sbatch` and `hq job submit-file` take.
+#[test]
+fn the_job_files_are_the_golden_ones() {
+    let exe = Path::new("/opt/scorbot/bin/scorbot-sim");
+    let dir = Path::new("/data/sweeps/fig08");
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    assert_eq!(
+        scorbot_sim::sweep::plan::hq_job("fig08_robustness", 1000, exe, dir),
+        std::fs::read_to_string(golden.join("hq-job.toml")).unwrap()
+    );
+    assert_eq!(
+        scorbot_sim::sweep::plan::slurm_script("fig08_robustness", 1000, exe, dir),
+        std::fs::read_to_string(golden.join("slurm.sbatch")).unwrap()
+    );
+}
+
+/// The report of a finished sweep: its counts agree with the results, and it writes its
+/// table, JSON and figures.
+#[test]
+fn the_report_counts_what_the_results_say() {
+    let dir = scratch("sweep_report");
+    let sweep = small_sweep(&dir);
+    let planned = dir.join("planned");
+    plan(&sweep, &planned);
+    let output = scorbot(&["sweep", "run", planned.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    let output = scorbot(&["sweep", "report", planned.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    let passed = results(&planned).iter().filter(|r| r.pass).count();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(planned.join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["done"], 20);
+    assert_eq!(report["passed"].as_u64(), Some(passed as u64));
+    assert_eq!(report["worst"].as_array().map(Vec::len), Some(10));
+    for file in ["report.md", "histograms.png", "sensitivity.png"] {
+        assert!(planned.join(file).is_file(), "{file}");
+    }
+    assert!(
+        text(&output).contains("| force_rms_n |"),
+        "{}",
+        text(&output)
+    );
+}
