@@ -345,3 +345,33 @@ fn the_report_counts_what_the_results_say() {
         text(&output)
     );
 }
+
+/// The same sweep through a real HyperQueue server and worker (PyPI hyperqueue 0.27.0's
+/// LocalCluster, driven by scripts/hq-sweep): each task takes its index from HQ_TASK_ID and
+/// every result equals the local backend's.
+#[test]
+fn a_sweep_through_real_hyperqueue_equals_the_local_backend() {
+    let dir = scratch("sweep_hq");
+    let sweep = small_sweep(&dir);
+    let local = dir.join("local");
+    let hq = dir.join("hq");
+    plan(&sweep, &local);
+    plan(&sweep, &hq);
+    let output = scorbot(&["sweep", "run", local.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/hq-sweep");
+    let output = Command::new("timeout")
+        .arg("120")
+        .arg("python3")
+        .arg(script)
+        .arg(env!("CARGO_BIN_EXE_scorbot-sim"))
+        .arg(&hq)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        output.status.success(),
+        "HyperQueue (run ./scripts/install-test-tools for hyperqueue==0.27.0): {}",
+        text(&output)
+    );
+    assert_eq!(results(&hq), results(&local));
+}
