@@ -107,9 +107,9 @@ fn run_one(dir: &Path, index: Option<usize>) -> ExitCode {
             ));
         }
     };
-    let sweep = match open(dir) {
+    let sweep = match SweepDir::open_for_one(dir) {
         Ok(sweep) => sweep,
-        Err(code) => return code,
+        Err(error) => return bad_input(&error),
     };
     match sweep.run_one(index) {
         Ok((result, ran)) => {

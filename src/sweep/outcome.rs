@@ -122,6 +122,27 @@ pub struct SweepDir {
 }
 
 impl SweepDir {
+    /// Reads a planned sweep folder without its manifest: enough for [`SweepDir::run_one`],
+    /// which reads only its own variant's scenario file (a cluster task then costs the same
+    /// whatever the sweep's size).
+    pub fn open_for_one(dir: &Path) -> Result<Self, ScenarioError> {
+        let path = dir.join(SWEEP);
+        let text = std::fs::read_to_string(&path).map_err(|source| ScenarioError::Read {
+            path: path.clone(),
+            source,
+        })?;
+        let sweep = serde_json::from_str(&text).map_err(|e| ScenarioError::Invalid {
+            path,
+            key: format!("line {}", e.line()),
+            message: e.to_string(),
+        })?;
+        Ok(Self {
+            dir: dir.to_owned(),
+            sweep,
+            variants: Vec::new(),
+        })
+    }
+
     /// Reads a planned sweep folder; errors name the file and line.
     pub fn open(dir: &Path) -> Result<Self, ScenarioError> {
         let read = |name: &str| {
@@ -172,20 +193,20 @@ impl SweepDir {
         serde_json::from_str(&text).ok()
     }
 
-    /// Runs variant `index` unless it is done; returns its result and whether it ran now.
+    /// Runs variant `index` from its scenario file unless it is done; returns its result and
+    /// whether it ran now.
     pub fn run_one(&self, index: usize) -> Result<(VariantResult, bool), OutcomeError> {
-        let Some(variant) = self.variants.get(index) else {
+        if index >= self.sweep.count {
             return Err(OutcomeError::NoSuchIndex {
                 dir: self.dir.clone(),
                 index,
-                count: self.variants.len(),
+                count: self.sweep.count,
             });
-        };
+        }
         if let Some(done) = self.result(index) {
             return Ok((done, false));
         }
-        let file = self.dir.join(&variant.scenario_file);
-        let scenario = Scenario::from_spec(&file, variant.scenario.clone())?;
+        let scenario = Scenario::load(&self.dir.join(scenario_file(index)))?;
         let result = match replay(&scenario, &mut ()) {
             Ok(runs) => judge(index, &runs[0], &self.sweep.pass),
             Err(error) => VariantResult {
@@ -223,6 +244,11 @@ impl SweepDir {
         }
         status
     }
+}
+
+/// Variant `index`'s scenario file, relative to the sweep folder.
+pub fn scenario_file(index: usize) -> PathBuf {
+    PathBuf::from("scenarios").join(format!("{index}.toml"))
 }
 
 /// Where a sweep stands.

@@ -122,7 +122,7 @@ pub fn variants(
                 })?;
                 values.insert(p.key.clone(), value);
             }
-            let scenario_file = PathBuf::from("scenarios").join(format!("{index}.toml"));
+            let scenario_file = super::outcome::scenario_file(index);
             let file = dir.join(&scenario_file);
             set_text(&mut doc, "name", format!("{}_{index}", sweep.name));
             set_integer(&mut doc, "seed", seed);
