@@ -31,5 +31,8 @@ fn a_stiffness_believed_20_percent_soft_takes_out_a_quarter_more_compliance() {
     // c = 1/(0.8 k): the compensation moves the wall by (1/0.8 − 1)·F/k = 0.25 · 1.0787 mm.
     let off = fig08_ideal(|spec| spec.plant.calibrated_stiffness_n_per_mm = Some(4.0));
     let expected = 0.25 * 5.393_657_5 / 5.0;
-    assert!((off - expected).abs() < 0.01, "{off} mm, expected {expected} mm");
+    assert!(
+        (off - expected).abs() < 0.01,
+        "{off} mm, expected {expected} mm"
+    );
 }
