@@ -482,8 +482,8 @@ fn check_run_length(spec: &ScenarioSpec, physics_step_s: f64) -> Result<(), Stri
     Ok(())
 }
 
-/// A scenario name must be a safe file name: it names the output folder `runs/<name>/`.
-fn check_name(name: &str) -> Result<(), String> {
+/// A scenario (or sweep) name must be a safe file name: it names an output folder.
+pub(crate) fn check_name(name: &str) -> Result<(), String> {
     let safe = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-');
     if name.is_empty() {
         Err("must not be empty".to_owned())

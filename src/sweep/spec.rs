@@ -187,21 +187,8 @@ impl SweepSpec {
                 format!("{} must be between 1 and {MAX_VARIANTS}", self.count),
             ));
         }
-        if self.name.is_empty()
-            || self.name.starts_with('.')
-            || !self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-'))
-        {
-            return Err(invalid(
-                "name".into(),
-                format!(
-                    "`{}` must be a safe file name: letters, digits, `_`, `.`, `-`, not starting with a dot",
-                    self.name.escape_default()
-                ),
-            ));
-        }
+        crate::scenario::check_name(&self.name)
+            .map_err(|message| invalid("name".into(), message))?;
         for (i, p) in self.perturbations.iter().enumerate() {
             let at = |field: &str| format!("perturbation[{i}].{field}");
             let Some((_, distribution)) = p.rule() else {
