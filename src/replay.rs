@@ -2,6 +2,8 @@
 //! judge the path, score it against the exact contour. The CLI, the suite, the regression
 //! check and the tests all replay through here.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use nalgebra::Isometry3;
@@ -9,7 +11,7 @@ use nalgebra::Isometry3;
 use crate::plant::{SpringWallPlant, ToolPathWall};
 use crate::report::{self, FrictionSetting, JudgedPath, Metrics};
 use crate::runner::{self, RunRecord, TraceRow};
-use crate::scenario::{PlantKind, Scenario};
+use crate::scenario::{PlantKind, ReportSpec, Scenario};
 use crate::world::{World, WorldError};
 
 /// Sees a replay as it runs (a live viewer, a progress bar). Every method does nothing by
@@ -122,4 +124,48 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
             })
         })
         .collect()
+}
+
+/// A scenario's runs, or why they could not be made.
+pub type SharedRuns = Result<Arc<Vec<LawRun>>, Arc<WorldError>>;
+
+/// Replays shared by the scenarios that simulate the same thing, computed once: Fig. 9–13
+/// window Fig. 8's run and differ from it only in what their report draws. Safe to use from
+/// several threads: a second thread asking for a replay under way waits for it.
+#[derive(Debug, Default)]
+pub struct SharedReplays {
+    runs: Mutex<HashMap<String, Arc<OnceLock<SharedRuns>>>>,
+}
+
+impl SharedReplays {
+    /// The runs of `scenario`: replayed now, or the ones of an earlier scenario that
+    /// simulates the same thing.
+    pub fn replay(&self, scenario: &Scenario) -> SharedRuns {
+        let cell = {
+            let mut runs = self
+                .runs
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            runs.entry(simulation_key(scenario)).or_default().clone()
+        };
+        cell.get_or_init(|| replay(scenario, &mut ()).map(Arc::new).map_err(Arc::new))
+            .clone()
+    }
+}
+
+/// What decides a scenario's runs: all of it but its name, its description and the figures
+/// its report draws (whether it compares laws does decide them), and the URDF it resolved.
+fn simulation_key(scenario: &Scenario) -> String {
+    let mut spec = scenario.spec.clone();
+    spec.name.clear();
+    spec.description.clear();
+    spec.report = ReportSpec {
+        compare_laws: spec.report.compare_laws,
+        ..ReportSpec::default()
+    };
+    format!(
+        "{}|{:?}",
+        serde_json::to_string(&spec).unwrap_or_default(),
+        scenario.urdf
+    )
 }

@@ -239,3 +239,30 @@ fn a_seed_on_the_command_line_replaces_the_scenarios_and_only_the_noise_changes(
     assert_ne!(other, default, "another seed draws other sensor noise");
     assert_eq!(other_metrics["completed"], true);
 }
+
+/// Fig. 9–13 window Fig. 8's run: shared replays run it once and hand the same runs to each,
+/// and a scenario that simulates something else gets its own.
+#[test]
+fn scenarios_that_window_one_run_share_its_replay() {
+    use scorbot_sim::replay::SharedReplays;
+    use scorbot_sim::scenario::{PlantKind, Scenario};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    // On the ideal plant and cut short, alike: they still differ only in their report.
+    let load = |name: &str, seed_offset: u64| {
+        let path = root.join(name);
+        let mut spec = Scenario::load(&path).unwrap().spec;
+        spec.plant.kind = PlantKind::Ideal;
+        spec.run.max_duration_s = 5.0;
+        spec.seed += seed_offset;
+        Scenario::from_spec(&path, spec).unwrap()
+    };
+    let shared = SharedReplays::default();
+    let a = shared.replay(&load("fig08_path.toml", 0)).unwrap();
+    let b = shared.replay(&load("fig10_point_b.toml", 0)).unwrap();
+    assert!(std::sync::Arc::ptr_eq(&a, &b), "one replay for both");
+    let c = shared.replay(&load("fig08_path.toml", 1)).unwrap();
+    assert!(
+        !std::sync::Arc::ptr_eq(&a, &c),
+        "another seed is another simulation"
+    );
+}

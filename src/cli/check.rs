@@ -54,8 +54,9 @@ enum Verdict {
 
 /// Runs the check and prints one line per scenario, then every regression.
 pub fn check(request: &CheckRequest) -> CheckOutcome {
+    let shared = replay::SharedReplays::default();
     let verdicts = parallel::map(&request.scenarios, request.jobs, |file| {
-        check_one(file, request)
+        check_one(file, request, &shared)
     });
     let mut outcome = CheckOutcome::Passed;
     for (file, verdict) in request.scenarios.iter().zip(&verdicts) {
@@ -101,7 +102,7 @@ pub fn check(request: &CheckRequest) -> CheckOutcome {
     outcome
 }
 
-fn check_one(file: &Path, request: &CheckRequest) -> Verdict {
+fn check_one(file: &Path, request: &CheckRequest, shared: &replay::SharedReplays) -> Verdict {
     let scenario = match Scenario::load(file) {
         Ok(scenario) => scenario,
         Err(error) => return Verdict::BadInput(error.to_string()),
@@ -115,7 +116,7 @@ fn check_one(file: &Path, request: &CheckRequest) -> Verdict {
             Err(error) => return Verdict::BadInput(error.to_string()),
         }
     };
-    let runs = match replay::replay(&scenario, &mut ()) {
+    let runs = match shared.replay(&scenario) {
         Ok(runs) => runs,
         Err(error) => return Verdict::BadInput(format!("{}: {error}", file.display())),
     };

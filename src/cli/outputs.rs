@@ -2,13 +2,14 @@
 //! and (optionally) `recording.rrd` or a live viewer. Shared by `run` and `suite`.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use indicatif::ProgressBar;
 use nalgebra::Isometry3;
 use thiserror::Error;
 
 use crate::output::{self, OutputError};
-use crate::replay::{self, LawRun, Observer};
+use crate::replay::{self, LawRun, Observer, SharedReplays};
 use crate::report::RunReport;
 use crate::report::figures::{self, FigureError};
 use crate::runner::TraceRow;
@@ -40,7 +41,7 @@ pub enum ReplayError {
         /// The scenario file.
         scenario: PathBuf,
         /// What went wrong.
-        source: Box<WorldError>,
+        source: Arc<WorldError>,
     },
     /// An output file could not be written.
     #[error(transparent)]
@@ -81,11 +82,14 @@ pub struct Replayed {
 }
 
 /// Replays `scenario` into `dir` (created if needed), showing progress on `progress`.
+/// Without a recording the runs may come from `shared`, replayed once for every scenario
+/// that simulates the same thing.
 pub fn replay_into(
     scenario: &Scenario,
     dir: &Path,
     viewer: &Viewer,
     progress: &ProgressBar,
+    shared: Option<&SharedReplays>,
 ) -> Result<Replayed, ReplayError> {
     output::create_dir(dir)?;
     let recording_path = dir.join("recording.rrd");
@@ -109,10 +113,18 @@ pub fn replay_into(
         law: "",
         periods: 0,
     };
-    let runs = replay::replay(scenario, &mut observer).map_err(|source| ReplayError::World {
+    let world_error = |source| ReplayError::World {
         scenario: scenario.path.clone(),
-        source: Box::new(source),
-    })?;
+        source,
+    };
+    let runs = match (shared, &observer.recorder) {
+        (Some(shared), None) => {
+            progress.set_message("replaying (shared with scenarios that simulate the same)");
+            Vec::clone(&*shared.replay(scenario).map_err(world_error)?)
+        }
+        _ => replay::replay(scenario, &mut observer)
+            .map_err(|source| world_error(Arc::new(source)))?,
+    };
     let mut files = Vec::new();
     let trace = dir.join("trace.csv");
     trace_csv::write(&trace, &runs)?;

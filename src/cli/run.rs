@@ -17,7 +17,7 @@ pub fn run(scenario: &Scenario, dir: &Path, viewer: &Viewer) -> Result<bool, Rep
             .unwrap_or_else(|_| ProgressStyle::default_spinner()),
     );
     progress.set_prefix(scenario.name().to_owned());
-    let replayed = outputs::replay_into(scenario, dir, viewer, &progress);
+    let replayed = outputs::replay_into(scenario, dir, viewer, &progress, None);
     progress.finish_and_clear();
     let replayed = replayed?;
     for run in &replayed.runs {

@@ -7,7 +7,7 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use super::outputs::{self, Viewer};
 use super::parallel;
-use crate::replay::LawRun;
+use crate::replay::{LawRun, SharedReplays};
 use crate::scenario::Scenario;
 
 /// How one scenario of the suite ended.
@@ -41,13 +41,14 @@ pub fn suite(
     let progress = MultiProgress::new();
     let style = ProgressStyle::with_template("{spinner} {prefix:24} {msg} [{elapsed}]")
         .unwrap_or_else(|_| ProgressStyle::default_spinner());
+    let shared = SharedReplays::default();
     let entries = parallel::map(&files, jobs, |file| {
         let bar = progress.add(ProgressBar::new_spinner().with_style(style.clone()));
         bar.set_prefix(
             file.file_stem()
                 .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
         );
-        let entry = replay_one(file, out, viewer, &bar);
+        let entry = replay_one(file, out, viewer, &bar, &shared);
         bar.finish_and_clear();
         entry
     });
@@ -66,12 +67,24 @@ pub fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, std::io::Error> {
     Ok(files)
 }
 
-fn replay_one(file: &Path, out: &Path, viewer: &Viewer, bar: &ProgressBar) -> Entry {
+fn replay_one(
+    file: &Path,
+    out: &Path,
+    viewer: &Viewer,
+    bar: &ProgressBar,
+    shared: &SharedReplays,
+) -> Entry {
     let scenario = match Scenario::load(file) {
         Ok(scenario) => scenario,
         Err(error) => return Entry::BadInput(error.to_string()),
     };
-    match outputs::replay_into(&scenario, &out.join(scenario.name()), viewer, bar) {
+    match outputs::replay_into(
+        &scenario,
+        &out.join(scenario.name()),
+        viewer,
+        bar,
+        Some(shared),
+    ) {
         Ok(replayed) => Entry::Ran(replayed.runs),
         Err(error) => Entry::BadInput(error.to_string()),
     }
