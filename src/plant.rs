@@ -21,8 +21,8 @@ pub trait Wall {
     fn penetration(&self, centre: Point2<f64>, radius: f64) -> Vector2<f64>;
 }
 
-/// A kinematic spherical tool whose centre moves exactly as commanded, sensing
-/// F = k · penetration, and with Coulomb friction μ the friction of the sliding probe:
+/// A kinematic tool mount that moves exactly as commanded, its probe pressed against the
+/// wall through a spring, sensing F = k · penetration, and with Coulomb friction μ the friction of the sliding probe:
 /// F = F_n (n̂ − μ ŝ), F_n = k·|penetration|, ŝ the direction the last command slid the
 /// probe along the wall. A command with no motion along the wall gives no friction (the
 /// model is quasi-static: it keeps no stuck shear).
@@ -66,7 +66,8 @@ impl<W: Wall> SpringWallPlant<W> {
         &self.wall
     }
 
-    /// The true tool-centre position, m.
+    /// The commanded tool-centre position (what the encoders read), m; the probe itself sits
+    /// at [`Self::probe_centre_t`].
     pub fn tool_centre_t(&self) -> Point2<f64> {
         self.tool_centre_t
     }
