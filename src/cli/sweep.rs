@@ -231,8 +231,9 @@ fn report(dir: &Path, exe: &Path) -> ExitCode {
         Ok(sweep) => sweep,
         Err(code) => return code,
     };
-    let report = sweep::report::build(&sweep, exe);
-    match sweep::report::write(&sweep, &report) {
+    let results = sweep.results();
+    let report = sweep::report::build(&sweep, &results, exe);
+    match sweep::report::write(&sweep, &results, &report) {
         Ok(files) => {
             print!("{}", sweep::report::table(&report));
             for file in files {

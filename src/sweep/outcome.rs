@@ -193,6 +193,13 @@ impl SweepDir {
         serde_json::from_str(&text).ok()
     }
 
+    /// Every result there is, by index.
+    pub fn results(&self) -> Vec<VariantResult> {
+        (0..self.sweep.count)
+            .filter_map(|i| self.result(i))
+            .collect()
+    }
+
     /// Runs variant `index` from its scenario file unless it is done; returns its result and
     /// whether it ran now.
     pub fn run_one(&self, index: usize) -> Result<(VariantResult, bool), OutcomeError> {

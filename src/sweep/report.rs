@@ -81,20 +81,17 @@ pub enum ReportError {
     Figure(#[from] FigureError),
 }
 
-/// Builds the report of what is done in `sweep`.
-pub fn build(sweep: &SweepDir, exe: &Path) -> SweepReport {
-    let results: Vec<(usize, VariantResult)> = sweep
-        .variants
-        .iter()
-        .filter_map(|v| sweep.result(v.index).map(|r| (v.index, r)))
-        .collect();
+/// Builds the report of `results`, the results of `sweep` read once
+/// ([`SweepDir::results`]).
+pub fn build(sweep: &SweepDir, results: &[VariantResult], exe: &Path) -> SweepReport {
+    let results: Vec<(usize, &VariantResult)> = results.iter().map(|r| (r.index, r)).collect();
     let done = results.len();
     let failed = results.iter().filter(|(_, r)| r.error.is_some()).count();
     let passed = results.iter().filter(|(_, r)| r.pass).count();
     let with_metrics: Vec<(usize, &VariantResult)> = results
         .iter()
         .filter(|(_, r)| r.metrics.is_some())
-        .map(|(i, r)| (*i, r))
+        .copied()
         .collect();
     let names = with_metrics
         .first()
@@ -136,7 +133,7 @@ pub fn build(sweep: &SweepDir, exe: &Path) -> SweepReport {
             .collect();
         sensitivity.insert(*name, rhos);
     }
-    let mut ranked: Vec<&(usize, VariantResult)> = results.iter().collect();
+    let mut ranked: Vec<&(usize, &VariantResult)> = results.iter().collect();
     ranked.sort_by(|(_, a), (_, b)| {
         let path = |r: &VariantResult| {
             r.metrics
@@ -183,9 +180,13 @@ pub fn build(sweep: &SweepDir, exe: &Path) -> SweepReport {
     }
 }
 
-/// Writes `report.json`, `report.md`, `histograms.png` and `sensitivity.png` into the sweep
-/// folder; returns the files written.
-pub fn write(sweep: &SweepDir, report: &SweepReport) -> Result<Vec<PathBuf>, ReportError> {
+/// Writes `report.json`, `report.md`, `histograms.png` and `sensitivity.png` (drawn from
+/// `results`) into the sweep folder; returns the files written.
+pub fn write(
+    sweep: &SweepDir,
+    results: &[VariantResult],
+    report: &SweepReport,
+) -> Result<Vec<PathBuf>, ReportError> {
     let dir = &sweep.dir;
     let json = dir.join("report.json");
     output::write_atomically(&json, |out| {
@@ -195,11 +196,6 @@ pub fn write(sweep: &SweepDir, report: &SweepReport) -> Result<Vec<PathBuf>, Rep
     let table = table(report);
     output::write_atomically(&markdown, |out| out.write_all(table.as_bytes()))?;
 
-    let results: Vec<VariantResult> = sweep
-        .variants
-        .iter()
-        .filter_map(|v| sweep.result(v.index))
-        .collect();
     let metric = |name: &str| -> Vec<(usize, f64)> {
         results
             .iter()
