@@ -143,42 +143,33 @@ impl SweepDir {
         })
     }
 
-    /// Reads a planned sweep folder; errors name the file and line.
+    /// Reads a planned sweep folder, manifest included; errors name the file and line.
     pub fn open(dir: &Path) -> Result<Self, ScenarioError> {
-        let read = |name: &str| {
-            let path = dir.join(name);
-            std::fs::read_to_string(&path)
-                .map(|text| (path.clone(), text))
-                .map_err(|source| ScenarioError::Read { path, source })
-        };
-        let bad = |path: &Path, line: usize, message: String| ScenarioError::Invalid {
-            path: path.to_owned(),
+        let planned = Self::open_for_one(dir)?;
+        let manifest_path = dir.join(MANIFEST);
+        let manifest =
+            std::fs::read_to_string(&manifest_path).map_err(|source| ScenarioError::Read {
+                path: manifest_path.clone(),
+                source,
+            })?;
+        let bad = |line: usize, message: String| ScenarioError::Invalid {
+            path: manifest_path.clone(),
             key: format!("line {line}"),
             message,
         };
-        let (sweep_path, sweep_text) = read(SWEEP)?;
-        let sweep: SweepSpec = serde_json::from_str(&sweep_text)
-            .map_err(|e| bad(&sweep_path, e.line(), e.to_string()))?;
-        let (manifest_path, manifest) = read(MANIFEST)?;
         let variants = manifest
             .lines()
             .enumerate()
             .map(|(i, line)| {
-                serde_json::from_str::<Variant>(line)
-                    .map_err(|e| bad(&manifest_path, i + 1, e.to_string()))
+                serde_json::from_str::<Variant>(line).map_err(|e| bad(i + 1, e.to_string()))
             })
             .collect::<Result<Vec<_>, _>>()?;
         if let Some((i, v)) = variants.iter().enumerate().find(|(i, v)| v.index != *i) {
-            return Err(bad(
-                &manifest_path,
-                i + 1,
-                format!("holds index {}, expected {i}", v.index),
-            ));
+            return Err(bad(i + 1, format!("holds index {}, expected {i}", v.index)));
         }
         Ok(Self {
-            dir: dir.to_owned(),
-            sweep,
             variants,
+            ..planned
         })
     }
 

@@ -114,6 +114,17 @@ pub enum Apply {
     Scale,
 }
 
+impl Apply {
+    /// The perturbation's key that gives this rule: `set`, `offset` or `scale`.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Set => "set",
+            Self::Offset => "offset",
+            Self::Scale => "scale",
+        }
+    }
+}
+
 impl Perturbation {
     /// How it applies and its distribution, or `None` unless exactly one is given.
     pub fn rule(&self) -> Option<(Apply, &Distribution)> {
@@ -191,20 +202,15 @@ impl SweepSpec {
             .map_err(|message| invalid("name".into(), message))?;
         for (i, p) in self.perturbations.iter().enumerate() {
             let at = |field: &str| format!("perturbation[{i}].{field}");
-            let Some((_, distribution)) = p.rule() else {
+            let Some((apply, distribution)) = p.rule() else {
                 return Err(invalid(
                     at("set"),
                     "give exactly one of set, offset and scale".into(),
                 ));
             };
-            let field = match p.rule() {
-                Some((Apply::Set, _)) => "set",
-                Some((Apply::Offset, _)) => "offset",
-                _ => "scale",
-            };
             distribution
                 .validate()
-                .map_err(|message| invalid(at(field), message))?;
+                .map_err(|message| invalid(at(apply.key()), message))?;
         }
         let bounds = [
             ("pass.max_force_rms_n", self.pass.max_force_rms_n),
