@@ -82,9 +82,8 @@ impl<W: Wall> SpringWallPlant<W> {
     /// Where the probe's centre really is: out of the wall by the penetration, and behind
     /// the commanded centre along the wall by the shear μ·F_n/k its mount carries.
     pub fn probe_centre_t(&self) -> Point2<f64> {
-        let normal = self.normal_force_t();
-        let shear = self.contact_force_t() - normal;
-        self.tool_centre_t + normal / self.stiffness_n_per_m + shear / self.stiffness_n_per_m
+        // The mount's spring carries the whole contact force: F/k apart.
+        self.tool_centre_t + self.contact_force_t() / self.stiffness_n_per_m
     }
 
     fn normal_force_t(&self) -> Vector2<f64> {
