@@ -164,3 +164,57 @@ fn the_estimated_compensation_removes_the_friction_bias_on_a_circle() {
         assert!((mu_hat - 0.3).abs() <= 0.01, "{direction}: μ̂ = {mu_hat}");
     }
 }
+
+/// Before the sliding estimate is sure (20 samples after two smoothing time constants,
+/// about 0.4 s), the normal is already turned by the μ read off the start of the slide: at
+/// rest the force is normal to the wall, and once sliding it has turned by atan μ. On
+/// rapier's contact, where friction builds over the flexure's slip, the controller's normal
+/// is within 2° of the wall's (+y) from 1.5 mm after the first contact on, for μ from 0.1
+/// to 0.6, and the μ that steers first is within 0.02 of μ. The paper's normal is atan μ off
+/// for the first 3–4 mm.
+#[test]
+fn the_start_of_the_slide_turns_the_normal_before_the_estimate_is_sure() {
+    for mu in [0.1, 0.3, 0.6] {
+        let run = straight_wall(
+            mu,
+            FrictionCompensationSpec::Estimated,
+            PlantKind::Rapier,
+            20.0,
+        );
+        assert!(run.metrics.completed, "{mu}");
+        let rows = &run.record.rows;
+        let first = rows
+            .iter()
+            .find(|r| r.phase == Phase::Tracking)
+            .expect("contact");
+        let steering = rows
+            .iter()
+            .find(|r| r.friction.steering_mu > 0.0)
+            .expect("steered");
+        assert!(
+            steering.friction.samples < 20,
+            "{mu}: first steered by the sliding estimate ({} samples)",
+            steering.friction.samples
+        );
+        assert!(
+            (steering.friction.steering_mu - mu).abs() <= 0.02,
+            "{mu}: onset reading {}",
+            steering.friction.steering_mu
+        );
+        let wall_normal = Vector2::new(0.0, 1.0);
+        let mut checked = 0;
+        for row in rows.iter().filter(|r| r.phase == Phase::Tracking) {
+            let slid_mm = (row.tool_centre_t.x - first.tool_centre_t.x).abs() * 1e3;
+            if slid_mm < 1.5 {
+                continue;
+            }
+            let angle = row.wall_normal_t.angle(&wall_normal).to_degrees();
+            assert!(
+                angle <= 2.0,
+                "{mu}: normal {angle}° off at {slid_mm} mm from contact"
+            );
+            checked += 1;
+        }
+        assert!(checked > 100, "{mu}: {checked} periods checked");
+    }
+}

@@ -107,6 +107,7 @@ fn rapier_replay_records_every_entity_in_a_valid_file() {
         "world/friction",
         "world/normal",
         "plots/friction/fuzzy",
+        "plots/friction/fuzzy/steering",
         "part/contour",
         "part/tool_centre",
         "part/compensated",

@@ -13,8 +13,9 @@
 //! - [`FrictionCompensation::Estimated`]: μ is estimated online while sliding, by recursive
 //!   least squares with exponential forgetting on the regression f_t = μ·f_n (the force's
 //!   components against and across the motion), and the normal is the force direction turned
-//!   by atan μ̂ toward the motion, once the estimate is sure (50 samples, standard error
-//!   ≤ 0.02); before, the force direction. μ is a property of the two surfaces, slow to change, so
+//!   by atan μ̂ toward the motion, once the estimate is sure (20 samples, standard error
+//!   ≤ 0.02); before, by the μ read off the start of the first slide
+//!   ([`super::sliding_onset`]), and before that, the force direction. μ is a property of the two surfaces, slow to change, so
 //!   the estimate holds through corners and stops where the motion direction is unknown or
 //!   noisy; forgetting (λ = 0.995 per sample, a memory of about 200 samples, 2 s at 100 Hz)
 //!   follows a change of material. A scalar RLS is the exact least-squares fit of the
@@ -25,6 +26,7 @@ use nalgebra::Vector2;
 
 use super::error::{ConfigError, check};
 use super::feed::first_order;
+use super::sliding_onset::SlidingOnset;
 use super::tracking::TravelDirection;
 
 /// How the tracking law finds the wall normal.
@@ -100,6 +102,10 @@ pub struct FrictionEstimate {
     pub std_error: Option<f64>,
     /// Sliding samples used so far.
     pub samples: usize,
+    /// The μ that turned the wall normal this period: μ̂ once it is sure, the μ read off the
+    /// start of the first slide before, 0 before either (and always without the `estimated`
+    /// compensation).
+    pub steering_mu: f64,
 }
 
 /// Recursive least squares of μ in f_t = μ·f_n, with exponential forgetting.
@@ -150,14 +156,30 @@ impl FrictionEstimator {
         self.samples += 1;
     }
 
-    /// The estimate now.
-    pub fn estimate(&self) -> FrictionEstimate {
+    /// The estimate now, steering with `steering_mu`.
+    fn estimate_steering(&self, steering_mu: f64) -> FrictionEstimate {
         FrictionEstimate {
             mu: self.mu,
             std_error: (self.samples >= 2)
                 .then(|| (self.covariance * self.residual_power).max(0.0).sqrt()),
             samples: self.samples,
+            steering_mu,
         }
+    }
+
+    /// The estimate now (`steering_mu` is μ̂ once it is sure, 0 before).
+    pub fn estimate(&self) -> FrictionEstimate {
+        self.estimate_steering(self.confident_mu().unwrap_or(0.0))
+    }
+
+    /// μ̂, clamped to what the steering believes, once it is sure.
+    fn confident_mu(&self) -> Option<f64> {
+        let estimate = self.estimate_steering(0.0);
+        let confident = estimate.samples >= MU_CONFIDENT_SAMPLES
+            && estimate
+                .std_error
+                .is_some_and(|e| e <= MU_CONFIDENT_STD_ERROR);
+        confident.then(|| estimate.mu.clamp(0.0, MU_MAX))
     }
 }
 
@@ -174,7 +196,7 @@ const SLIDE_MAX_COS_TO_FORCE: f64 = -0.866;
 
 /// The largest μ the steering believes: the scenario's range, beyond any real pair of
 /// materials.
-const MU_MAX: f64 = 1.5;
+pub(crate) const MU_MAX: f64 = 1.5;
 
 /// μ̂ steers the normal only once its standard error is this small; before, the normal is
 /// the force direction (the paper's law). The first samples of a slide include the break
@@ -206,7 +228,10 @@ const SLIDE_MIN_COS_TO_SMOOTHED_FORCE: f64 = 0.999_39;
 /// Tells from the encoder path whether, and which way, the tool slides along the wall.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct SlideDetector {
+    /// The filter's running sums, started from zero.
     smoothed: Option<Slide>,
+    /// The weight the sums have gathered, 1 − (1 − a)ⁿ after n periods.
+    weight: f64,
     /// Periods smoothed since the slide began.
     periods: usize,
 }
@@ -216,6 +241,7 @@ impl SlideDetector {
     pub(crate) fn new() -> Self {
         Self {
             smoothed: None,
+            weight: 0.0,
             periods: 0,
         }
     }
@@ -237,28 +263,37 @@ impl SlideDetector {
         let Some(motion) = motion_t.filter(|_| steady) else {
             self.smoothed = None;
             self.periods = 0;
+            self.weight = 0.0;
             return None;
         };
         self.periods += 1;
+        // An exponentially weighted mean over the slide so far: the filter starts from zero
+        // and its output is divided by the weight it has gathered, 1 − (1 − a)ⁿ, so the first
+        // period weighs what its age says rather than the whole history before it (the
+        // first period of a slide still carries the contact's settling, a step into the wall).
         let smooth = |old: Vector2<f64>, new: Vector2<f64>| {
             Vector2::new(
                 first_order(old.x, new.x, period_s, SLIDE_SMOOTHING_S),
                 first_order(old.y, new.y, period_s, SLIDE_SMOOTHING_S),
             )
         };
-        let mut slide = match self.smoothed {
-            Some(old) => Slide {
-                motion_t: smooth(old.motion_t, motion),
-                force_t: smooth(old.force_t, force_t),
-                straight: false,
-            },
-            None => Slide {
-                motion_t: motion,
-                force_t,
-                straight: false,
-            },
+        let old = self.smoothed.unwrap_or(Slide {
+            motion_t: Vector2::zeros(),
+            force_t: Vector2::zeros(),
+            straight: false,
+        });
+        self.weight = first_order(self.weight, 1.0, period_s, SLIDE_SMOOTHING_S);
+        let sums = Slide {
+            motion_t: smooth(old.motion_t, motion),
+            force_t: smooth(old.force_t, force_t),
+            straight: false,
         };
-        self.smoothed = Some(slide);
+        self.smoothed = Some(sums);
+        let mut slide = Slide {
+            motion_t: sums.motion_t / self.weight,
+            force_t: sums.force_t / self.weight,
+            straight: false,
+        };
         let length = slide.motion_t.norm();
         let force = slide.force_t.norm();
         let along_wall = force > 0.0
@@ -271,15 +306,46 @@ impl SlideDetector {
     }
 }
 
+/// What the friction compensation knows of μ: the sliding estimate and the onset reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FrictionIdentification {
+    /// Recursive least squares over steady, straight slides.
+    pub estimator: FrictionEstimator,
+    /// The reading off the start of the first slide.
+    pub onset: SlidingOnset,
+}
+
+impl FrictionIdentification {
+    /// Nothing known yet.
+    pub(crate) fn new(config: &FrictionConfig) -> Self {
+        Self {
+            estimator: FrictionEstimator::new(config.forgetting),
+            onset: SlidingOnset::new(),
+        }
+    }
+
+    /// The μ that turns the force onto the normal: μ̂ once sure, else the onset reading,
+    /// else none.
+    fn steering_mu(&self) -> Option<f64> {
+        self.estimator.confident_mu().or(self.onset.mu())
+    }
+
+    /// The estimate now, with the μ that steers.
+    pub(crate) fn estimate(&self) -> FrictionEstimate {
+        self.estimator
+            .estimate_steering(self.steering_mu().unwrap_or(0.0))
+    }
+}
+
 /// The wall normal (unit, from the wall into the pocket) the compensation gives for the
 /// in-plane force `force_t` (non-zero), the slide if the tool slid steadily, the travel
-/// direction and the estimator. Updates the estimator with the slide.
+/// direction and what is known of μ. Updates the estimator with the slide.
 pub(crate) fn wall_normal(
     compensation: FrictionCompensation,
     force_t: Vector2<f64>,
     slide: Option<Slide>,
     direction: TravelDirection,
-    estimator: &mut FrictionEstimator,
+    identification: &mut FrictionIdentification,
 ) -> Vector2<f64> {
     let force_direction = force_t / force_t.norm();
     let axes = slide.map(|slide| {
@@ -297,22 +363,17 @@ pub(crate) fn wall_normal(
         FrictionCompensation::Velocity => axes.map_or(force_direction, |(_, n, _, _)| n),
         FrictionCompensation::Estimated => {
             if let Some((along, across, force, true)) = axes {
-                estimator.update(force.dot(&across), -force.dot(&along));
+                identification
+                    .estimator
+                    .update(force.dot(&across), -force.dot(&along));
             }
-            let estimate = estimator.estimate();
-            let confident = estimate.samples >= MU_CONFIDENT_SAMPLES
-                && estimate
-                    .std_error
-                    .is_some_and(|e| e <= MU_CONFIDENT_STD_ERROR);
-            // Until the estimate is sure, the paper's normal: the motion would give a better
-            // one on a straight wall, but on a position-servoed arm the encoders report the
-            // commanded motion, so a normal taken from it steers its own next command and,
-            // at μ = 0.5, dived 0.6 mm into the wall within 0.1 s (measured).
-            if confident {
-                normal_under_friction(force_direction, estimate.mu.clamp(0.0, MU_MAX), direction)
-            } else {
-                force_direction
-            }
+            // Until μ is known, the paper's normal: the motion would give a better one on a
+            // straight wall, but on a position-servoed arm the encoders report the commanded
+            // motion, so a normal taken from it steers its own next command and, at μ = 0.5,
+            // dived 0.6 mm into the wall within 0.1 s (measured).
+            identification.steering_mu().map_or(force_direction, |mu| {
+                normal_under_friction(force_direction, mu, direction)
+            })
         }
     }
 }
@@ -404,14 +465,14 @@ mod tests {
             force_t: force,
             straight: true,
         });
-        let mut estimator = FrictionEstimator::new(0.995);
+        let mut identification = FrictionIdentification::new(&FrictionConfig::default());
         let direction = TravelDirection::CounterClockwise;
         let velocity = wall_normal(
             FrictionCompensation::Velocity,
             force,
             motion,
             direction,
-            &mut estimator,
+            &mut identification,
         );
         assert!(
             (velocity - Vector2::new(0.0, 1.0)).norm() < 1e-12,
@@ -423,19 +484,19 @@ mod tests {
                 force,
                 motion,
                 direction,
-                &mut estimator,
+                &mut identification,
             );
         }
         // Then with no motion at all the estimate still turns the force onto the normal.
         // Exact data leave only the flat prior's pull on μ̂: 1 / (P0 Σ f_n²) < 1e-6.
-        let mu_hat = estimator.estimate().mu;
+        let mu_hat = identification.estimate().mu;
         assert!((mu_hat - mu).abs() < 1e-6, "μ̂ = {mu_hat}");
         let estimated = wall_normal(
             FrictionCompensation::Estimated,
             force,
             None,
             direction,
-            &mut estimator,
+            &mut identification,
         );
         let expected = normal_under_friction(force / force.norm(), mu_hat, direction);
         assert!((estimated - expected).norm() < 1e-15, "{estimated}");
@@ -448,7 +509,7 @@ mod tests {
             force,
             motion,
             direction,
-            &mut estimator,
+            &mut identification,
         );
         assert!((none - force / force.norm()).norm() < 1e-15);
     }

@@ -19,6 +19,7 @@ mod fuzzy;
 mod interface;
 mod membership;
 mod operating_point;
+mod sliding_onset;
 mod step_law;
 mod tracking;
 

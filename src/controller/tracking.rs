@@ -5,8 +5,12 @@ use nalgebra::{Point2, Vector2, Vector3};
 
 use super::error::{ConfigError, check};
 use super::feed::{Feed, FeedConfig, first_order};
-use super::friction::{self, FrictionConfig, FrictionEstimate, FrictionEstimator, SlideDetector};
+use super::friction::{
+    self, FrictionCompensation, FrictionConfig, FrictionEstimate, FrictionIdentification,
+    SlideDetector,
+};
 use super::interface::{CartesianCommand, HardwareInterface, Measurement};
+use super::sliding_onset::OnsetInput;
 use super::step_law::StepLaw;
 use crate::units::STANDARD_GRAVITY;
 
@@ -384,7 +388,7 @@ pub struct TrackingController {
     approach_speed_m_s: f64,
     travelled_m: f64,
     armed: bool,
-    friction: FrictionEstimator,
+    friction: FrictionIdentification,
     slide: SlideDetector,
     /// The feed commanded last period, m/s, and the force error then, N: motion counts as
     /// sliding along the wall only while the tool was fed along it on a steady contact.
@@ -415,7 +419,7 @@ impl TrackingController {
             approach_speed_m_s: 0.0,
             travelled_m: 0.0,
             armed: false,
-            friction: FrictionEstimator::new(config.friction.forgetting),
+            friction: FrictionIdentification::new(&config.friction),
             slide: SlideDetector::new(),
             last_feed_m_s: 0.0,
             last_error_n: f64::INFINITY,
@@ -512,6 +516,19 @@ impl TrackingController {
             _ => force_n >= self.config.contact_threshold_n,
         };
         let mut normal_force_n = force_n;
+        let estimating = self.config.friction.compensation == FrictionCompensation::Estimated;
+        if in_contact && estimating {
+            self.friction.onset.update(
+                OnsetInput {
+                    force_t,
+                    fed: self.last_feed_m_s >= self.config.friction.min_speed_m_s,
+                    at_rest: self.last_feed_m_s == 0.0,
+                    moved_m: motion.map_or(0.0, |m| m.norm()),
+                },
+                self.config.direction,
+                self.config.period_s,
+            );
+        }
         if in_contact {
             self.wall_normal_t = friction::wall_normal(
                 self.config.friction.compensation,
@@ -520,7 +537,7 @@ impl TrackingController {
                 self.config.direction,
                 &mut self.friction,
             );
-            if self.config.friction.compensation != friction::FrictionCompensation::None {
+            if self.config.friction.compensation != FrictionCompensation::None {
                 normal_force_n = force_t.dot(&self.wall_normal_t);
             }
             if self.first_contact_t.is_none() {
@@ -539,6 +556,7 @@ impl TrackingController {
                 return self.hold(time_s, force_n, normal_force_n);
             }
         } else {
+            self.friction.onset.lose_contact();
             match self.phase {
                 Phase::Approach if excursion > self.config.max_approach_distance_m => {
                     let reason = StopReason::NoContactFound {

@@ -9,7 +9,7 @@ use crate::output::{self, OutputError};
 use crate::replay::LawRun;
 
 /// The columns, in order.
-pub const COLUMNS: [&str; 26] = [
+pub const COLUMNS: [&str; 27] = [
     "law",
     "time_s",
     "phase",
@@ -32,6 +32,7 @@ pub const COLUMNS: [&str; 26] = [
     "normal_y",
     "mu_estimate",
     "mu_std_error",
+    "mu_steering",
     "true_force_x_n",
     "true_force_y_n",
     "probe_x_mm",
@@ -45,8 +46,9 @@ pub const COLUMNS: [&str; 26] = [
 /// on it (`kept`, `rejected:<reason>`, or empty outside the loop's contact);
 /// `normal_force_n` is the controlled force F·n̂ along the wall normal `normal_x/y` the
 /// controller used (`force_n` without friction compensation), `mu_estimate` its friction
-/// estimate and `mu_std_error` that estimate's standard error (empty before two sliding
-/// samples); `true_force_*` and `probe_*` are the ground truth of the plant: the force the
+/// estimate, `mu_std_error` that estimate's standard error (empty before two sliding
+/// samples) and `mu_steering` the μ that turned the normal (μ̂ once sure, the reading off
+/// the first slide's start before, 0 before either); `true_force_*` and `probe_*` are the ground truth of the plant: the force the
 /// wall exerted on the probe and where the probe's centre was.
 pub fn write(path: &Path, runs: &[LawRun]) -> Result<(), OutputError> {
     output::write_atomically(path, |out| write_rows(out, runs))
@@ -91,6 +93,7 @@ fn write_rows(out: &mut dyn Write, runs: &[LawRun]) -> std::io::Result<()> {
                 row.friction
                     .std_error
                     .map_or(String::new(), |e| e.to_string()),
+                row.friction.steering_mu.to_string(),
                 row.true_force_t.x.to_string(),
                 row.true_force_t.y.to_string(),
                 mm(row.probe_centre_t.x),

@@ -28,6 +28,7 @@
 //! | `plots/setpoint` | force set point, N | every period |
 //! | `plots/error/<law>` | force error e(k) = F_set − F·n̂, N | every period from the settled contact on (the first contact's swing would flatten the plot) |
 //! | `plots/friction/<law>` | the controller's friction estimate μ̂ | every period |
+//! | `plots/friction/<law>/steering` | the μ that turned the normal: μ̂ once sure, the reading off the first slide's start before | every period |
 //! | `part/…` | the top-down view of the part, workpiece frame, mm (see [`super::part_view`]) | |
 //! | `plots/step/<law>` | normal step Δx, mm (positive toward the wall) | every period |
 //!
@@ -271,11 +272,13 @@ struct RunState {
     /// Its place in the scenario's controllers; only run 0 draws the 3D scene.
     index: usize,
     /// `plots/force/<law>` (N), `plots/error/<law>` (N), `plots/step/<law>` (mm),
-    /// `plots/friction/<law>` (μ̂), buffered.
+    /// `plots/friction/<law>` (μ̂), `plots/friction/<law>/steering` (the μ that turned
+    /// the normal), buffered.
     force: Track<f64>,
     error: Track<f64>,
     step: Track<f64>,
     friction: Track<f64>,
+    steering_mu: Track<f64>,
     /// Whether the contact has settled: the error plot starts there.
     settled: bool,
     /// Periods seen so far.
@@ -290,7 +293,8 @@ impl RunState {
         self.force.send_scalars(rec)?;
         self.error.send_scalars(rec)?;
         self.step.send_scalars(rec)?;
-        self.friction.send_scalars(rec)
+        self.friction.send_scalars(rec)?;
+        self.steering_mu.send_scalars(rec)
     }
 }
 
@@ -629,6 +633,7 @@ impl Recorder {
         }
         run.step.push(t, row.normal_step_m * 1e3);
         run.friction.push(t, row.friction.mu);
+        run.steering_mu.push(t, row.friction.steering_mu);
         if t > self.setpoint_until_s {
             self.setpoint.push(t, self.setpoint_n);
             self.setpoint_until_s = t;
@@ -803,6 +808,12 @@ impl Observer for Recorder {
             error: Track::new(plot("error")),
             step: Track::new(plot("step")),
             friction: Track::new(plot("friction")),
+            steering_mu: Track::new(EntityPath::new(vec![
+                "plots".into(),
+                "friction".into(),
+                law.into(),
+                "steering".into(),
+            ])),
             settled: false,
             periods: 0,
             path_w: Vec::new(),
@@ -813,6 +824,7 @@ impl Observer for Recorder {
             (&run.error.path, format!("e(k) {law} (N)")),
             (&run.step.path, format!("Δx {law} (mm)")),
             (&run.friction.path, format!("μ̂ {law}")),
+            (&run.steering_mu.path, format!("μ steering {law}")),
         ];
         let result = styles.into_iter().try_for_each(|(path, name)| {
             self.stream.log_static(
