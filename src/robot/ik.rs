@@ -1,7 +1,7 @@
 //! Closed-form inverse kinematics with the tool pointing straight down.
 //!
 //! The geometry is read off the URDF chain at zero (all joints 0) when the model is built, so
-//! the solution always agrees with [`ArmModel::fk`]: the base axis (vertical), the shoulder
+//! the solution always agrees with [`ArmModel::fk`](super::ArmModel::fk): the base axis (vertical), the shoulder
 //! axis position (height and forward offset), the upper arm and forearm vectors in the arm
 //! plane, the lateral offset of the tool centre from the base axis, the wrist-pitch-axis →
 //! tool-centre vector, and the signs of the axes.
@@ -10,12 +10,12 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use nalgebra::{Point3, Rotation2, Vector2, Vector3};
 
+use super::chain::{Chain, JOINT_COUNT, LINK_COUNT, RevoluteJoint};
 use super::error::{IkError, UnreachableReason};
-use super::kinematics::ChainState;
-use super::model::{ArmModel, JOINT_COUNT, LINK_COUNT, RevoluteJoint};
+use super::kinematics::{ChainState, fk};
 
 /// Closest horizontal distance of a target from the base axis (beyond the arm's lateral
-/// offset) that [`ArmModel::ik_tool_down`] accepts, m. Nearer, the waist angle is undefined
+/// offset) that [`ArmModel::ik_tool_down`](super::ArmModel::ik_tool_down) accepts, m. Nearer, the waist angle is undefined
 /// or arbitrarily sensitive to the target.
 pub const MIN_AXIS_DISTANCE: f64 = 1e-6;
 
@@ -133,100 +133,89 @@ impl ToolDownGeometry {
     }
 }
 
-impl ArmModel {
-    /// Joint angles (rad) that put the tool centre C at `target_c` (base frame, m) with the
-    /// tool axis pointing straight down (−z of the base) and the tool turned to `roll`.
-    ///
-    /// `roll` (rad) is the direction of the tool frame's x axis: the angle from base +x to
-    /// tool x, counter-clockwise about base +z (seen from above), whatever q1. At roll 0 the
-    /// tool frame (and sensor frame S) is Rx(π) in the base frame: x = +x, y = −y, z = −z.
-    ///
-    /// Closed form: q1 faces the arm plane to the target (allowing for the lateral offset),
-    /// the wrist pitch axis sits a fixed vector above C, a planar two-link solution gives
-    /// q2, q3 for the chosen `elbow`, q4 completes the elevation that points the tool down,
-    /// and q5 sets the roll. Each angle is wrapped by 2π into its limits where that helps.
-    ///
-    /// # Errors
-    /// [`IkError::NonFinite`] for a NaN or infinite input; [`IkError::Unreachable`] when no
-    /// tool-down pose reaches the target (too far, too high, too close to the shoulder or to
-    /// the base axis); [`IkError::JointLimit`] for the first joint, base to roll, that the pose
-    /// would drive outside its URDF limits.
-    pub fn ik_tool_down(
-        &self,
-        target_c: Point3<f64>,
-        roll: f64,
-        elbow: Elbow,
-    ) -> Result<[f64; JOINT_COUNT], IkError> {
-        if !target_c.iter().all(|v| v.is_finite()) {
-            return Err(IkError::NonFinite { input: "target" });
-        }
-        if !roll.is_finite() {
-            return Err(IkError::NonFinite { input: "roll" });
-        }
-        let g = self.tool_down_geometry();
-        let unreachable = |reason| IkError::Unreachable {
-            target: target_c,
-            reason,
-        };
-
-        // Waist: turn the arm plane, offset sideways by `lateral`, through the target.
-        let horizontal = target_c.xy().coords - g.base_axis;
-        let distance = horizontal.norm();
-        let lateral = g.lateral;
-        if distance - lateral.abs() < MIN_AXIS_DISTANCE {
-            return Err(unreachable(UnreachableReason::NearBaseAxis { distance }));
-        }
-        let forward = ((distance - lateral) * (distance + lateral)).sqrt();
-        let waist = horizontal.y.atan2(horizontal.x) - lateral.atan2(forward);
-
-        // Arm plane: the wrist pitch axis above C, then the shoulder–elbow–wrist triangle.
-        let wrist = Vector2::new(forward, target_c.z) - g.wrist_to_centre;
-        let reach = wrist - g.shoulder;
-        let span = reach.norm();
-        let (a, b) = (g.upper_arm.norm(), g.forearm.norm());
-        let cos_bend = (span * span - a * a - b * b) / (2.0 * a * b);
-        if cos_bend > 1.0 + COS_TOLERANCE {
-            return Err(unreachable(UnreachableReason::BeyondReach {
-                distance: span,
-                reach: a + b,
-            }));
-        }
-        if cos_bend < -1.0 - COS_TOLERANCE {
-            return Err(unreachable(UnreachableReason::InsideInnerReach {
-                distance: span,
-                inner: (a - b).abs(),
-            }));
-        }
-        let bend_magnitude = cos_bend.clamp(-1.0, 1.0).acos();
-        // `bend` = forearm direction − upper arm direction; negative bends the forearm down.
-        let bend = match elbow {
-            Elbow::Up => -bend_magnitude,
-            Elbow::Down => bend_magnitude,
-        };
-        let upper_arm_direction =
-            reach.y.atan2(reach.x) - (b * bend.sin()).atan2(a + b * bend.cos());
-        let upper_arm_offset = g.upper_arm.y.atan2(g.upper_arm.x);
-        let forearm_offset = g.forearm.y.atan2(g.forearm.x);
-        let shoulder = upper_arm_direction - upper_arm_offset;
-        let elbow_angle = bend + upper_arm_offset - forearm_offset;
-        let pitch = g.tool_elevation - shoulder - elbow_angle;
-
-        let mut q = [
-            g.base_sign * waist,
-            g.pitch_signs[0] * shoulder,
-            g.pitch_signs[1] * elbow_angle,
-            g.pitch_signs[2] * pitch,
-            0.0,
-        ];
-        // Roll: the tool x azimuth at q5 = 0, turned to `roll` about the (vertical) roll axis.
-        let tool_x = self.fk(&q).tool_centre.rotation * Vector3::x();
-        q[4] = g.roll_sign * (tool_x.y.atan2(tool_x.x) - roll);
-
-        for (angle, joint) in q.iter_mut().zip(self.joints()) {
-            *angle = fit_limits(joint, *angle)?;
-        }
-        Ok(q)
+/// Joint angles (rad) that put the tool centre C at `target_c` (base frame, m) with the tool
+/// axis pointing straight down, the tool turned to `roll` (rad), for the chosen `elbow`;
+/// `g` is the geometry derived from `chain` at zero. The errors and the roll convention are
+/// [`ArmModel::ik_tool_down`](super::ArmModel::ik_tool_down)'s.
+///
+/// Closed form: q1 faces the arm plane to the target (allowing for the lateral offset), the
+/// wrist pitch axis sits a fixed vector above C, a planar two-link solution gives q2, q3 for
+/// the chosen `elbow`, q4 completes the elevation that points the tool down, and q5 sets the
+/// roll. Each angle is wrapped by 2π into its limits where that helps.
+pub(super) fn ik_tool_down(
+    chain: &Chain,
+    g: &ToolDownGeometry,
+    target_c: Point3<f64>,
+    roll: f64,
+    elbow: Elbow,
+) -> Result<[f64; JOINT_COUNT], IkError> {
+    if !target_c.iter().all(|v| v.is_finite()) {
+        return Err(IkError::NonFinite { input: "target" });
     }
+    if !roll.is_finite() {
+        return Err(IkError::NonFinite { input: "roll" });
+    }
+    let unreachable = |reason| IkError::Unreachable {
+        target: target_c,
+        reason,
+    };
+
+    // Waist: turn the arm plane, offset sideways by `lateral`, through the target.
+    let horizontal = target_c.xy().coords - g.base_axis;
+    let distance = horizontal.norm();
+    let lateral = g.lateral;
+    if distance - lateral.abs() < MIN_AXIS_DISTANCE {
+        return Err(unreachable(UnreachableReason::NearBaseAxis { distance }));
+    }
+    let forward = ((distance - lateral) * (distance + lateral)).sqrt();
+    let waist = horizontal.y.atan2(horizontal.x) - lateral.atan2(forward);
+
+    // Arm plane: the wrist pitch axis above C, then the shoulder–elbow–wrist triangle.
+    let wrist = Vector2::new(forward, target_c.z) - g.wrist_to_centre;
+    let reach = wrist - g.shoulder;
+    let span = reach.norm();
+    let (a, b) = (g.upper_arm.norm(), g.forearm.norm());
+    let cos_bend = (span * span - a * a - b * b) / (2.0 * a * b);
+    if cos_bend > 1.0 + COS_TOLERANCE {
+        return Err(unreachable(UnreachableReason::BeyondReach {
+            distance: span,
+            reach: a + b,
+        }));
+    }
+    if cos_bend < -1.0 - COS_TOLERANCE {
+        return Err(unreachable(UnreachableReason::InsideInnerReach {
+            distance: span,
+            inner: (a - b).abs(),
+        }));
+    }
+    let bend_magnitude = cos_bend.clamp(-1.0, 1.0).acos();
+    // `bend` = forearm direction − upper arm direction; negative bends the forearm down.
+    let bend = match elbow {
+        Elbow::Up => -bend_magnitude,
+        Elbow::Down => bend_magnitude,
+    };
+    let upper_arm_direction = reach.y.atan2(reach.x) - (b * bend.sin()).atan2(a + b * bend.cos());
+    let upper_arm_offset = g.upper_arm.y.atan2(g.upper_arm.x);
+    let forearm_offset = g.forearm.y.atan2(g.forearm.x);
+    let shoulder = upper_arm_direction - upper_arm_offset;
+    let elbow_angle = bend + upper_arm_offset - forearm_offset;
+    let pitch = g.tool_elevation - shoulder - elbow_angle;
+
+    let mut q = [
+        g.base_sign * waist,
+        g.pitch_signs[0] * shoulder,
+        g.pitch_signs[1] * elbow_angle,
+        g.pitch_signs[2] * pitch,
+        0.0,
+    ];
+    // Roll: the tool x azimuth at q5 = 0, turned to `roll` about the (vertical) roll axis.
+    let tool_x = fk(chain, &q).tool_centre.rotation * Vector3::x();
+    q[4] = g.roll_sign * (tool_x.y.atan2(tool_x.x) - roll);
+
+    for (angle, joint) in q.iter_mut().zip(&chain.joints) {
+        *angle = fit_limits(joint, *angle)?;
+    }
+    Ok(q)
 }
 
 /// A direction as `(x, y, z)` for messages.

@@ -2,7 +2,7 @@
 
 use nalgebra::{Isometry3, Matrix3x5, Point3, Unit, Vector3};
 
-use super::model::{ArmModel, FixedJoint, JOINT_COUNT, LINK_COUNT, RevoluteJoint};
+use super::chain::{Chain, JOINT_COUNT, LINK_COUNT};
 
 /// Index of the flange link (child of `wrist_roll`) in the chain's link list.
 const FLANGE: usize = JOINT_COUNT;
@@ -12,7 +12,7 @@ const SENSOR: usize = JOINT_COUNT + 1;
 const TOOL_CENTRE: usize = LINK_COUNT - 1;
 
 /// Where the end of the arm is for one joint configuration; every pose is in the base frame
-/// (see [`ArmModel`]), translations in m.
+/// (see [`ArmModel`](super::ArmModel)), translations in m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArmPose {
     /// The flange frame (`flange` link, child of `wrist_roll`; z along the tool axis).
@@ -52,15 +52,11 @@ pub(super) struct ChainState {
 }
 
 /// Composes the chain's transforms at joint angles `q` (rad).
-pub(super) fn chain_state(
-    joints: &[RevoluteJoint; JOINT_COUNT],
-    fixed: &[FixedJoint; 3],
-    q: &[f64; JOINT_COUNT],
-) -> ChainState {
+pub(super) fn chain_state(chain: &Chain, q: &[f64; JOINT_COUNT]) -> ChainState {
     let mut links = [Isometry3::identity(); LINK_COUNT];
     let mut axes = [(Point3::origin(), Vector3::z_axis()); JOINT_COUNT];
     let mut pose = Isometry3::identity();
-    for (i, (joint, &angle)) in joints.iter().zip(q).enumerate() {
+    for (i, (joint, &angle)) in chain.joints.iter().zip(q).enumerate() {
         let frame = pose * joint.origin;
         axes[i] = (
             Point3::from(frame.translation.vector),
@@ -69,58 +65,32 @@ pub(super) fn chain_state(
         pose *= joint.transform(angle);
         links[i + 1] = pose;
     }
-    for (i, joint) in fixed.iter().enumerate() {
+    for (i, joint) in chain.fixed.iter().enumerate() {
         pose *= joint.origin;
         links[JOINT_COUNT + 1 + i] = pose;
     }
     ChainState { links, axes }
 }
 
-impl ArmModel {
-    /// Forward kinematics: the flange, sensor (S) and tool-centre (C) frames in the base frame
-    /// at joint angles `q` (rad, [`JOINT_NAMES`](super::JOINT_NAMES) order). Angles outside
-    /// the joint limits are composed all the same; non-finite angles give non-finite poses.
-    pub fn fk(&self, q: &[f64; JOINT_COUNT]) -> ArmPose {
-        let links = self.state(q).links;
-        ArmPose {
-            flange: links[FLANGE],
-            sensor: links[SENSOR],
-            tool_centre: links[TOOL_CENTRE],
-        }
+/// The flange, sensor (S) and tool-centre (C) frames in the base frame at joint angles `q`
+/// (rad).
+pub(super) fn fk(chain: &Chain, q: &[f64; JOINT_COUNT]) -> ArmPose {
+    let links = chain_state(chain, q).links;
+    ArmPose {
+        flange: links[FLANGE],
+        sensor: links[SENSOR],
+        tool_centre: links[TOOL_CENTRE],
     }
+}
 
-    /// Every link frame of the chain in the base frame at joint angles `q` (rad), base link
-    /// first, then the child of each joint in chain order (`body`, `upper_arm`, `forearm`,
-    /// `wrist`, `flange`, `ft_sensor`, `tool`, `tool_centre` in this project's URDF).
-    pub fn link_poses(&self, q: &[f64; JOINT_COUNT]) -> [LinkPose<'_>; LINK_COUNT] {
-        let links = self.state(q).links;
-        let names = std::iter::once(self.base_link())
-            .chain(self.joints().iter().map(|j| j.child_link.as_str()))
-            .chain(self.fixed_joints().iter().map(|j| j.child_link.as_str()));
-        let mut out = [LinkPose {
-            name: self.base_link(),
-            pose: Isometry3::identity(),
-        }; LINK_COUNT];
-        for ((slot, name), pose) in out.iter_mut().zip(names).zip(links) {
-            *slot = LinkPose { name, pose };
-        }
-        out
+/// ∂p_C/∂q at `q` (rad), m/rad: column `i` is ω_i × (p_C − p_i) for the axis direction ω_i
+/// through the point p_i of joint `i`.
+pub(super) fn tool_centre_jacobian(chain: &Chain, q: &[f64; JOINT_COUNT]) -> Matrix3x5<f64> {
+    let state = chain_state(chain, q);
+    let centre = Point3::from(state.links[TOOL_CENTRE].translation.vector);
+    let mut jacobian = Matrix3x5::zeros();
+    for (i, (point, axis)) in state.axes.iter().enumerate() {
+        jacobian.set_column(i, &axis.cross(&(centre - point)));
     }
-
-    /// Linear velocity of the tool centre C in the base frame per unit joint rate, at `q`
-    /// (rad): column `i` is ∂p_C/∂q_i in m/rad, so v_C = J · q̇. Analytic: column `i` is
-    /// ω_i × (p_C − p_i) for the axis direction ω_i through the point p_i of joint `i`.
-    pub fn tool_centre_jacobian(&self, q: &[f64; JOINT_COUNT]) -> Matrix3x5<f64> {
-        let state = self.state(q);
-        let centre = Point3::from(state.links[TOOL_CENTRE].translation.vector);
-        let mut jacobian = Matrix3x5::zeros();
-        for (i, (point, axis)) in state.axes.iter().enumerate() {
-            jacobian.set_column(i, &axis.cross(&(centre - point)));
-        }
-        jacobian
-    }
-
-    fn state(&self, q: &[f64; JOINT_COUNT]) -> ChainState {
-        chain_state(self.joints(), self.fixed_joints(), q)
-    }
+    jacobian
 }

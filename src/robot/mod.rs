@@ -17,17 +17,19 @@
 //!   down, for a tool-centre position, a tool roll and an [`Elbow`] choice; never NaN.
 //! - [`ArmModel::tool_centre_jacobian`]: ∂p_C/∂q, for velocity feed-forward.
 
+mod chain;
 mod error;
 mod ik;
 mod kinematics;
 mod model;
 mod source;
 
+pub use chain::{
+    AXIS_UNIT_TOLERANCE, FIXED_JOINT_NAMES, FixedJoint, JOINT_COUNT, JOINT_NAMES, JointLimits,
+    LINK_COUNT, RevoluteJoint,
+};
 pub use error::{IkError, UnreachableReason, UrdfError};
 pub use ik::{Elbow, LIMIT_TOLERANCE, MIN_AXIS_DISTANCE};
 pub use kinematics::{ArmPose, LinkPose};
-pub use model::{
-    AXIS_UNIT_TOLERANCE, ArmModel, FIXED_JOINT_NAMES, FixedJoint, JOINT_COUNT, JOINT_NAMES,
-    JointLimits, LINK_COUNT, RevoluteJoint,
-};
+pub use model::ArmModel;
 pub use source::UrdfSource;

@@ -1,88 +1,17 @@
-//! The arm model read from the URDF: the serial chain of five revolute joints and the three
-//! fixed mounts (sensor, tool, tool centre), with their origins, axes and limits.
+//! The arm model read from the URDF: the chain ([`super::chain`]) checked joint by joint,
+//! the tool-down geometry derived from it, and the kinematics on it.
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3x5, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::error::UrdfError;
-use super::ik::ToolDownGeometry;
-use super::kinematics::chain_state;
-
-/// Number of revolute joints (base, shoulder, elbow, wrist pitch, wrist roll).
-pub const JOINT_COUNT: usize = 5;
-
-/// URDF names of the revolute joints, base to tool; index `i` is `q[i]`.
-pub const JOINT_NAMES: [&str; JOINT_COUNT] =
-    ["base", "shoulder", "elbow", "wrist_pitch", "wrist_roll"];
-
-/// URDF names of the fixed joints after the wrist roll: flange → `ft_sensor` link (sensor
-/// frame S), sensor → `tool` link, tool → `tool_centre` link (frame C).
-pub const FIXED_JOINT_NAMES: [&str; 3] = ["ft_sensor_mount", "tool_mount", "tool_centre_joint"];
-
-/// Number of link frames along the chain: the base link, one per revolute joint and one per
-/// fixed joint.
-pub const LINK_COUNT: usize = 1 + JOINT_COUNT + FIXED_JOINT_NAMES.len();
-
-/// Largest accepted deviation of a URDF joint axis from unit length.
-pub const AXIS_UNIT_TOLERANCE: f64 = 1e-6;
-
-/// Position limits of a revolute joint, and the effort and velocity bounds the URDF gives
-/// for the servo model.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct JointLimits {
-    /// Lowest joint angle, rad.
-    pub lower: f64,
-    /// Highest joint angle, rad (`lower <= upper`).
-    pub upper: f64,
-    /// Largest joint torque, N·m (an estimate in this project's URDF).
-    pub effort: f64,
-    /// Largest joint speed, rad/s (an estimate in this project's URDF).
-    pub velocity: f64,
-}
-
-impl JointLimits {
-    /// Whether `angle` (rad) lies within `[lower, upper]`.
-    pub fn contains(&self, angle: f64) -> bool {
-        (self.lower..=self.upper).contains(&angle)
-    }
-}
-
-/// A revolute joint of the chain, as the URDF defines it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RevoluteJoint {
-    /// URDF joint name, one of [`JOINT_NAMES`].
-    pub name: &'static str,
-    /// URDF name of the link this joint moves.
-    pub child_link: String,
-    /// Pose of the joint frame in the parent link frame (URDF `<origin>`: xyz in m, rpy as
-    /// fixed-axis roll, pitch, yaw in rad, i.e. R = Rz(yaw)·Ry(pitch)·Rx(roll)).
-    pub origin: Isometry3<f64>,
-    /// Rotation axis in the joint frame, unit length; a positive angle turns the child
-    /// right-handed about it.
-    pub axis: Unit<Vector3<f64>>,
-    /// Limits from the URDF `<limit>`.
-    pub limits: JointLimits,
-}
-
-impl RevoluteJoint {
-    /// Pose of the child link frame in the parent link frame at joint angle `angle` (rad):
-    /// the origin followed by the rotation about the axis.
-    pub fn transform(&self, angle: f64) -> Isometry3<f64> {
-        self.origin * UnitQuaternion::from_axis_angle(&self.axis, angle)
-    }
-}
-
-/// A fixed joint of the chain (the sensor and tool mounts).
-#[derive(Debug, Clone, PartialEq)]
-pub struct FixedJoint {
-    /// URDF joint name, one of [`FIXED_JOINT_NAMES`].
-    pub name: &'static str,
-    /// URDF name of the child link.
-    pub child_link: String,
-    /// Pose of the child link frame in the parent link frame (URDF `<origin>`).
-    pub origin: Isometry3<f64>,
-}
+use super::chain::{
+    AXIS_UNIT_TOLERANCE, Chain, FIXED_JOINT_NAMES, FixedJoint, JOINT_COUNT, JOINT_NAMES,
+    JointLimits, LINK_COUNT, RevoluteJoint,
+};
+use super::error::{IkError, UrdfError};
+use super::ik::{Elbow, ToolDownGeometry, ik_tool_down};
+use super::kinematics::{ArmPose, LinkPose, chain_state, fk, tool_centre_jacobian};
 
 /// The SCORBOT-ER VII kinematic chain from the URDF: base link → five revolute joints →
 /// flange → sensor frame S (`ft_sensor`) → `tool` → tool-centre frame C (`tool_centre`).
@@ -94,8 +23,7 @@ pub struct FixedJoint {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmModel {
     base_link: String,
-    joints: [RevoluteJoint; JOINT_COUNT],
-    fixed: [FixedJoint; 3],
+    chain: Chain,
     tool_down: ToolDownGeometry,
 }
 
@@ -140,7 +68,8 @@ impl ArmModel {
             reader.next_fixed(FIXED_JOINT_NAMES[2])?,
         ];
 
-        let zero = chain_state(&joints, &fixed, &[0.0; JOINT_COUNT]);
+        let chain = Chain { joints, fixed };
+        let zero = chain_state(&chain, &[0.0; JOINT_COUNT]);
         let tool_down =
             ToolDownGeometry::derive(&zero).map_err(|reason| UrdfError::UnsupportedGeometry {
                 file: file.to_owned(),
@@ -148,8 +77,7 @@ impl ArmModel {
             })?;
         Ok(Self {
             base_link,
-            joints,
-            fixed,
+            chain,
             tool_down,
         })
     }
@@ -161,29 +89,80 @@ impl ArmModel {
 
     /// The five revolute joints, base to wrist roll.
     pub fn joints(&self) -> &[RevoluteJoint; JOINT_COUNT] {
-        &self.joints
+        &self.chain.joints
     }
 
     /// The three fixed joints after the wrist roll, in [`FIXED_JOINT_NAMES`] order.
     pub fn fixed_joints(&self) -> &[FixedJoint; 3] {
-        &self.fixed
+        &self.chain.fixed
     }
 
     /// Pose of the sensor frame S (`ft_sensor` link: origin on the sensor's measuring face,
     /// z along the tool axis away from the flange) in the flange frame (`flange` link, the
     /// child of `wrist_roll`).
     pub fn flange_to_sensor(&self) -> Isometry3<f64> {
-        self.fixed[0].origin
+        self.chain.fixed[0].origin
     }
 
     /// Pose of the tool-centre frame C (`tool_centre` link: the probe centre, z along the
     /// tool axis) in the flange frame.
     pub fn flange_to_tool_centre(&self) -> Isometry3<f64> {
-        self.fixed[0].origin * self.fixed[1].origin * self.fixed[2].origin
+        let fixed = &self.chain.fixed;
+        fixed[0].origin * fixed[1].origin * fixed[2].origin
     }
 
-    pub(super) fn tool_down_geometry(&self) -> &ToolDownGeometry {
-        &self.tool_down
+    /// Forward kinematics: the flange, sensor (S) and tool-centre (C) frames in the base frame
+    /// at joint angles `q` (rad, [`JOINT_NAMES`] order). Angles outside the joint limits are
+    /// composed all the same; non-finite angles give non-finite poses.
+    pub fn fk(&self, q: &[f64; JOINT_COUNT]) -> ArmPose {
+        fk(&self.chain, q)
+    }
+
+    /// Every link frame of the chain in the base frame at joint angles `q` (rad), base link
+    /// first, then the child of each joint in chain order (`body`, `upper_arm`, `forearm`,
+    /// `wrist`, `flange`, `ft_sensor`, `tool`, `tool_centre` in this project's URDF).
+    pub fn link_poses(&self, q: &[f64; JOINT_COUNT]) -> [LinkPose<'_>; LINK_COUNT] {
+        let links = chain_state(&self.chain, q).links;
+        let names = std::iter::once(self.base_link())
+            .chain(self.joints().iter().map(|j| j.child_link.as_str()))
+            .chain(self.fixed_joints().iter().map(|j| j.child_link.as_str()));
+        let mut out = [LinkPose {
+            name: self.base_link(),
+            pose: Isometry3::identity(),
+        }; LINK_COUNT];
+        for ((slot, name), pose) in out.iter_mut().zip(names).zip(links) {
+            *slot = LinkPose { name, pose };
+        }
+        out
+    }
+
+    /// Linear velocity of the tool centre C in the base frame per unit joint rate, at `q`
+    /// (rad): column `i` is ∂p_C/∂q_i in m/rad, so v_C = J · q̇. Analytic: column `i` is
+    /// ω_i × (p_C − p_i) for the axis direction ω_i through the point p_i of joint `i`.
+    pub fn tool_centre_jacobian(&self, q: &[f64; JOINT_COUNT]) -> Matrix3x5<f64> {
+        tool_centre_jacobian(&self.chain, q)
+    }
+
+    /// Joint angles (rad) that put the tool centre C at `target_c` (base frame, m) with the
+    /// tool axis pointing straight down (−z of the base) and the tool turned to `roll`.
+    ///
+    /// `roll` (rad) is the direction of the tool frame's x axis: the angle from base +x to
+    /// tool x, counter-clockwise about base +z (seen from above), whatever q1. At roll 0 the
+    /// tool frame (and sensor frame S) is Rx(π) in the base frame: x = +x, y = −y, z = −z.
+    /// The closed form is [`super::ik`]'s.
+    ///
+    /// # Errors
+    /// [`IkError::NonFinite`] for a NaN or infinite input; [`IkError::Unreachable`] when no
+    /// tool-down pose reaches the target (too far, too high, too close to the shoulder or to
+    /// the base axis); [`IkError::JointLimit`] for the first joint, base to roll, that the pose
+    /// would drive outside its URDF limits.
+    pub fn ik_tool_down(
+        &self,
+        target_c: Point3<f64>,
+        roll: f64,
+        elbow: Elbow,
+    ) -> Result<[f64; JOINT_COUNT], IkError> {
+        ik_tool_down(&self.chain, &self.tool_down, target_c, roll, elbow)
     }
 }
 
