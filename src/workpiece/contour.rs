@@ -6,21 +6,10 @@ use nalgebra::{Point2, Vector2};
 
 use super::error::WorkpieceError;
 use super::feature::Feature;
-use super::piece::{ANGLE_TOL, Clamp, Geometry, LENGTH_TOL, left, to_deg, to_mm, unit};
+use super::piece::{
+    ANGLE_TOL, Clamp, Geometry, LENGTH_TOL, Piece, left, place, to_deg, to_mm, unit,
+};
 use super::segment::{Segment, SegmentKind};
-
-/// One segment placed in the plane.
-#[derive(Debug, Clone, PartialEq)]
-pub(super) struct Piece {
-    /// Arc length at the piece start, m.
-    pub(super) s0: f64,
-    /// Placed geometry.
-    pub(super) geometry: Geometry,
-    /// The piece is a line or arc preceded by a sharp corner.
-    pub(super) sharp_start: bool,
-    /// The piece is a line or arc followed by a sharp corner.
-    pub(super) sharp_end: bool,
-}
 
 /// A validated closed wall contour in the workpiece plane (x right, y up, seen from +z; metres).
 ///
@@ -358,57 +347,6 @@ fn check_segment(index: usize, segment: &Segment) -> Result<(), WorkpieceError> 
             angle("corner_deg", "corner angle", a, std::f64::consts::PI, false)
         }
     }
-}
-
-/// Places every segment in the plane (validated numbers assumed).
-fn place(start: Point2<f64>, heading: f64, segments: &[Segment]) -> Vec<Piece> {
-    let mut pieces = Vec::with_capacity(segments.len());
-    let (mut p, mut theta, mut s) = (start, heading, 0.0);
-    for segment in segments {
-        let geometry = match segment.kind {
-            SegmentKind::Line { length } => Geometry::Line {
-                a: p,
-                dir: unit(theta),
-                length,
-            },
-            SegmentKind::Arc { radius, sweep } => {
-                let centre = p + left(unit(theta)) * (radius * sweep.signum());
-                let d = p - centre;
-                Geometry::Arc {
-                    centre,
-                    radius,
-                    start_angle: d.y.atan2(d.x),
-                    sweep,
-                }
-            }
-            SegmentKind::Corner { angle } => Geometry::Corner {
-                at: p,
-                heading_in: theta,
-                angle,
-            },
-        };
-        pieces.push(Piece {
-            s0: s,
-            geometry,
-            sharp_start: false,
-            sharp_end: false,
-        });
-        p = geometry.end();
-        theta += segment.turning();
-        s += segment.length();
-    }
-    let corners: Vec<bool> = pieces
-        .iter()
-        .map(|p| matches!(p.geometry, Geometry::Corner { .. }))
-        .collect();
-    let n = pieces.len();
-    for (i, piece) in pieces.iter_mut().enumerate() {
-        if !corners[i] {
-            piece.sharp_start = corners[(i + n - 1) % n];
-            piece.sharp_end = corners[(i + 1) % n];
-        }
-    }
-    pieces
 }
 
 /// Rejects walls that cross or touch away from the junctions adjacent walls share.

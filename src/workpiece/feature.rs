@@ -1,6 +1,6 @@
 //! Named features of a contour (the paper's positions A–E) and their arc-length spans.
 
-use super::contour::Piece;
+use super::piece::Piece;
 use super::segment::{Segment, SegmentKind};
 
 /// How a feature's wall bends, as seen by a tool inside the pocket.

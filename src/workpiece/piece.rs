@@ -1,15 +1,82 @@
-//! Placed geometry of one segment (absolute position in the workpiece plane) and the exact
-//! primitive queries the contour is built from: closest point, tangent and normal, and
-//! intersection of two pieces.
+//! Placed geometry of one segment (absolute position in the workpiece plane), the placing of
+//! a segment list, and the exact primitive queries the contour is built from: closest point,
+//! tangent and normal, and intersection of two pieces.
 
 use std::f64::consts::TAU;
 
 use nalgebra::{Point2, Vector2};
 
+use super::segment::{Segment, SegmentKind};
+
 /// Two points closer than this are the same point, m (1e-6 mm).
 pub(super) const LENGTH_TOL: f64 = 1e-9;
 /// Two headings closer than this are the same heading, rad.
 pub(super) const ANGLE_TOL: f64 = 1e-9;
+
+/// One segment placed in the plane.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Piece {
+    /// Arc length at the piece start, m.
+    pub(super) s0: f64,
+    /// Placed geometry.
+    pub(super) geometry: Geometry,
+    /// The piece is a line or arc preceded by a sharp corner.
+    pub(super) sharp_start: bool,
+    /// The piece is a line or arc followed by a sharp corner.
+    pub(super) sharp_end: bool,
+}
+
+/// Places every segment in the plane (validated numbers assumed).
+pub(super) fn place(start: Point2<f64>, heading: f64, segments: &[Segment]) -> Vec<Piece> {
+    let mut pieces = Vec::with_capacity(segments.len());
+    let (mut p, mut theta, mut s) = (start, heading, 0.0);
+    for segment in segments {
+        let geometry = match segment.kind {
+            SegmentKind::Line { length } => Geometry::Line {
+                a: p,
+                dir: unit(theta),
+                length,
+            },
+            SegmentKind::Arc { radius, sweep } => {
+                let centre = p + left(unit(theta)) * (radius * sweep.signum());
+                let d = p - centre;
+                Geometry::Arc {
+                    centre,
+                    radius,
+                    start_angle: d.y.atan2(d.x),
+                    sweep,
+                }
+            }
+            SegmentKind::Corner { angle } => Geometry::Corner {
+                at: p,
+                heading_in: theta,
+                angle,
+            },
+        };
+        pieces.push(Piece {
+            s0: s,
+            geometry,
+            sharp_start: false,
+            sharp_end: false,
+        });
+        p = geometry.end();
+        theta += segment.turning();
+        s += segment.length();
+    }
+    let corners: Vec<bool> = pieces
+        .iter()
+        .map(|p| matches!(p.geometry, Geometry::Corner { .. }))
+        .collect();
+    let n = pieces.len();
+    for (i, piece) in pieces.iter_mut().enumerate() {
+        if !corners[i] {
+            piece.sharp_start = corners[(i + n - 1) % n];
+            piece.sharp_end = corners[(i + 1) % n];
+        }
+    }
+    pieces
+}
+
 /// Intersections closer than this to a junction two adjacent pieces share are that
 /// junction, m (1e-4 mm): tangent junctions yield numerically split double roots there.
 const JUNCTION_TOL: f64 = 1e-7;
