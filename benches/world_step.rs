@@ -10,6 +10,12 @@
 //!   still, 1000 steps at 1 ms with one substep and one solver iteration, no collision
 //!   shapes, no CCD, no sensor, no controller. The least a step of this arm can cost in rapier, whatever the
 //!   world around it does.
+//! - `rapier_floor/contact_only_1000_steps`: rapier's contact world without the arm: the
+//!   probe (the URDF tool's sphere and mass) on the rig's flexure (5 kN/m) under a kinematic
+//!   sensor body that slides it along `paper_fig8`'s bottom wall at 10 mm/s, pressed 1.08 mm
+//!   in (5.4 N), with μ = 0.3 and the rig's solver settings (one substep, twenty iterations).
+//!   The least a step costs with the contact kept in rapier and the arm's dynamics anywhere
+//!   else.
 //!
 //! `cargo bench --bench world_step`.
 
@@ -20,7 +26,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use scorbot_sim::scenario::Scenario;
-use scorbot_sim::world::{Physics, World, WorldConfig, fuse_fixed_child};
+use scorbot_sim::world::{
+    Physics, World, WorldConfig, flexure_joint, fuse_fixed_child, rig_parameters,
+};
 
 fn urdf_path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf")
@@ -115,6 +123,87 @@ impl BareArm {
     }
 }
 
+/// The probe on its flexure, driven by a kinematic sensor body, against the Fig. 8 wall.
+struct ContactOnly {
+    physics: Physics,
+    sensor: RigidBodyHandle,
+    /// Where the sensor body starts, task frame, m.
+    start: Vector,
+}
+
+impl ContactOnly {
+    /// Feed along the wall, m/s.
+    const FEED_M_S: f64 = 0.01;
+    /// How far the sensor body sits inside the probe's contact, m: F/k at the set point.
+    const PRESS_M: f64 = 0.55 * 9.806_65 / 5000.0;
+
+    fn load() -> Self {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_friction.toml");
+        let scenario = Scenario::load(&path).unwrap();
+        let config = scenario.world_config();
+        let robot = rapier3d_urdf::urdf_rs::read_file(urdf_path()).unwrap();
+        let mass = robot
+            .links
+            .iter()
+            .find(|link| link.name == "tool")
+            .map(|link| link.inertial.mass.value)
+            .unwrap();
+        let radius = config.tool_radius_m;
+        let height = scenario.tool_start_t().z;
+        // The bottom wall is y = 0 with the pocket above it: the probe touches it at y = r.
+        let start = Vector::new(0.06, (radius - Self::PRESS_M) as Real, height as Real);
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let sensor = bodies.insert(
+            RigidBodyBuilder::kinematic_position_based()
+                .translation(start)
+                .build(),
+        );
+        let probe = bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(start + Vector::new(0.0, Self::PRESS_M as Real, 0.0))
+                .can_sleep(false)
+                .build(),
+        );
+        let probe_collider = ColliderBuilder::ball(radius as Real)
+            .mass(mass as Real)
+            .friction(config.friction as Real)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .build();
+        colliders.insert_with_parent(probe_collider, probe, &mut bodies);
+        let wall = ColliderBuilder::new(scenario.workpiece.wall_collider_shape().unwrap())
+            .friction(config.friction as Real)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .build();
+        colliders.insert(wall);
+        let parameters = rig_parameters(
+            config.physics_step_s,
+            config.solver_substeps,
+            config.solver_iterations,
+        );
+        let mut physics = Physics::new(parameters, bodies, colliders, MultibodyJointSet::new());
+        let k = config.flexure_stiffness_n_per_m;
+        let damping = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
+        let joint = flexure_joint(k, damping, Pose::IDENTITY);
+        physics.impulse_joints.insert(sensor, probe, joint, true);
+        Self {
+            physics,
+            sensor,
+            start,
+        }
+    }
+
+    /// Moves the sensor body on along the wall and steps.
+    fn step(&mut self, index: usize) {
+        let dt = f64::from(self.physics.parameters.dt);
+        let along = (Self::FEED_M_S * dt * (index + 1) as f64) as Real;
+        if let Some(body) = self.physics.bodies.get_mut(self.sensor) {
+            body.set_next_kinematic_translation(self.start + Vector::new(along, 0.0, 0.0));
+        }
+        self.physics.step();
+    }
+}
+
 fn rapier_floor(c: &mut Criterion) {
     let mut group = c.benchmark_group("rapier_floor");
     group.sample_size(20);
@@ -126,6 +215,18 @@ fn rapier_floor(c: &mut Criterion) {
                     arm.physics.step();
                 }
                 black_box(arm.physics.bodies.len())
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    group.bench_function("contact_only_1000_steps", |b| {
+        b.iter_batched(
+            ContactOnly::load,
+            |mut world| {
+                for i in 0..1000 {
+                    world.step(i);
+                }
+                black_box(world.physics.narrow_phase.contact_pairs().count())
             },
             criterion::BatchSize::LargeInput,
         )

@@ -4,7 +4,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
-use super::physics::Physics;
+use super::physics::{Physics, flexure_joint, rig_parameters};
 use super::{WorldConfig, WorldError, tool_groups, workpiece_groups};
 use super::{convert, fuse};
 use crate::controller::Wrench;
@@ -18,11 +18,6 @@ const SERVO_STIFFNESS: [f64; 5] = [2.0e5, 2.0e5, 1.0e5, 2.0e4, 2.0e3];
 const SERVO_DAMPING: [f64; 5] = [1.5e3, 1.0e3, 4.0e2, 30.0, 1.0];
 /// Integral time of the servos' integral action, s: removes the gravity sag.
 const SERVO_INTEGRAL_TIME_S: f64 = 0.1;
-/// Natural frequency of rapier's contact softness (ζ = 1), Hz. The probe settles into the
-/// wall until this soft constraint balances the load: at 600 Hz that was 17.5 µm at 5.4 N,
-/// a bias in the compensated path; at 2400 Hz it is about 1 µm, with the force no noisier
-/// (fig07: 1200–3600 Hz all give 0.052 ± 0.001 N RMS; 6000 Hz adds solver jitter, 0.065 N).
-const CONTACT_SOFTNESS_HZ: Real = 2400.0;
 
 /// Handles and state of the simulated arm.
 pub struct Arm {
@@ -132,31 +127,11 @@ impl Arm {
         }
 
         let effort = std::array::from_fn(|i| model.joints()[i].limits.effort);
-        let parameters = IntegrationParameters {
-            dt: config.physics_step_s as Real,
-            num_solver_iterations: config.solver_substeps.max(1),
-            num_internal_pgs_iterations: config.solver_iterations.max(1),
-            // The probe moves at most a few mm/s against a wall 20 mm thick: it cannot
-            // tunnel, and continuous collision detection would only cost time.
-            max_ccd_substeps: 0,
-            contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
-            static_contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
-            contact_recycling: false,
-            // Clustering merges the manifolds of a compound's parts before the solver and
-            // bent the contact normal on faceted concave arcs by up to ±4.5° (a tangential
-            // push from a frictionless wall): fig08 with the ideal sensor went from
-            // 0.048 N force RMS with it to 0.011 N without.
-            contact_clustering: false,
-            // 0.1 mm ahead: the probe moves at most 0.04 mm per step (36 mm/s on approach).
-            // Each facet within it is a speculative manifold; 0.5 mm solved 12 % more
-            // instructions for the same trace.
-            normalized_prediction_distance: 0.0001,
-            // One Coulomb friction constraint per contact point, not rapier's default of one
-            // per four points plus a twist constraint: the probe rests on one or two points,
-            // and the friction force is part of the ground truth the report scores.
-            friction_model: FrictionModel::Coulomb,
-            ..IntegrationParameters::default()
-        };
+        let parameters = rig_parameters(
+            config.physics_step_s,
+            config.solver_substeps,
+            config.solver_iterations,
+        );
         let mut arm = Self {
             physics: Physics::new(parameters, bodies, colliders, multibody_joints),
             links,
@@ -247,17 +222,10 @@ impl Arm {
             .get(self.tool_body)
             .map_or(0.1, |b| b.mass() as f64);
         let c = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
-        let mut builder = GenericJointBuilder::new(JointAxesMask::ANG_AXES)
-            .local_frame1(convert::pose(&self.flange_to_sensor))
-            .contacts_enabled(false);
-        for axis in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ] {
-            builder = builder
-                .set_motor(axis, 0.0, 0.0, k as Real, c as Real)
-                .motor_model(axis, MotorModel::ForceBased);
-        }
+        let joint = flexure_joint(k, c, convert::pose(&self.flange_to_sensor));
         self.physics
             .impulse_joints
-            .insert(self.flange_body, self.tool_body, builder.build(), true);
+            .insert(self.flange_body, self.tool_body, joint, true);
     }
 
     /// Adds the workpiece wall as a fixed collider at `base_from_task`, with Coulomb

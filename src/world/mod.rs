@@ -32,7 +32,7 @@ use crate::workpiece::{
 };
 use arm::Arm;
 pub use fuse::fuse_fixed_child;
-pub use physics::Physics;
+pub use physics::{Physics, flexure_joint, rig_parameters};
 
 /// Everything that sets up the world, SI units.
 #[derive(Debug, Clone)]

@@ -3,6 +3,12 @@
 
 use rapier3d::prelude::*;
 
+/// Natural frequency of rapier's contact softness (ζ = 1), Hz. The probe settles into the
+/// wall until this soft constraint balances the load: at 600 Hz that was 17.5 µm at 5.4 N,
+/// a bias in the compensated path; at 2400 Hz it is about 1 µm, with the force no noisier
+/// (fig07: 1200–3600 Hz all give 0.052 ± 0.001 N RMS; 6000 Hz adds solver jitter, 0.065 N).
+const CONTACT_SOFTNESS_HZ: Real = 2400.0;
+
 /// Gravity, base frame (z up), m/s².
 const GRAVITY: Vector = Vector::new(0.0, 0.0, -9.81);
 
@@ -68,4 +74,60 @@ impl Physics {
             &(),
         );
     }
+}
+
+/// The rig's integration parameters: steps of `step_s` seconds, `substeps` solver substeps of
+/// `iterations` constraint iterations each, the contact stiff and unclustered, Coulomb
+/// friction per contact point, no continuous collision detection.
+pub fn rig_parameters(step_s: f64, substeps: usize, iterations: usize) -> IntegrationParameters {
+    IntegrationParameters {
+        dt: step_s as Real,
+        num_solver_iterations: substeps.max(1),
+        num_internal_pgs_iterations: iterations.max(1),
+        // The probe moves at most a few mm/s against a wall 20 mm thick: it cannot
+        // tunnel, and continuous collision detection would only cost time.
+        max_ccd_substeps: 0,
+        contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
+        static_contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
+        contact_recycling: false,
+        // Clustering merges the manifolds of a compound's parts before the solver and
+        // bent the contact normal on faceted concave arcs by up to ±4.5° (a tangential
+        // push from a frictionless wall): fig08 with the ideal sensor went from
+        // 0.048 N force RMS with it to 0.011 N without.
+        contact_clustering: false,
+        // 0.1 mm ahead: the probe moves at most 0.04 mm per step (36 mm/s on approach).
+        // Each facet within it is a speculative manifold; 0.5 mm solved 12 % more
+        // instructions for the same trace.
+        normalized_prediction_distance: 0.0001,
+        // One Coulomb friction constraint per contact point, not rapier's default of one
+        // per four points plus a twist constraint: the probe rests on one or two points,
+        // and the friction force is part of the ground truth the report scores.
+        friction_model: FrictionModel::Coulomb,
+        ..IntegrationParameters::default()
+    }
+}
+
+/// The sensor flexure between the sensor face (`sensor_frame`, in the first body's frame) and
+/// the tool: three linear springs of `stiffness_n_per_m` with `damping_n_s_per_m` damping,
+/// rotations locked, no contact between the two bodies.
+pub fn flexure_joint(
+    stiffness_n_per_m: f64,
+    damping_n_s_per_m: f64,
+    sensor_frame: Pose,
+) -> GenericJoint {
+    let mut builder = GenericJointBuilder::new(JointAxesMask::ANG_AXES)
+        .local_frame1(sensor_frame)
+        .contacts_enabled(false);
+    for axis in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ] {
+        builder = builder
+            .set_motor(
+                axis,
+                0.0,
+                0.0,
+                stiffness_n_per_m as Real,
+                damping_n_s_per_m as Real,
+            )
+            .motor_model(axis, MotorModel::ForceBased);
+    }
+    builder.build()
 }
