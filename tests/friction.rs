@@ -168,10 +168,11 @@ fn the_estimated_compensation_removes_the_friction_bias_on_a_circle() {
 /// Before the sliding estimate is sure (20 samples after two smoothing time constants,
 /// about 0.4 s), the normal is already turned by the μ read off the start of the slide: at
 /// rest the force is normal to the wall, and once sliding it has turned by atan μ. On
-/// rapier's contact, where friction builds over the flexure's slip, the controller's normal
-/// is within 2° of the wall's (+y) from 1.5 mm after the first contact on, for μ from 0.1
-/// to 0.6, and the μ that steers first is within 0.02 of μ. The paper's normal is atan μ off
-/// for the first 3–4 mm.
+/// rapier's contact, where friction builds over the flexure's slip (about 0.1 s while the
+/// feed ramps up), the reading holds for 50 ms and the normal turns onto it at 600°/s (31° at
+/// μ = 0.6 in 50 ms), the controller's normal is within 2° of the wall's (+y) from 2 mm after
+/// the first contact on, for μ from 0.1 to 0.6, and the μ that steers before the estimate
+/// could be sure is within 0.02 of μ. The paper's normal is atan μ off for the first 3–4 mm.
 #[test]
 fn the_start_of_the_slide_turns_the_normal_before_the_estimate_is_sure() {
     for mu in [0.1, 0.3, 0.6] {
@@ -187,25 +188,31 @@ fn the_start_of_the_slide_turns_the_normal_before_the_estimate_is_sure() {
             .iter()
             .find(|r| r.phase == Phase::Tracking)
             .expect("contact");
-        let steering = rows
+        let steered = rows
             .iter()
             .find(|r| r.friction.steering_mu > 0.0)
             .expect("steered");
         assert!(
-            steering.friction.samples < 20,
+            steered.friction.samples < 20,
             "{mu}: first steered by the sliding estimate ({} samples)",
-            steering.friction.samples
+            steered.friction.samples
         );
+        // The steering turns onto the onset reading at a bounded rate; the last period before
+        // the sliding estimate could be sure shows the reading itself.
+        let onset = rows
+            .iter()
+            .rfind(|r| r.friction.samples < 20 && r.phase == Phase::Tracking)
+            .expect("tracked");
         assert!(
-            (steering.friction.steering_mu - mu).abs() <= 0.02,
+            (onset.friction.steering_mu - mu).abs() <= 0.02,
             "{mu}: onset reading {}",
-            steering.friction.steering_mu
+            onset.friction.steering_mu
         );
         let wall_normal = Vector2::new(0.0, 1.0);
         let mut checked = 0;
         for row in rows.iter().filter(|r| r.phase == Phase::Tracking) {
             let slid_mm = (row.tool_centre_t.x - first.tool_centre_t.x).abs() * 1e3;
-            if slid_mm < 1.5 {
+            if slid_mm < 2.0 {
                 continue;
             }
             let angle = row.wall_normal_t.angle(&wall_normal).to_degrees();

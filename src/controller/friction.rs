@@ -15,7 +15,8 @@
 //!   components against and across the motion), and the normal is the force direction turned
 //!   by atan μ̂ toward the motion, once the estimate is sure (20 samples, standard error
 //!   ≤ 0.02); before, by the μ read off the start of the first slide
-//!   ([`super::sliding_onset`]), and before that, the force direction. μ is a property of the two surfaces, slow to change, so
+//!   ([`super::sliding_onset`]), and before that, the force direction; the normal turns
+//!   onto a new μ at a bounded rate. μ is a property of the two surfaces, slow to change, so
 //!   the estimate holds through corners and stops where the motion direction is unknown or
 //!   noisy; forgetting (λ = 0.995 per sample, a memory of about 200 samples, 2 s at 100 Hz)
 //!   follows a change of material. A scalar RLS is the exact least-squares fit of the
@@ -215,8 +216,8 @@ pub(crate) struct Slide {
     /// The force smoothed alike, N: on an arc both turn with the same lag, so the angle
     /// between them (which is atan μ) survives the smoothing.
     pub force_t: Vector2<f64>,
-    /// Whether the force's direction holds still (a straight wall or a wide arc): only then
-    /// does the slide feed the friction estimate.
+    /// Whether the force's direction has held still (a straight wall or a wide arc) for
+    /// [`SLIDE_STRAIGHT_RUN_S`]: only then does the slide feed the friction estimate.
     pub straight: bool,
 }
 
@@ -224,6 +225,14 @@ pub(crate) struct Slide {
 /// direction (cosine of 2°): where it turns (corners, tight arcs) the smoothed motion and
 /// force lag the wall's tangent, and the friction they show is biased by the lag.
 const SLIDE_MIN_COS_TO_SMOOTHED_FORCE: f64 = 0.999_39;
+
+/// The force's direction must have held for this long before the slide feeds the estimate,
+/// s (three smoothing time constants): the smoothing remembers what came before, and while
+/// friction builds (or the wall turns) the tool also moves into the wall, which tilts the
+/// smoothed motion and shows as friction. After three time constants 5 % of the smoothing's
+/// weight is older than the straight run; after two it was 14 %, and at μ = 0.6 μ̂ came in
+/// at 0.66, 2.4° of normal for a second.
+const SLIDE_STRAIGHT_RUN_S: f64 = 3.0 * SLIDE_SMOOTHING_S;
 
 /// Tells from the encoder path whether, and which way, the tool slides along the wall.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -234,6 +243,8 @@ pub(crate) struct SlideDetector {
     weight: f64,
     /// Periods smoothed since the slide began.
     periods: usize,
+    /// Periods since the force's direction last left its smoothed one by more than 2°.
+    straight_periods: usize,
 }
 
 impl SlideDetector {
@@ -243,6 +254,7 @@ impl SlideDetector {
             smoothed: None,
             weight: 0.0,
             periods: 0,
+            straight_periods: 0,
         }
     }
 
@@ -264,6 +276,7 @@ impl SlideDetector {
             self.smoothed = None;
             self.periods = 0;
             self.weight = 0.0;
+            self.straight_periods = 0;
             return None;
         };
         self.periods += 1;
@@ -298,9 +311,15 @@ impl SlideDetector {
         let force = slide.force_t.norm();
         let along_wall = force > 0.0
             && slide.motion_t.dot(&slide.force_t) >= SLIDE_MAX_COS_TO_FORCE * length * force;
-        slide.straight = force > 0.0
+        let holding = force > 0.0
             && slide.force_t.dot(&force_t)
                 >= SLIDE_MIN_COS_TO_SMOOTHED_FORCE * force * force_t.norm();
+        self.straight_periods = if holding {
+            self.straight_periods + 1
+        } else {
+            0
+        };
+        slide.straight = self.straight_periods as f64 * period_s >= SLIDE_STRAIGHT_RUN_S;
         let warm = self.periods as f64 * period_s >= 2.0 * SLIDE_SMOOTHING_S;
         (warm && length >= config.min_speed_m_s * period_s && along_wall).then_some(slide)
     }
@@ -313,7 +332,17 @@ pub(crate) struct FrictionIdentification {
     pub estimator: FrictionEstimator,
     /// The reading off the start of the first slide.
     pub onset: SlidingOnset,
+    /// The angle the normal is turned from the force by now, atan of the μ that steers, rad:
+    /// it follows atan μ̂ (or the onset reading) at most [`STEERING_RATE_RAD_S`] fast.
+    steering_rad: f64,
 }
+
+/// How fast the steering may turn the normal, rad/s (600°/s, 6° a period at 100 Hz). A
+/// jump of the normal is a step of the controlled force F·n̂, which the law answers with a
+/// step in position: at μ = 0.49 taking the onset reading (29°) at once stepped it by 1.13 N;
+/// turned in at 600°/s, 0.55 N, for 0.02° more normal-angle RMS over fig08_friction's loop
+/// (300°/s: 0.53 N and 0.06° more; 1000°/s: 0.67 N).
+const STEERING_RATE_RAD_S: f64 = 600.0 * std::f64::consts::PI / 180.0;
 
 impl FrictionIdentification {
     /// Nothing known yet.
@@ -321,31 +350,37 @@ impl FrictionIdentification {
         Self {
             estimator: FrictionEstimator::new(config.forgetting),
             onset: SlidingOnset::new(),
+            steering_rad: 0.0,
         }
     }
 
-    /// The μ that turns the force onto the normal: μ̂ once sure, else the onset reading,
-    /// else none.
-    fn steering_mu(&self) -> Option<f64> {
-        self.estimator.confident_mu().or(self.onset.mu())
+    /// Turns the steering one period of `period_s` toward atan of the μ known best (μ̂ once
+    /// sure, else the onset reading, else 0), and returns the angle, rad.
+    fn steer(&mut self, period_s: f64) -> f64 {
+        let mu = self.estimator.confident_mu().or(self.onset.mu());
+        let target = mu.unwrap_or(0.0).atan();
+        let most = STEERING_RATE_RAD_S * period_s;
+        self.steering_rad += (target - self.steering_rad).clamp(-most, most);
+        self.steering_rad
     }
 
     /// The estimate now, with the μ that steers.
     pub(crate) fn estimate(&self) -> FrictionEstimate {
-        self.estimator
-            .estimate_steering(self.steering_mu().unwrap_or(0.0))
+        self.estimator.estimate_steering(self.steering_rad.tan())
     }
 }
 
 /// The wall normal (unit, from the wall into the pocket) the compensation gives for the
 /// in-plane force `force_t` (non-zero), the slide if the tool slid steadily, the travel
-/// direction and what is known of μ. Updates the estimator with the slide.
+/// direction and what is known of μ, once a control period of `period_s`. Updates the
+/// estimator with the slide, and the steering.
 pub(crate) fn wall_normal(
     compensation: FrictionCompensation,
     force_t: Vector2<f64>,
     slide: Option<Slide>,
     direction: TravelDirection,
     identification: &mut FrictionIdentification,
+    period_s: f64,
 ) -> Vector2<f64> {
     let force_direction = force_t / force_t.norm();
     let axes = slide.map(|slide| {
@@ -371,9 +406,7 @@ pub(crate) fn wall_normal(
             // straight wall, but on a position-servoed arm the encoders report the commanded
             // motion, so a normal taken from it steers its own next command and, at μ = 0.5,
             // dived 0.6 mm into the wall within 0.1 s (measured).
-            identification.steering_mu().map_or(force_direction, |mu| {
-                normal_under_friction(force_direction, mu, direction)
-            })
+            normal_turned(force_direction, identification.steer(period_s), direction)
         }
     }
 }
@@ -387,7 +420,15 @@ pub fn normal_under_friction(
     mu: f64,
     direction: TravelDirection,
 ) -> Vector2<f64> {
-    let phi = mu.atan();
+    normal_turned(force_direction, mu.atan(), direction)
+}
+
+/// The force direction (unit) turned back toward the motion by `phi` (rad, φ = atan μ).
+fn normal_turned(
+    force_direction: Vector2<f64>,
+    phi: f64,
+    direction: TravelDirection,
+) -> Vector2<f64> {
     let angle = match direction {
         TravelDirection::CounterClockwise => -phi,
         TravelDirection::Clockwise => phi,
@@ -473,6 +514,7 @@ mod tests {
             motion,
             direction,
             &mut identification,
+            0.01,
         );
         assert!(
             (velocity - Vector2::new(0.0, 1.0)).norm() < 1e-12,
@@ -485,6 +527,7 @@ mod tests {
                 motion,
                 direction,
                 &mut identification,
+                0.01,
             );
         }
         // Then with no motion at all the estimate still turns the force onto the normal.
@@ -497,6 +540,7 @@ mod tests {
             None,
             direction,
             &mut identification,
+            0.01,
         );
         let expected = normal_under_friction(force / force.norm(), mu_hat, direction);
         assert!((estimated - expected).norm() < 1e-15, "{estimated}");
@@ -510,6 +554,7 @@ mod tests {
             motion,
             direction,
             &mut identification,
+            0.01,
         );
         assert!((none - force / force.norm()).norm() < 1e-15);
     }

@@ -536,6 +536,7 @@ impl TrackingController {
                 sliding,
                 self.config.direction,
                 &mut self.friction,
+                self.config.period_s,
             );
             if self.config.friction.compensation != FrictionCompensation::None {
                 normal_force_n = force_t.dot(&self.wall_normal_t);
