@@ -72,13 +72,7 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
             let started = Instant::now();
             let (record, physics_steps) = match scenario.spec.plant.kind {
                 PlantKind::Ideal => {
-                    let mut plant = SpringWallPlant::new(
-                        ToolPathWall::new(&scenario.workpiece),
-                        scenario.stiffness_n_per_m,
-                        scenario.tool_radius_m,
-                        scenario.start_t,
-                    )
-                    .with_friction(scenario.spec.plant.friction);
+                    let mut plant = ideal_plant(scenario);
                     let record = runner::run(
                         &mut controller,
                         &mut plant,
@@ -88,11 +82,7 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
                     (record, 0)
                 }
                 PlantKind::Rapier => {
-                    let mut world = World::new(
-                        scenario.world_config(),
-                        &scenario.workpiece,
-                        scenario.tool_start_t(),
-                    )?;
+                    let mut world = world(scenario)?;
                     let record = runner::run(
                         &mut controller,
                         &mut world,
@@ -106,24 +96,62 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
                     (record, steps)
                 }
             };
-            let wall_time_s = started.elapsed().as_secs_f64();
-            let path = report::judge(&record, &scenario.filter, &scenario.compensation);
-            let metrics = report::compute(
-                &record,
-                &path,
-                &scenario.workpiece,
-                friction_setting(scenario),
-            );
-            Ok(LawRun {
+            Ok(law_run(
+                scenario,
                 law,
                 record,
-                path,
-                metrics,
                 physics_steps,
-                wall_time_s,
-            })
+                started.elapsed().as_secs_f64(),
+            ))
         })
         .collect()
+}
+
+/// The ideal plant of `scenario`, at its start.
+pub fn ideal_plant(scenario: &Scenario) -> SpringWallPlant<ToolPathWall> {
+    SpringWallPlant::new(
+        ToolPathWall::new(&scenario.workpiece),
+        scenario.stiffness_n_per_m,
+        scenario.tool_radius_m,
+        scenario.start_t,
+    )
+    .with_friction(scenario.spec.plant.friction)
+}
+
+/// The rapier world of `scenario`, settled and tared at its start.
+pub fn world(scenario: &Scenario) -> Result<World, WorldError> {
+    World::new(
+        scenario.world_config(),
+        &scenario.workpiece,
+        scenario.tool_start_t(),
+    )
+}
+
+/// One controller's run of `scenario` from its record: the path rebuilt and judged, the
+/// metrics against the exact contour. `physics_steps` and `wall_time_s` are reported as
+/// given.
+pub fn law_run(
+    scenario: &Scenario,
+    law: &'static str,
+    record: RunRecord,
+    physics_steps: u64,
+    wall_time_s: f64,
+) -> LawRun {
+    let path = report::judge(&record, &scenario.filter, &scenario.compensation);
+    let metrics = report::compute(
+        &record,
+        &path,
+        &scenario.workpiece,
+        friction_setting(scenario),
+    );
+    LawRun {
+        law,
+        record,
+        path,
+        metrics,
+        physics_steps,
+        wall_time_s,
+    }
 }
 
 /// A scenario's runs, or why they could not be made.

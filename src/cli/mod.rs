@@ -2,6 +2,7 @@
 
 mod check;
 mod curve;
+mod link;
 mod outputs;
 mod parallel;
 mod run;
@@ -30,6 +31,8 @@ Examples:
   rerun runs/fig08_path/recording.rrd
   scorbot-sim controller-curve --format json > curve.json
   scorbot-sim controller-curve --scenario scenarios/fig08_path.toml
+  scorbot-sim serve scenarios/fig08_path.toml --listen 127.0.0.1:7000 --pace 10
+  scorbot-sim control scenarios/fig08_path.toml --connect 127.0.0.1:7000
   scorbot-sim sweep plan sweeps/fig08_robustness.toml --out runs/sweep
   scorbot-sim sweep run runs/sweep && scorbot-sim sweep report runs/sweep
 
@@ -94,6 +97,13 @@ enum Command {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// The robot side of a link: serve the scenario's world on a UDP socket, a state each
+    /// control period, applying the commands a `control` process sends; write serve.json
+    /// and robot_trace.csv.
+    Serve(link::ServeArgs),
+    /// The controller side of a link: run the scenario's controller against a `serve`
+    /// process; write what `run` writes (from what came over the wire) and link.json.
+    Control(link::ControlArgs),
     /// Robustness sweeps: plan, run (one variant, or all here), status, report.
     Sweep {
         #[command(subcommand)]
@@ -209,6 +219,8 @@ pub fn main() -> ExitCode {
                 check::CheckOutcome::BadInput => ExitCode::from(EXIT_BAD_INPUT),
             }
         }
+        Command::Serve(args) => link::serve(&args),
+        Command::Control(args) => link::control(&args),
         Command::Sweep { command } => sweep::sweep(command, available_cores()),
         Command::ControllerCurve { scenario, format } => {
             let (law, setpoint_n) = match scenario {

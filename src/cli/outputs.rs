@@ -49,6 +49,9 @@ pub enum ReplayError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Figure(#[from] FigureError),
+    /// The link to the robot side could not be opened (one line, naming the flag).
+    #[error("{0}")]
+    Link(String),
     /// The recording could not be opened or written.
     #[error("{}: {}{source}", scenario.display(), if matches!(**source, RecordingError::Urdf(_)) { "plant.urdf: " } else { "" })]
     Recording {
@@ -91,6 +94,36 @@ pub fn replay_into(
     progress: &ProgressBar,
     shared: Option<&SharedReplays>,
 ) -> Result<Replayed, ReplayError> {
+    let world_error = |source| ReplayError::World {
+        scenario: scenario.path.clone(),
+        source,
+    };
+    runs_into(
+        scenario,
+        dir,
+        viewer,
+        progress,
+        |observer, recording| match shared {
+            Some(shared) if !recording => {
+                progress.set_message("replaying (shared with scenarios that simulate the same)");
+                Ok(Vec::clone(&*shared.replay(scenario).map_err(world_error)?))
+            }
+            _ => replay::replay(scenario, observer).map_err(|source| world_error(Arc::new(source))),
+        },
+    )
+}
+
+/// Writes the runs `produce` makes of `scenario` into `dir` (created if needed): the
+/// trace, the metrics, the figures and the recording. `produce` gets the observer that
+/// records and shows progress, and whether a recording is being made; `run` replays the
+/// scenario in-process, `control` drives it across the link.
+pub fn runs_into(
+    scenario: &Scenario,
+    dir: &Path,
+    viewer: &Viewer,
+    progress: &ProgressBar,
+    produce: impl FnOnce(&mut dyn Observer, bool) -> Result<Vec<LawRun>, ReplayError>,
+) -> Result<Replayed, ReplayError> {
     output::create_dir(dir)?;
     let recording_path = dir.join("recording.rrd");
     let recording_error = |source| ReplayError::Recording {
@@ -113,18 +146,8 @@ pub fn replay_into(
         law: "",
         periods: 0,
     };
-    let world_error = |source| ReplayError::World {
-        scenario: scenario.path.clone(),
-        source,
-    };
-    let runs = match (shared, &observer.recorder) {
-        (Some(shared), None) => {
-            progress.set_message("replaying (shared with scenarios that simulate the same)");
-            Vec::clone(&*shared.replay(scenario).map_err(world_error)?)
-        }
-        _ => replay::replay(scenario, &mut observer)
-            .map_err(|source| world_error(Arc::new(source)))?,
-    };
+    let recording = observer.recorder.is_some();
+    let runs = produce(&mut observer, recording)?;
     let mut files = Vec::new();
     let trace = dir.join("trace.csv");
     trace_csv::write(&trace, &runs)?;

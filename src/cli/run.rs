@@ -35,7 +35,7 @@ pub fn run(scenario: &Scenario, dir: &Path, viewer: &Viewer) -> Result<bool, Rep
 }
 
 /// A short, human-readable summary of a run.
-fn summary(scenario: &Scenario, run: &LawRun) -> String {
+pub(super) fn summary(scenario: &Scenario, run: &LawRun) -> String {
     let m = &run.metrics;
     let plant = scenario.spec.plant.kind.description();
     let mut text = format!(

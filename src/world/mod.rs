@@ -191,6 +191,11 @@ impl World {
         self.base_from_task
     }
 
+    /// The joint angles as simulated, rad, base to wrist roll: what the encoders read.
+    pub fn joint_angles(&self) -> [f64; 5] {
+        self.arm.joint_angles()
+    }
+
     /// Physics steps taken since the run started.
     pub fn physics_steps(&self) -> u64 {
         self.physics_steps

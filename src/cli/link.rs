@@ -1,0 +1,492 @@
+//! `scorbot-sim serve` and `scorbot-sim control`: the scenario's world and its controller in
+//! two processes, across a UDP link (see [`crate::link`]).
+
+use std::net::{SocketAddr, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::outputs::{self, ReplayError, Viewer};
+use super::{EXIT_RUN_FAILED, bad_input};
+use crate::link::{
+    self, DEFAULT_WATCHDOG_PERIODS, Endpoint, FaultConfig, LinkReport, LinkRun, PROTOCOL_VERSION,
+    Pacing, RigFactory, ServeOptions, ServeReport, ServedRig, ServedScenario, SessionRequest,
+};
+use crate::replay::{self, LawRun};
+use crate::robot::ArmModel;
+use crate::runner::{self, RunEnd};
+use crate::scenario::{PlantKind, Scenario};
+use crate::world::WorldError;
+
+/// Fault injection on what this side sends.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FaultArgs {
+    /// One-way delay of every datagram this side sends, ms of link (simulated) time.
+    #[arg(long, value_name = "MS", default_value_t = 0.0)]
+    link_latency_ms: f64,
+    /// Extra delay drawn uniformly from 0 to this, ms of link time.
+    #[arg(long, value_name = "MS", default_value_t = 0.0)]
+    link_jitter_ms: f64,
+    /// Fraction of the datagrams this side sends that are lost, 0–1.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.0)]
+    link_loss: f64,
+    /// Fraction of the datagrams this side sends held back behind the next one, 0–1.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.0)]
+    link_reorder: f64,
+    /// Seed of the fault stream. Default: the scenario's seed.
+    #[arg(long, value_name = "SEED")]
+    link_seed: Option<u64>,
+}
+
+impl FaultArgs {
+    /// The faults, validated; `stream` tells the two sides' streams apart.
+    fn faults(&self, scenario_seed: u64, stream: u64) -> Result<FaultConfig, String> {
+        let faults = FaultConfig {
+            latency_s: self.link_latency_ms * 1e-3,
+            jitter_s: self.link_jitter_ms * 1e-3,
+            loss: self.link_loss,
+            reorder: self.link_reorder,
+            seed: self
+                .link_seed
+                .unwrap_or(scenario_seed)
+                .wrapping_mul(2)
+                .wrapping_add(stream),
+        };
+        faults.validate().map_err(|e| e.to_string())?;
+        Ok(faults)
+    }
+}
+
+/// `serve`'s arguments.
+#[derive(Debug, clap::Args)]
+pub struct ServeArgs {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// Address to listen on, IP:PORT (port 0: any free port; the bound address is printed).
+    #[arg(long, value_name = "ADDR")]
+    listen: String,
+    /// Pace the world at this many times real time (default 1: real time).
+    #[arg(long, value_name = "N", conflicts_with = "lockstep")]
+    pace: Option<f64>,
+    /// Wait for the command answering each state (deterministic).
+    #[arg(long)]
+    lockstep: bool,
+    /// Periods without a valid command after which the arm holds and the run stops.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_WATCHDOG_PERIODS)]
+    watchdog_periods: u32,
+    /// Silence after which a state is sent again, in lockstep and for a session's first
+    /// state, ms of wall clock (each silence counts as a missed period).
+    #[arg(long, value_name = "MS", default_value_t = 200.0)]
+    resend_ms: f64,
+    /// How long to wait for each run's controller to say hello, s.
+    #[arg(long, value_name = "S", default_value_t = 60.0)]
+    hello_timeout_s: f64,
+    /// Output folder for serve.json and robot_trace.csv. Default: runs/<scenario>/serve/.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Seed of the run's random streams, instead of the scenario's.
+    #[arg(long)]
+    seed: Option<u64>,
+    #[command(flatten)]
+    faults: FaultArgs,
+}
+
+/// `control`'s arguments.
+#[derive(Debug, clap::Args)]
+pub struct ControlArgs {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// The robot side's address, IP:PORT.
+    #[arg(long, value_name = "ADDR")]
+    connect: String,
+    /// Periods without a fresh state after which the controller latches a safety stop.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_WATCHDOG_PERIODS)]
+    watchdog_periods: u32,
+    /// How long to wait for the robot side's welcome, s.
+    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    connect_timeout_s: f64,
+    /// Output folder. Default: runs/<scenario name>/.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Seed of the run's random streams, instead of the scenario's.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Write no recording.
+    #[arg(long)]
+    no_rrd: bool,
+    #[command(flatten)]
+    faults: FaultArgs,
+}
+
+/// The fault streams of the two sides.
+const ROBOT_STREAM: u64 = 0;
+const CONTROLLER_STREAM: u64 = 1;
+
+fn load(path: &Path, seed: Option<u64>) -> Result<Scenario, String> {
+    let mut scenario = Scenario::load(path).map_err(|e| e.to_string())?;
+    if let Some(seed) = seed {
+        scenario.spec.seed = seed;
+    }
+    Ok(scenario)
+}
+
+fn address(flag: &str, text: &str) -> Result<SocketAddr, String> {
+    text.parse()
+        .map_err(|_| format!("{flag} {text}: not an address (want IP:PORT, e.g. 127.0.0.1:7000)"))
+}
+
+fn positive(flag: &str, value: f64, want: &str) -> Result<f64, String> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(format!("{flag} {value}: {want}"))
+    }
+}
+
+fn watchdog(periods: u32) -> Result<u32, String> {
+    if (1..=1000).contains(&periods) {
+        Ok(periods)
+    } else {
+        Err(format!(
+            "--watchdog-periods {periods}: must be from 1 to 1000"
+        ))
+    }
+}
+
+fn served(scenario: &Scenario) -> ServedScenario {
+    ServedScenario {
+        name: scenario.name().to_owned(),
+        crc: link::scenario_crc(scenario),
+        runs: scenario.controllers().count() as u32,
+        period_s: scenario.controller.config().period_s,
+    }
+}
+
+/// Builds each run's plant from the scenario.
+struct Plants<'a>(&'a Scenario);
+
+impl RigFactory for Plants<'_> {
+    type Error = WorldError;
+
+    fn build(&mut self, _run_index: u32) -> Result<Box<dyn ServedRig>, WorldError> {
+        Ok(match self.0.spec.plant.kind {
+            PlantKind::Ideal => Box::new(replay::ideal_plant(self.0)),
+            PlantKind::Rapier => Box::new(replay::world(self.0)?),
+        })
+    }
+}
+
+/// Runs `serve`.
+pub fn serve(args: &ServeArgs) -> ExitCode {
+    let setup = || -> Result<_, String> {
+        let scenario = load(&args.scenario, args.seed)?;
+        let listen = address("--listen", &args.listen)?;
+        let pacing = match (args.lockstep, args.pace) {
+            (true, _) => Pacing::Lockstep,
+            (false, pace) => Pacing::RealTime {
+                pace: positive(
+                    "--pace",
+                    pace.unwrap_or(1.0),
+                    "must be a positive factor of real time",
+                )?,
+            },
+        };
+        let options = ServeOptions {
+            pacing,
+            watchdog_periods: watchdog(args.watchdog_periods)?,
+            resend_s: positive("--resend-ms", args.resend_ms, "must be a positive time")? * 1e-3,
+        };
+        let hello_timeout = positive(
+            "--hello-timeout-s",
+            args.hello_timeout_s,
+            "must be a positive time",
+        )?;
+        let faults = args.faults.faults(scenario.spec.seed, ROBOT_STREAM)?;
+        let pace = match pacing {
+            Pacing::RealTime { pace } => pace,
+            Pacing::Lockstep => 1.0,
+        };
+        let socket =
+            UdpSocket::bind(listen).map_err(|e| format!("--listen {listen}: cannot bind: {e}"))?;
+        let endpoint =
+            Endpoint::new(socket, faults, pace).map_err(|e| format!("--listen {listen}: {e}"))?;
+        Ok((
+            scenario,
+            options,
+            Duration::from_secs_f64(hello_timeout),
+            endpoint,
+        ))
+    };
+    let (scenario, options, hello_timeout, mut endpoint) = match setup() {
+        Ok(setup) => setup,
+        Err(message) => return bad_input(&message),
+    };
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("runs").join(scenario.name()).join("serve"));
+    if let Err(error) = crate::output::create_dir(&dir) {
+        return bad_input(&error);
+    }
+    let bound = endpoint
+        .local_addr()
+        .map_or_else(|_| args.listen.clone(), |a| a.to_string());
+    println!("serving {} on {bound}", scenario.name());
+    let served = served(&scenario);
+    let record = link::serve(
+        &served,
+        &mut Plants(&scenario),
+        &mut endpoint,
+        options,
+        hello_timeout,
+        |line| eprintln!("scorbot-sim serve: {line}"),
+    );
+    let record = match record {
+        Ok(record) => record,
+        Err(error) => {
+            let key = match &error {
+                WorldError::PathOutOfReach { .. } => "workpiece.origin_mm: ",
+                WorldError::Urdf(_) | WorldError::RapierUrdf { .. } => "plant.urdf: ",
+                _ => "",
+            };
+            return bad_input(&format!("{}: {key}{error}", scenario.path.display()));
+        }
+    };
+    let pacing = match options.pacing {
+        Pacing::Lockstep => "lockstep".to_owned(),
+        Pacing::RealTime { pace } => format!("real time x{pace}"),
+    };
+    let report = ServeReport {
+        scenario: scenario.name(),
+        protocol_version: PROTOCOL_VERSION,
+        listen: bound,
+        pacing,
+        watchdog_periods: options.watchdog_periods,
+        completed: record.completed,
+        end: &record.end,
+        refused: &record.refused,
+        sessions: record.sessions.iter().map(|s| s.summary()).collect(),
+    };
+    if let Err(error) = link::write_serve(&dir, &report, &record) {
+        return bad_input(&error);
+    }
+    for session in &report.sessions {
+        println!(
+            "  run {}: {} periods, {} commands applied, {} held; {}",
+            session.run_index,
+            session.periods,
+            session.commands_applied,
+            session.held_periods,
+            session.end
+        );
+    }
+    println!("  {}", record.end);
+    println!(
+        "  outputs in {}: serve.json, robot_trace.csv",
+        dir.display()
+    );
+    if record.completed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_RUN_FAILED)
+    }
+}
+
+/// Runs `control`.
+pub fn control(args: &ControlArgs) -> ExitCode {
+    let setup = || -> Result<_, String> {
+        let scenario = load(&args.scenario, args.seed)?;
+        let peer = address("--connect", &args.connect)?;
+        let watchdog = watchdog(args.watchdog_periods)?;
+        let timeout = positive(
+            "--connect-timeout-s",
+            args.connect_timeout_s,
+            "must be a positive time",
+        )?;
+        let faults = args.faults.faults(scenario.spec.seed, CONTROLLER_STREAM)?;
+        let any: SocketAddr = if peer.is_ipv4() {
+            ([0, 0, 0, 0], 0).into()
+        } else {
+            (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+        };
+        let socket = UdpSocket::bind(any)
+            .and_then(|socket| socket.connect(peer).map(|()| socket))
+            .map_err(|e| format!("--connect {peer}: {e}"))?;
+        let endpoint =
+            Endpoint::new(socket, faults, 1.0).map_err(|e| format!("--connect {peer}: {e}"))?;
+        Ok((
+            scenario,
+            peer,
+            watchdog,
+            Duration::from_secs_f64(timeout),
+            endpoint,
+        ))
+    };
+    let (scenario, peer, watchdog, timeout, mut endpoint) = match setup() {
+        Ok(setup) => setup,
+        Err(message) => return bad_input(&message),
+    };
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("runs").join(scenario.name()));
+    let viewer = if args.no_rrd {
+        Viewer::None
+    } else {
+        Viewer::File
+    };
+    let progress = ProgressBar::new_spinner().with_style(
+        ProgressStyle::with_template("{spinner} {prefix} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    progress.set_prefix(format!("{} over {peer}", scenario.name()));
+    // The arm's links for the recording, from the joint angles on the wire.
+    let model = match scenario.spec.plant.kind {
+        PlantKind::Rapier => scenario.urdf.model().ok(),
+        PlantKind::Ideal => None,
+    };
+    let mut link_runs = Vec::new();
+    let replayed = outputs::runs_into(&scenario, &dir, &viewer, &progress, |observer, _| {
+        let mut runs = Vec::new();
+        for (index, controller) in scenario.controllers().enumerate() {
+            let law = controller.step_law().name();
+            observer.start_run(index, law);
+            let request = SessionRequest {
+                session: session_number(index),
+                scenario: scenario.name().to_owned(),
+                scenario_crc: link::scenario_crc(&scenario),
+                run_index: index as u32,
+                period_s: controller.config().period_s,
+            };
+            let mut arm = link::connect(&mut endpoint, peer, &request, watchdog, timeout)
+                .map_err(|e| ReplayError::Link(format!("--connect {peer}: {e}")))?;
+            let mut controller = controller.clone();
+            let started = Instant::now();
+            let record = runner::run(
+                &mut controller,
+                &mut arm,
+                scenario.max_duration_s,
+                |row, arm| {
+                    let links = link_poses(model.as_ref(), arm.joint_angles_rad());
+                    observer.period(row, &links);
+                },
+            );
+            let physics_steps = arm.physics_steps();
+            arm.finish(&bye_reason(&record.end));
+            let run = replay::law_run(
+                &scenario,
+                law,
+                record,
+                physics_steps,
+                started.elapsed().as_secs_f64(),
+            );
+            link_runs.push(LinkRun {
+                controller: law,
+                end: run
+                    .metrics
+                    .stop_reason
+                    .clone()
+                    .unwrap_or_else(|| "completed".to_owned()),
+                periods: run.metrics.control_periods as u64,
+                link: std::mem::take(endpoint.stats_mut()),
+            });
+            let stopped = !run.metrics.completed;
+            runs.push(run);
+            if stopped {
+                break;
+            }
+        }
+        Ok(runs)
+    });
+    progress.finish_and_clear();
+    let mut replayed = match replayed {
+        Ok(replayed) => replayed,
+        Err(error) => return bad_input(&error),
+    };
+    let link_path = dir.join("link.json");
+    let report = LinkReport {
+        scenario: scenario.name(),
+        protocol_version: PROTOCOL_VERSION,
+        connect: peer.to_string(),
+        watchdog_periods: watchdog,
+        runs: &link_runs,
+    };
+    if let Err(error) = link::write_link(&link_path, &report) {
+        return bad_input(&error);
+    }
+    replayed.files.push(link_path);
+    print_control(&scenario, &replayed.runs, &link_runs, &replayed.files, &dir);
+    let completed = replayed.runs.len() == scenario.controllers().count()
+        && replayed.runs.iter().all(|r: &LawRun| r.metrics.completed);
+    if completed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_RUN_FAILED)
+    }
+}
+
+fn print_control(
+    scenario: &Scenario,
+    runs: &[LawRun],
+    link_runs: &[LinkRun],
+    files: &[PathBuf],
+    dir: &Path,
+) {
+    for (run, link_run) in runs.iter().zip(link_runs) {
+        print!("{}", super::run::summary(scenario, run));
+        let stats = &link_run.link;
+        println!(
+            "  link              {} sent ({} resent, {} lost and {} reordered by injection), {} received, {} accepted, {} dropped, {} superseded",
+            stats.sent,
+            stats.resent,
+            stats.injected_losses,
+            stats.injected_reorders,
+            stats.received,
+            stats.accepted,
+            stats.dropped.total(),
+            stats.superseded
+        );
+    }
+    println!("  outputs in {}:", dir.display());
+    for file in files {
+        let name = file.file_name().map_or_else(
+            || file.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        println!("    {name}");
+    }
+}
+
+/// What the controller side tells the robot side at the end of a run.
+fn bye_reason(end: &RunEnd) -> String {
+    match end {
+        RunEnd::Finished(reason) => format!("finished: {reason:?}"),
+        other => other.stop_reason().unwrap_or_default(),
+    }
+}
+
+/// A session number unlikely to repeat across processes: the process id, the clock and the
+/// run.
+fn session_number(run_index: usize) -> u64 {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    (u64::from(std::process::id()) << 32) ^ nanos ^ (run_index as u64)
+}
+
+/// The arm's link poses (base frame) at the joint angles the robot side sent.
+fn link_poses<'m>(
+    model: Option<&'m ArmModel>,
+    joint_angles: Option<[f64; 5]>,
+) -> Vec<(&'m str, nalgebra::Isometry3<f64>)> {
+    match (model, joint_angles) {
+        (Some(model), Some(q)) => model
+            .link_poses(&q)
+            .iter()
+            .map(|l| (l.name, l.pose))
+            .collect(),
+        _ => Vec::new(),
+    }
+}

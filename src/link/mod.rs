@@ -1,0 +1,51 @@
+//! The controller across a real link: the robot side (`serve`: the simulated plant behind a
+//! UDP socket) and the controller side (`control`: the controller's hardware interface over
+//! UDP), the versioned wire protocol between them, seeded fault injection, and the counts of
+//! what each side saw.
+//!
+//! The link lives beside the world, not in the controller: `controller/` stays free of
+//! sockets, clocks and simulators, and drives a [`LinkArm`] exactly as it drives the
+//! in-process world. Wall clocks ([`std::time::Instant`]) are read here only, for pacing,
+//! watchdogs and fault delays.
+
+mod controller_side;
+mod endpoint;
+mod faults;
+mod files;
+mod protocol;
+mod robot_side;
+mod stats;
+
+pub use controller_side::{
+    ConnectError, HELLO_RETRY_S, LinkArm, LinkError, SessionRequest, connect,
+};
+pub use endpoint::{Endpoint, Incoming};
+pub use faults::{Fate, FaultConfig, FaultError, FaultyLink, MAX_DELAY_S};
+pub use files::{LinkReport, LinkRun, ROBOT_TRACE_COLUMNS, ServeReport, write_link, write_serve};
+pub use protocol::{
+    Bye, Command, DecodeError, Hello, MAGIC, MAX_DATAGRAM, MAX_TEXT, Message, PROTOCOL_VERSION,
+    Pacing, Refuse, RobotStatus, SimTruth, State, Welcome, decode, encode, encode_as,
+    frame_version, one_line_text,
+};
+pub use robot_side::{
+    FINAL_COPIES, MAX_SPEED_M_S, Rig, RigFactory, RobotRow, ServeOptions, ServeRecord, ServedRig,
+    ServedScenario, SessionEnd, SessionRecord, SessionSummary, check_hello, refusal, run_session,
+    serve,
+};
+pub use stats::{DropCounts, LinkStats};
+
+use crate::scenario::Scenario;
+
+/// The default watchdog: periods without a valid command (robot side) or a fresh state
+/// (controller side) before a stop.
+pub const DEFAULT_WATCHDOG_PERIODS: u32 = 3;
+
+/// The scenario's fingerprint both sides compare at the hello: CRC-32 of its settings as
+/// loaded, seed included.
+pub fn scenario_crc(scenario: &Scenario) -> u32 {
+    crc32fast::hash(
+        serde_json::to_string(&scenario.spec)
+            .unwrap_or_default()
+            .as_bytes(),
+    )
+}

@@ -1,0 +1,698 @@
+//! The robot side of the link (`serve`): the simulated plant behind a socket. Each control
+//! period it reads the plant, sends the state, and applies the command that answers it; when
+//! no valid command comes for `watchdog_periods` periods it holds the arm and stops, as a
+//! real arm's external-control interface does.
+//!
+//! Pacing: in lockstep the plant waits for the command answering each state (the state is
+//! sent again every `resend_s` of silence, and each silence counts as a missed period). At
+//! real time (`pace` times it) period k ends at a wall-clock deadline; the freshest valid
+//! command received by then is applied, or the arm holds for the period. The first state of
+//! a session is always waited for in lockstep, so a session's start (building the world,
+//! the handshake) costs no periods.
+//!
+//! A command is valid when it is of this session, new (its sequence number above every one
+//! seen), answers a state already sent and newer than the one the last applied command
+//! answered, at most `watchdog_periods` old, spread over the control period, and no faster
+//! than [`MAX_SPEED_M_S`].
+
+use std::net::SocketAddr;
+use std::time::{Duration, Instant};
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use super::endpoint::{Endpoint, Incoming};
+use super::protocol::{
+    Command, Hello, Message, Pacing, Refuse, RobotStatus, SimTruth, State, Welcome, one_line_text,
+};
+use super::stats::LinkStats;
+use crate::controller::{CartesianCommand, HardwareInterface};
+use crate::plant::{SpringWallPlant, Wall};
+use crate::runner::GroundTruth;
+use crate::world::World;
+
+/// The fastest tool-centre motion the robot side accepts, m/s: the SCORBOT-ER VII's
+/// maximum path speed.
+pub const MAX_SPEED_M_S: f64 = 1.0;
+
+/// Copies of a final message (a stop, a bye) sent, since nothing answers them.
+pub const FINAL_COPIES: usize = 3;
+
+/// A plant the robot side can serve: the controller's hardware interface, the ground truth,
+/// and what the state message reports besides.
+pub trait Rig: HardwareInterface + GroundTruth {
+    /// Joint angles, rad, base to wrist roll (`None` for a plant without joints).
+    fn joint_angles_rad(&self) -> Option<[f64; 5]>;
+    /// Physics steps taken so far.
+    fn physics_steps(&self) -> u64;
+}
+
+impl Rig for World {
+    fn joint_angles_rad(&self) -> Option<[f64; 5]> {
+        Some(self.joint_angles())
+    }
+
+    fn physics_steps(&self) -> u64 {
+        World::physics_steps(self)
+    }
+}
+
+impl<W: Wall> Rig for SpringWallPlant<W> {
+    fn joint_angles_rad(&self) -> Option<[f64; 5]> {
+        None
+    }
+
+    fn physics_steps(&self) -> u64 {
+        0
+    }
+}
+
+/// How `serve` runs its sessions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServeOptions {
+    /// Lockstep, or real time at a pace.
+    pub pacing: Pacing,
+    /// Periods without a valid command after which the arm stops (default 3).
+    pub watchdog_periods: u32,
+    /// Silence after which a state is sent again, in lockstep and for a session's first
+    /// state, wall clock, s.
+    pub resend_s: f64,
+}
+
+/// What the robot side did in one control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotRow {
+    /// The period, the sequence number of its state.
+    pub period: u64,
+    /// Simulated time at its start, s.
+    pub time_s: f64,
+    /// The state the applied command answered (`None`: the arm held).
+    pub answered: Option<u64>,
+    /// The displacement applied over the period, task frame, m (zero when holding).
+    pub displacement_t: Vector3<f64>,
+    /// Periods in a row without a valid command, this one included.
+    pub missed_periods: u32,
+}
+
+/// How a session ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SessionEnd {
+    /// The controller said its run was over.
+    Bye(String),
+    /// No valid command for the watchdog's periods: the arm holds.
+    Watchdog {
+        /// The watchdog's periods.
+        periods: u32,
+        /// Simulated time of the stop, s.
+        time_s: f64,
+    },
+    /// The plant failed (out of reach, physics blow-up).
+    Plant(String),
+    /// The socket failed.
+    Socket(String),
+}
+
+impl SessionEnd {
+    /// One line for summaries.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Bye(reason) => format!("controller ended its run: {reason}"),
+            Self::Watchdog { periods, time_s } => format!(
+                "watchdog: no valid command for {periods} periods, arm held at t = {time_s:.3} s"
+            ),
+            Self::Plant(message) => format!("plant: {message}"),
+            Self::Socket(message) => format!("socket: {message}"),
+        }
+    }
+
+    /// Whether the robot side stopped on its own (anything but the controller's bye).
+    pub fn is_stop(&self) -> bool {
+        !matches!(self, Self::Bye(_))
+    }
+}
+
+/// One session: one run of one of the scenario's controllers.
+#[derive(Debug, Clone)]
+pub struct SessionRecord {
+    /// Which of the scenario's controllers ran.
+    pub run_index: u32,
+    /// The controller's address.
+    pub peer: SocketAddr,
+    /// Every period served.
+    pub rows: Vec<RobotRow>,
+    /// How it ended.
+    pub end: SessionEnd,
+    /// The link's counts over the session (its hello included).
+    pub stats: LinkStats,
+}
+
+/// A session's summary, as `serve.json` reports it.
+#[derive(Debug, Clone, Serialize)]
+pub struct SessionSummary {
+    /// Which of the scenario's controllers ran.
+    pub run_index: u32,
+    /// The controller's address.
+    pub peer: String,
+    /// Periods served.
+    pub periods: u64,
+    /// Periods with a command applied.
+    pub commands_applied: u64,
+    /// Periods the arm held for want of a valid command.
+    pub held_periods: u64,
+    /// The last period with a command applied.
+    pub last_applied_period: Option<u64>,
+    /// Simulated time at the end, s.
+    pub end_time_s: f64,
+    /// How it ended, one line.
+    pub end: String,
+    /// Whether the robot side stopped on its own.
+    pub stopped: bool,
+    /// The link's counts.
+    pub link: LinkStats,
+}
+
+impl SessionRecord {
+    /// The summary.
+    pub fn summary(&self) -> SessionSummary {
+        let applied = self.rows.iter().filter(|r| r.answered.is_some()).count() as u64;
+        SessionSummary {
+            run_index: self.run_index,
+            peer: self.peer.to_string(),
+            periods: self.rows.len() as u64,
+            commands_applied: applied,
+            held_periods: self.rows.len() as u64 - applied,
+            last_applied_period: self
+                .rows
+                .iter()
+                .rev()
+                .find(|r| r.answered.is_some())
+                .map(|r| r.period),
+            end_time_s: self.rows.last().map_or(0.0, |r| r.time_s),
+            end: self.end.describe(),
+            stopped: self.end.is_stop(),
+            link: self.stats,
+        }
+    }
+}
+
+/// Checks a hello against what this robot side serves next: `Err` is the refusal's reason.
+pub fn check_hello(
+    hello: &Hello,
+    scenario: &str,
+    scenario_crc: u32,
+    run_index: u32,
+    period_s: f64,
+) -> Result<(), String> {
+    if hello.scenario != scenario {
+        return Err(one_line_text(&format!(
+            "this robot side serves scenario {scenario}, not {}",
+            hello.scenario
+        )));
+    }
+    if hello.scenario_crc != scenario_crc {
+        return Err(format!(
+            "scenario {scenario} differs between the two sides (another file, or another --seed)"
+        ));
+    }
+    if hello.run_index != run_index {
+        return Err(format!(
+            "this robot side serves run {run_index} next, not {}",
+            hello.run_index
+        ));
+    }
+    if hello.period_s != period_s {
+        return Err(format!(
+            "the control period is {period_s} s here, {} s there",
+            hello.period_s
+        ));
+    }
+    Ok(())
+}
+
+/// What one incoming datagram means to a session.
+enum Event {
+    /// A valid command.
+    Command(Command),
+    /// The controller's bye.
+    Bye(String),
+    /// Nothing to act on (counted).
+    Nothing,
+}
+
+/// A session under way: the bookkeeping of sequence numbers and the watchdog.
+struct Session<'a> {
+    endpoint: &'a mut Endpoint,
+    welcome: Welcome,
+    peer: SocketAddr,
+    options: ServeOptions,
+    /// The state sent this period.
+    seq: u64,
+    /// The state the last applied command answered.
+    last_answered: Option<u64>,
+    /// The highest command sequence number seen.
+    highest_command: Option<u64>,
+}
+
+impl Session<'_> {
+    fn send(&mut self, message: &Message, resent: bool) -> Result<(), SessionEnd> {
+        self.endpoint
+            .send(message, self.peer, resent)
+            .map_err(|e| SessionEnd::Socket(e.to_string()))
+    }
+
+    fn receive(&mut self, deadline: Instant) -> Result<Option<Event>, SessionEnd> {
+        let incoming = self
+            .endpoint
+            .receive(deadline)
+            .map_err(|e| SessionEnd::Socket(e.to_string()))?;
+        Ok(incoming.map(|incoming| self.judge(incoming)))
+    }
+
+    fn judge(&mut self, incoming: Incoming) -> Event {
+        let session = self.welcome.session;
+        let stats = self.endpoint.stats_mut();
+        let message = match incoming {
+            Incoming::Message(message, _) => message,
+            Incoming::OtherVersion(..) => return Event::Nothing,
+        };
+        match message {
+            Message::Command(command) if command.session != session => {
+                stats.dropped.wrong_session += 1;
+                Event::Nothing
+            }
+            Message::Command(command) => {
+                match self.highest_command {
+                    Some(h) if command.seq == h => {
+                        stats.dropped.duplicate += 1;
+                        return Event::Nothing;
+                    }
+                    Some(h) if command.seq < h => {
+                        stats.dropped.out_of_order += 1;
+                        return Event::Nothing;
+                    }
+                    _ => self.highest_command = Some(command.seq),
+                }
+                let period = self.welcome.period_s;
+                let too_fast = Vector3::from(command.displacement_t).norm()
+                    > MAX_SPEED_M_S * command.duration_s;
+                if command.answers > self.seq
+                    || (command.duration_s - period).abs() > 1e-9 * period
+                    || too_fast
+                {
+                    stats.dropped.invalid += 1;
+                    return Event::Nothing;
+                }
+                let superseded = self.last_answered.is_some_and(|a| command.answers <= a);
+                let too_old = self.seq - command.answers > u64::from(self.options.watchdog_periods);
+                if superseded || too_old {
+                    stats.dropped.stale += 1;
+                    return Event::Nothing;
+                }
+                stats.accepted += 1;
+                Event::Command(command)
+            }
+            Message::Bye(bye) if bye.session == session => {
+                stats.accepted += 1;
+                Event::Bye(bye.reason)
+            }
+            Message::Hello(hello) if hello.session == session => {
+                // Our welcome was lost: say it again.
+                stats.accepted += 1;
+                let welcome = Message::Welcome(self.welcome.clone());
+                let _ = self.endpoint.send(&welcome, self.peer, true);
+                Event::Nothing
+            }
+            Message::Bye(_) => {
+                stats.dropped.wrong_session += 1;
+                Event::Nothing
+            }
+            _ => {
+                stats.dropped.unexpected += 1;
+                Event::Nothing
+            }
+        }
+    }
+
+    /// Waits for the command answering the current state, sending the state again after
+    /// each silence of `resend_s`: `Ok(None)` when the watchdog's periods pass in silence.
+    fn wait_in_lockstep(&mut self, state: &Message) -> Result<Option<Command>, SessionEnd> {
+        let resend = Duration::from_secs_f64(self.options.resend_s);
+        for silence in 0..self.options.watchdog_periods {
+            if silence > 0 {
+                self.send(state, true)?;
+            }
+            let deadline = Instant::now() + resend;
+            while let Some(event) = self.receive(deadline)? {
+                match event {
+                    Event::Command(command) => return Ok(Some(command)),
+                    Event::Bye(reason) => return Err(SessionEnd::Bye(reason)),
+                    Event::Nothing => {}
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    /// Takes every valid command received by `deadline`: the freshest one, if any.
+    fn collect_until(&mut self, deadline: Instant) -> Result<Option<Command>, SessionEnd> {
+        let mut freshest: Option<Command> = None;
+        while let Some(event) = self.receive(deadline)? {
+            match event {
+                Event::Command(command) => {
+                    if freshest.is_some() {
+                        self.endpoint.stats_mut().dropped.stale += 1;
+                    }
+                    freshest = Some(command);
+                }
+                Event::Bye(reason) => return Err(SessionEnd::Bye(reason)),
+                Event::Nothing => {}
+            }
+        }
+        Ok(freshest)
+    }
+}
+
+/// Serves one session on `rig` to `peer`, after `welcome` was sent. Returns every period
+/// served and how it ended; the arm is left where it stopped.
+pub fn run_session<R>(
+    endpoint: &mut Endpoint,
+    welcome: Welcome,
+    peer: SocketAddr,
+    rig: &mut R,
+    options: ServeOptions,
+) -> (Vec<RobotRow>, SessionEnd)
+where
+    R: Rig,
+    R::Error: std::fmt::Display,
+{
+    let period_s = welcome.period_s;
+    let wall_period = match options.pacing {
+        Pacing::RealTime { pace } => Some(Duration::from_secs_f64(period_s / pace)),
+        Pacing::Lockstep => None,
+    };
+    let mut session = Session {
+        endpoint,
+        welcome,
+        peer,
+        options,
+        seq: 0,
+        last_answered: None,
+        highest_command: None,
+    };
+    let mut rows = Vec::new();
+    let mut missed = 0u32;
+    // The wall-clock start of the paced schedule: set once the first command is applied.
+    let mut clock: Option<Instant> = None;
+    let end = loop {
+        let measurement = match rig.read() {
+            Ok(measurement) => measurement,
+            Err(error) => break SessionEnd::Plant(error.to_string()),
+        };
+        let status = if missed == 0 {
+            RobotStatus::Running
+        } else {
+            RobotStatus::Holding {
+                missed_periods: missed,
+            }
+        };
+        let state = Message::State(State::from_measurement(
+            session.welcome.session,
+            session.seq,
+            &measurement,
+            rig.joint_angles_rad(),
+            status,
+            Some(truth(rig)),
+        ));
+        if let Err(end) = session.send(&state, false) {
+            break end;
+        }
+        let command = match (wall_period, clock) {
+            (Some(period), Some(start)) => {
+                session.collect_until(start + period.mul_f64(session.seq as f64))
+            }
+            _ => session.wait_in_lockstep(&state),
+        };
+        let command = match command {
+            Ok(command) => command,
+            Err(end) => break end,
+        };
+        let watchdog = options.watchdog_periods;
+        let applied = match command {
+            Some(command) => {
+                missed = 0;
+                session.last_answered = Some(command.answers);
+                command.cartesian()
+            }
+            None if clock.is_none() || wall_period.is_none() => {
+                // In lockstep the wait itself counted the watchdog's periods.
+                missed = watchdog;
+                CartesianCommand::hold(period_s)
+            }
+            None => {
+                missed += 1;
+                CartesianCommand::hold(period_s)
+            }
+        };
+        rows.push(RobotRow {
+            period: session.seq,
+            time_s: measurement.time_s,
+            answered: command.map(|c| c.answers),
+            displacement_t: applied.displacement_t,
+            missed_periods: missed,
+        });
+        if missed >= watchdog {
+            // Hold: no more motion, and say so.
+            break SessionEnd::Watchdog {
+                periods: watchdog,
+                time_s: measurement.time_s,
+            };
+        }
+        if let Err(error) = rig.write(&applied) {
+            break SessionEnd::Plant(error.to_string());
+        }
+        if clock.is_none() && command.is_some() {
+            // Period 1 ends one wall period from now.
+            clock = Some(Instant::now());
+        }
+        session.seq += 1;
+    };
+    if end.is_stop() {
+        announce_stop(&mut session, rig, &end);
+    }
+    (rows, end)
+}
+
+/// Tells the controller the arm has stopped: a last state with the stop's reason, sent a
+/// few times since nothing acknowledges it.
+fn announce_stop<R: Rig>(session: &mut Session<'_>, rig: &mut R, end: &SessionEnd) {
+    let Ok(measurement) = rig.read() else {
+        return;
+    };
+    let state = Message::State(State::from_measurement(
+        session.welcome.session,
+        session.seq + 1,
+        &measurement,
+        rig.joint_angles_rad(),
+        RobotStatus::Stopped {
+            reason: one_line_text(&end.describe()),
+        },
+        Some(truth(rig)),
+    ));
+    for copy in 0..FINAL_COPIES {
+        let _ = session.send(&state, copy > 0);
+    }
+    // Let delayed copies leave before the caller stops flushing.
+    let until = Instant::now() + Duration::from_millis(20);
+    while let Ok(Some(_)) = session.endpoint.receive(until) {}
+}
+
+fn truth<R: Rig>(rig: &R) -> SimTruth {
+    SimTruth {
+        contact_force_t: rig.true_contact_force_t().into(),
+        probe_centre_t: rig.true_probe_centre_t().coords.into(),
+        physics_steps: rig.physics_steps(),
+    }
+}
+
+/// A refusal of `hello`, for its sender.
+pub fn refusal(session: u64, reason: &str) -> Message {
+    Message::Refuse(Refuse {
+        session,
+        reason: one_line_text(reason),
+    })
+}
+
+/// Everything `serve` did.
+#[derive(Debug, Clone)]
+pub struct ServeRecord {
+    /// Every session, in order.
+    pub sessions: Vec<SessionRecord>,
+    /// Why serving ended, one line.
+    pub end: String,
+    /// Whether every run of the scenario was served to its controller's bye.
+    pub completed: bool,
+    /// Hellos refused, one line each.
+    pub refused: Vec<String>,
+}
+
+/// Builds the plant of run `run_index` of the scenario; the robot side serves it.
+pub trait RigFactory {
+    /// What goes wrong building a plant.
+    type Error;
+    /// The plant for one run, settled and tared, ready for its first read.
+    fn build(&mut self, run_index: u32) -> Result<Box<dyn ServedRig>, Self::Error>;
+}
+
+/// A rig behind a trait object: [`Rig`] with its errors made text.
+pub trait ServedRig {
+    /// Serves one session on this rig (see [`run_session`]).
+    fn serve(
+        &mut self,
+        endpoint: &mut Endpoint,
+        welcome: Welcome,
+        peer: SocketAddr,
+        options: ServeOptions,
+    ) -> (Vec<RobotRow>, SessionEnd);
+}
+
+impl<R> ServedRig for R
+where
+    R: Rig,
+    R::Error: std::fmt::Display,
+{
+    fn serve(
+        &mut self,
+        endpoint: &mut Endpoint,
+        welcome: Welcome,
+        peer: SocketAddr,
+        options: ServeOptions,
+    ) -> (Vec<RobotRow>, SessionEnd) {
+        run_session(endpoint, welcome, peer, self, options)
+    }
+}
+
+/// What a served scenario is, as a hello must name it.
+#[derive(Debug, Clone)]
+pub struct ServedScenario {
+    /// Its name.
+    pub name: String,
+    /// Its fingerprint.
+    pub crc: u32,
+    /// How many runs it has (its controllers).
+    pub runs: u32,
+    /// The control period, s.
+    pub period_s: f64,
+}
+
+/// Serves every run of a scenario in order: for each, builds its plant, waits up to
+/// `hello_timeout` for a controller's hello (refusing wrong ones, `log` told of each), and
+/// serves the session. Ends after the last run, or at the first session that does not end
+/// with the controller's bye.
+pub fn serve<F: RigFactory>(
+    scenario: &ServedScenario,
+    factory: &mut F,
+    endpoint: &mut Endpoint,
+    options: ServeOptions,
+    hello_timeout: Duration,
+    mut log: impl FnMut(&str),
+) -> Result<ServeRecord, F::Error> {
+    let mut record = ServeRecord {
+        sessions: Vec::new(),
+        end: String::new(),
+        completed: false,
+        refused: Vec::new(),
+    };
+    for run_index in 0..scenario.runs {
+        let mut rig = factory.build(run_index)?;
+        let Some((hello, peer)) = wait_for_hello(
+            scenario,
+            run_index,
+            endpoint,
+            hello_timeout,
+            &mut record,
+            &mut log,
+        ) else {
+            record.end = format!(
+                "no controller said hello for run {run_index} within {:.0} s",
+                hello_timeout.as_secs_f64()
+            );
+            return Ok(record);
+        };
+        let welcome = Welcome {
+            session: hello.session,
+            run_index,
+            period_s: scenario.period_s,
+            pacing: options.pacing,
+            resend_s: options.resend_s,
+            watchdog_periods: options.watchdog_periods,
+        };
+        endpoint.set_peer(Some(peer));
+        let sent = endpoint.send(&Message::Welcome(welcome.clone()), peer, false);
+        let (rows, end) = match sent {
+            Ok(()) => rig.serve(endpoint, welcome, peer, options),
+            Err(error) => (Vec::new(), SessionEnd::Socket(error.to_string())),
+        };
+        endpoint.set_peer(None);
+        let stopped = end.is_stop();
+        record.end = end.describe();
+        record.sessions.push(SessionRecord {
+            run_index,
+            peer,
+            rows,
+            end,
+            stats: std::mem::take(endpoint.stats_mut()),
+        });
+        if stopped {
+            return Ok(record);
+        }
+    }
+    record.completed = true;
+    Ok(record)
+}
+
+fn wait_for_hello(
+    scenario: &ServedScenario,
+    run_index: u32,
+    endpoint: &mut Endpoint,
+    timeout: Duration,
+    record: &mut ServeRecord,
+    log: &mut impl FnMut(&str),
+) -> Option<(Hello, SocketAddr)> {
+    let deadline = Instant::now() + timeout;
+    let mut refuse = |endpoint: &mut Endpoint, session, from: SocketAddr, reason: String| {
+        let line = format!("refused {from}: {reason}");
+        log(&line);
+        record.refused.push(line);
+        let _ = endpoint.send(&refusal(session, &reason), from, false);
+    };
+    loop {
+        match endpoint.receive(deadline) {
+            Ok(None) | Err(_) => return None,
+            Ok(Some(Incoming::OtherVersion(version, from))) => refuse(
+                endpoint,
+                0,
+                from,
+                format!(
+                    "protocol version {version}: this robot side speaks {}",
+                    super::protocol::PROTOCOL_VERSION
+                ),
+            ),
+            Ok(Some(Incoming::Message(Message::Hello(hello), from))) => {
+                match check_hello(
+                    &hello,
+                    &scenario.name,
+                    scenario.crc,
+                    run_index,
+                    scenario.period_s,
+                ) {
+                    Ok(()) => {
+                        endpoint.stats_mut().accepted += 1;
+                        return Some((hello, from));
+                    }
+                    Err(reason) => refuse(endpoint, hello.session, from, reason),
+                }
+            }
+            Ok(Some(Incoming::Message(..))) => endpoint.stats_mut().dropped.unexpected += 1,
+        }
+    }
+}
