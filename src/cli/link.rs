@@ -11,8 +11,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::outputs::{self, ReplayError, Viewer};
 use super::{EXIT_RUN_FAILED, bad_input};
 use crate::link::{
-    self, DEFAULT_WATCHDOG_PERIODS, Endpoint, FaultConfig, LinkReport, LinkRun, PROTOCOL_VERSION,
-    Pacing, RigFactory, ServeOptions, ServeReport, ServedRig, ServedScenario, SessionRequest,
+    self, DEFAULT_WATCHDOG_MIN_S, DEFAULT_WATCHDOG_PERIODS, Endpoint, FaultConfig, LinkReport,
+    LinkRun, PROTOCOL_VERSION, Pacing, RigFactory, ServeOptions, ServeReport, ServedRig,
+    ServedScenario, SessionRequest, Watchdog,
 };
 use crate::replay::{self, LawRun};
 use crate::robot::ArmModel;
@@ -76,6 +77,10 @@ pub struct ServeArgs {
     /// Periods without a valid command after which the arm holds and the run stops.
     #[arg(long, value_name = "N", default_value_t = DEFAULT_WATCHDOG_PERIODS)]
     watchdog_periods: u32,
+    /// The least wall-clock time either watchdog waits, ms: at a high pace the periods are
+    /// shorter than the operating system's scheduling hiccups.
+    #[arg(long, value_name = "MS", default_value_t = DEFAULT_WATCHDOG_MIN_S * 1e3)]
+    watchdog_min_ms: f64,
     /// Silence after which a state is sent again, in lockstep and for a session's first
     /// state, ms of wall clock (each silence counts as a missed period).
     #[arg(long, value_name = "MS", default_value_t = 200.0)]
@@ -104,6 +109,10 @@ pub struct ControlArgs {
     /// Periods without a fresh state after which the controller latches a safety stop.
     #[arg(long, value_name = "N", default_value_t = DEFAULT_WATCHDOG_PERIODS)]
     watchdog_periods: u32,
+    /// The least wall-clock time either watchdog waits, ms: at a high pace the periods are
+    /// shorter than the operating system's scheduling hiccups.
+    #[arg(long, value_name = "MS", default_value_t = DEFAULT_WATCHDOG_MIN_S * 1e3)]
+    watchdog_min_ms: f64,
     /// How long to wait for the robot side's welcome, s.
     #[arg(long, value_name = "S", default_value_t = 5.0)]
     connect_timeout_s: f64,
@@ -155,6 +164,14 @@ fn watchdog(periods: u32) -> Result<u32, String> {
     }
 }
 
+fn watchdog_min(ms: f64) -> Result<f64, String> {
+    if (0.0..=60_000.0).contains(&ms) {
+        Ok(ms * 1e-3)
+    } else {
+        Err(format!("--watchdog-min-ms {ms}: must be from 0 to 60000"))
+    }
+}
+
 fn served(scenario: &Scenario) -> ServedScenario {
     ServedScenario {
         name: scenario.name().to_owned(),
@@ -196,6 +213,7 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
         let options = ServeOptions {
             pacing,
             watchdog_periods: watchdog(args.watchdog_periods)?,
+            watchdog_min_s: watchdog_min(args.watchdog_min_ms)?,
             resend_s: positive("--resend-ms", args.resend_ms, "must be a positive time")? * 1e-3,
         };
         let hello_timeout = positive(
@@ -299,7 +317,10 @@ pub fn control(args: &ControlArgs) -> ExitCode {
     let setup = || -> Result<_, String> {
         let scenario = load(&args.scenario, args.seed)?;
         let peer = address("--connect", &args.connect)?;
-        let watchdog = watchdog(args.watchdog_periods)?;
+        let watchdog = Watchdog {
+            periods: watchdog(args.watchdog_periods)?,
+            min_s: watchdog_min(args.watchdog_min_ms)?,
+        };
         let timeout = positive(
             "--connect-timeout-s",
             args.connect_timeout_s,
@@ -410,7 +431,7 @@ pub fn control(args: &ControlArgs) -> ExitCode {
         scenario: scenario.name(),
         protocol_version: PROTOCOL_VERSION,
         connect: peer.to_string(),
-        watchdog_periods: watchdog,
+        watchdog_periods: watchdog.periods,
         runs: &link_runs,
     };
     if let Err(error) = link::write_link(&link_path, &report) {

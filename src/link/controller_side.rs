@@ -82,6 +82,15 @@ pub enum LinkError {
     Socket(String),
 }
 
+/// The controller side's watchdog.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Watchdog {
+    /// Periods (of the robot side's pace) without a fresh state before the safety stop.
+    pub periods: u32,
+    /// The least wall-clock wait before it, s (see [`super::ServeOptions::watchdog_min_s`]).
+    pub min_s: f64,
+}
+
 /// The robot across the link, as the controller's hardware.
 #[derive(Debug)]
 pub struct LinkArm<'a> {
@@ -89,6 +98,7 @@ pub struct LinkArm<'a> {
     peer: SocketAddr,
     welcome: Welcome,
     watchdog_periods: u32,
+    watchdog_min_s: f64,
     /// The newest state's sequence number.
     last_seq: Option<u64>,
     /// The last command sent, resent when its state comes again.
@@ -120,7 +130,7 @@ pub fn connect<'a>(
     endpoint: &'a mut Endpoint,
     peer: SocketAddr,
     request: &SessionRequest,
-    watchdog_periods: u32,
+    watchdog: Watchdog,
     timeout: Duration,
 ) -> Result<LinkArm<'a>, ConnectError> {
     let hello = Message::Hello(Hello {
@@ -182,7 +192,8 @@ pub fn connect<'a>(
         endpoint,
         peer,
         welcome,
-        watchdog_periods,
+        watchdog_periods: watchdog.periods,
+        watchdog_min_s: watchdog.min_s,
         last_seq: None,
         last_command: None,
         next_command_seq: 0,
@@ -233,7 +244,9 @@ impl LinkArm<'_> {
             (Pacing::RealTime { pace }, Some(_)) => self.welcome.period_s / pace,
             _ => self.welcome.resend_s,
         };
-        Duration::from_secs_f64(period * f64::from(self.watchdog_periods))
+        Duration::from_secs_f64(
+            (period * f64::from(self.watchdog_periods)).max(self.watchdog_min_s),
+        )
     }
 
     fn latch(&mut self, error: LinkError) -> LinkError {
@@ -258,6 +271,8 @@ impl LinkArm<'_> {
                     stats.dropped.duplicate += 1;
                     continue;
                 }
+                // Counted by the endpoint.
+                Some(Incoming::OtherVersion(..)) => continue,
                 Some(_) => {
                     stats.dropped.unexpected += 1;
                     continue;

@@ -38,13 +38,14 @@ pub struct ServeReport<'a> {
 }
 
 /// The columns of `robot_trace.csv`.
-pub const ROBOT_TRACE_COLUMNS: [&str; 8] = [
+pub const ROBOT_TRACE_COLUMNS: [&str; 9] = [
     "run",
     "period",
     "time_s",
     "applied",
     "answered",
     "missed_periods",
+    "slipped",
     "dx_mm",
     "dy_mm",
 ];
@@ -73,6 +74,7 @@ fn write_robot_trace(out: &mut dyn Write, record: &ServeRecord) -> std::io::Resu
                 row.answered.is_some().to_string(),
                 row.answered.map_or_else(String::new, |a| a.to_string()),
                 row.missed_periods.to_string(),
+                row.slipped.to_string(),
                 (row.displacement_t.x * 1e3).to_string(),
                 (row.displacement_t.y * 1e3).to_string(),
             ])?;

@@ -17,7 +17,7 @@ mod robot_side;
 mod stats;
 
 pub use controller_side::{
-    ConnectError, HELLO_RETRY_S, LinkArm, LinkError, SessionRequest, connect,
+    ConnectError, HELLO_RETRY_S, LinkArm, LinkError, SessionRequest, Watchdog, connect,
 };
 pub use endpoint::{Endpoint, Incoming};
 pub use faults::{Fate, FaultConfig, FaultError, FaultyLink, MAX_DELAY_S};
@@ -39,6 +39,9 @@ use crate::scenario::Scenario;
 /// The default watchdog: periods without a valid command (robot side) or a fresh state
 /// (controller side) before a stop.
 pub const DEFAULT_WATCHDOG_PERIODS: u32 = 3;
+
+/// The default least wall-clock time of either watchdog, s.
+pub const DEFAULT_WATCHDOG_MIN_S: f64 = 0.020;
 
 /// The scenario's fingerprint both sides compare at the hello: CRC-32 of its settings as
 /// loaded, seed included.

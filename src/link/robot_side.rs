@@ -74,6 +74,11 @@ pub struct ServeOptions {
     pub pacing: Pacing,
     /// Periods without a valid command after which the arm stops (default 3).
     pub watchdog_periods: u32,
+    /// The least wall-clock time without a valid command before the arm stops, s: at a
+    /// high pace the watchdog's periods are shorter than the operating system's
+    /// scheduling hiccups (several ms on a loaded machine). Default 20 ms, below the
+    /// 30 ms of three 10 ms periods at real time.
+    pub watchdog_min_s: f64,
     /// Silence after which a state is sent again, in lockstep and for a session's first
     /// state, wall clock, s.
     pub resend_s: f64,
@@ -92,6 +97,9 @@ pub struct RobotRow {
     pub displacement_t: Vector3<f64>,
     /// Periods in a row without a valid command, this one included.
     pub missed_periods: u32,
+    /// Whether the paced schedule slipped this period because the robot side itself was
+    /// late (so the controller still had half a period to answer).
+    pub slipped: bool,
 }
 
 /// How a session ended.
@@ -101,8 +109,10 @@ pub enum SessionEnd {
     Bye(String),
     /// No valid command for the watchdog's periods: the arm holds.
     Watchdog {
-        /// The watchdog's periods.
+        /// Periods without a valid command.
         periods: u32,
+        /// Wall-clock time since the last valid command, ms.
+        waited_ms: f64,
         /// Simulated time of the stop, s.
         time_s: f64,
     },
@@ -117,8 +127,12 @@ impl SessionEnd {
     pub fn describe(&self) -> String {
         match self {
             Self::Bye(reason) => format!("controller ended its run: {reason}"),
-            Self::Watchdog { periods, time_s } => format!(
-                "watchdog: no valid command for {periods} periods, arm held at t = {time_s:.3} s"
+            Self::Watchdog {
+                periods,
+                waited_ms,
+                time_s,
+            } => format!(
+                "watchdog: no valid command for {periods} periods ({waited_ms:.0} ms), arm held at t = {time_s:.3} s"
             ),
             Self::Plant(message) => format!("plant: {message}"),
             Self::Socket(message) => format!("socket: {message}"),
@@ -161,6 +175,8 @@ pub struct SessionSummary {
     pub held_periods: u64,
     /// The last period with a command applied.
     pub last_applied_period: Option<u64>,
+    /// Periods whose deadline slipped because the robot side itself ran late.
+    pub slipped_periods: u64,
     /// Simulated time at the end, s.
     pub end_time_s: f64,
     /// How it ended, one line.
@@ -187,6 +203,7 @@ impl SessionRecord {
                 .rev()
                 .find(|r| r.answered.is_some())
                 .map(|r| r.period),
+            slipped_periods: self.rows.iter().filter(|r| r.slipped).count() as u64,
             end_time_s: self.rows.last().map_or(0.0, |r| r.time_s),
             end: self.end.describe(),
             stopped: self.end.is_stop(),
@@ -401,8 +418,10 @@ where
     };
     let mut rows = Vec::new();
     let mut missed = 0u32;
-    // The wall-clock start of the paced schedule: set once the first command is applied.
-    let mut clock: Option<Instant> = None;
+    let mut last_valid = Instant::now();
+    let watchdog_min = Duration::from_secs_f64(options.watchdog_min_s);
+    // The paced schedule's last deadline: set once the first command is applied.
+    let mut last_deadline: Option<Instant> = None;
     let end = loop {
         let measurement = match rig.read() {
             Ok(measurement) => measurement,
@@ -426,9 +445,19 @@ where
         if let Err(end) = session.send(&state, false) {
             break end;
         }
-        let command = match (wall_period, clock) {
-            (Some(period), Some(start)) => {
-                session.collect_until(start + period.mul_f64(session.seq as f64))
+        let sent_at = Instant::now();
+        let mut slipped = false;
+        let waited = wall_period.is_none() || last_deadline.is_none();
+        let command = match (wall_period, last_deadline) {
+            (Some(period), Some(last)) => {
+                // The simulator's own lateness (descheduled, a slow step) is not the link's:
+                // when the schedule would leave the controller less than half a period to
+                // answer, the schedule slips.
+                let earliest = sent_at + period / 2;
+                let deadline = (last + period).max(earliest);
+                slipped = deadline > last + period;
+                last_deadline = Some(deadline);
+                session.collect_until(deadline)
             }
             _ => session.wait_in_lockstep(&state),
         };
@@ -443,36 +472,39 @@ where
                 session.last_answered = Some(command.answers);
                 command.cartesian()
             }
-            None if clock.is_none() || wall_period.is_none() => {
-                // In lockstep the wait itself counted the watchdog's periods.
-                missed = watchdog;
-                CartesianCommand::hold(period_s)
-            }
             None => {
-                missed += 1;
+                missed += if waited { watchdog } else { 1 };
                 CartesianCommand::hold(period_s)
             }
         };
+        // In lockstep the wait itself counted the watchdog's silences; paced, the periods
+        // must also have lasted the watchdog's wall-clock floor.
+        let expired = missed >= watchdog && (waited || last_valid.elapsed() >= watchdog_min);
+        if command.is_some() {
+            last_valid = Instant::now();
+        }
         rows.push(RobotRow {
             period: session.seq,
             time_s: measurement.time_s,
             answered: command.map(|c| c.answers),
             displacement_t: applied.displacement_t,
             missed_periods: missed,
+            slipped,
         });
-        if missed >= watchdog {
+        if expired {
             // Hold: no more motion, and say so.
             break SessionEnd::Watchdog {
-                periods: watchdog,
+                periods: missed,
+                waited_ms: last_valid.elapsed().as_secs_f64() * 1e3,
                 time_s: measurement.time_s,
             };
         }
         if let Err(error) = rig.write(&applied) {
             break SessionEnd::Plant(error.to_string());
         }
-        if clock.is_none() && command.is_some() {
+        if last_deadline.is_none() && command.is_some() {
             // Period 1 ends one wall period from now.
-            clock = Some(Instant::now());
+            last_deadline = Some(Instant::now());
         }
         session.seq += 1;
     };

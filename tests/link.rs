@@ -1,0 +1,768 @@
+//! The controller across a real link (`serve` and `control` over UDP on loopback).
+//!
+//! | what | test |
+//! |---|---|
+//! | lockstep reproduces the in-process `run` of Fig. 7 and Fig. 8 bit for bit | `lockstep_over_loopback_reproduces_run_bit_for_bit` |
+//! | killing the controller: the robot side holds and stops within its watchdog | `killing_the_controller_stops_the_robot_side_within_its_watchdog` |
+//! | killing the robot side: the controller latches a safety stop, outputs complete | `killing_the_robot_side_stops_the_controller_within_its_watchdog` |
+//! | arbitrary datagrams at a live `serve`: none applied, none panics | `bad_datagrams_at_serve_are_counted_and_never_applied` |
+//! | arbitrary datagrams at `control`: only fresh, valid states answered | `bad_datagrams_at_control_are_counted_and_never_answered` |
+//! | a version mismatch is refused at connect, both ways | `a_version_mismatch_is_refused_at_connect` |
+//! | bad flags: one line naming the flag, exit 2, no panic | `bad_link_flags_name_the_flag` |
+//!
+//! Every socket is on 127.0.0.1 with an OS-chosen port; every wait is bounded.
+
+use std::io::{BufRead, BufReader};
+use std::net::{SocketAddr, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use scorbot_sim::link::{
+    self, Bye, Command as LinkCommand, Hello, MAX_DATAGRAM, Message, Pacing, RobotStatus, SimTruth,
+    State, Welcome,
+};
+use serde_json::Value;
+
+mod common;
+use common::{scorbot, scratch};
+
+const FIG07: &str = "scenarios/fig07_fuzzy_vs_constant.toml";
+const FIG08: &str = "scenarios/fig08_path.toml";
+
+fn binary() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_scorbot-sim"));
+    command.current_dir(env!("CARGO_MANIFEST_DIR"));
+    command
+}
+
+/// A running `serve`, and the address it bound.
+struct Served {
+    child: Child,
+    addr: SocketAddr,
+}
+
+/// Starts `serve SCENARIO --listen 127.0.0.1:0 --out OUT ARGS` and reads the bound address
+/// from its first line.
+fn serve(scenario: &str, out: &Path, args: &[&str]) -> Served {
+    let mut child = binary()
+        .args(["serve", scenario, "--listen", "127.0.0.1:0", "--out"])
+        .arg(out)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("serve starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.as_mut().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let addr = line
+        .split_whitespace()
+        .last()
+        .and_then(|a| a.parse().ok())
+        .unwrap_or_else(|| panic!("serve printed no address: {line:?}"));
+    Served { child, addr }
+}
+
+fn control_command(scenario: &str, addr: SocketAddr, out: &Path, args: &[&str]) -> Command {
+    let mut command = binary();
+    command
+        .args([
+            "control",
+            scenario,
+            "--connect",
+            &addr.to_string(),
+            "--no-rrd",
+            "--out",
+        ])
+        .arg(out)
+        .args(args);
+    command
+}
+
+/// Waits for `child` to exit, at most `limit`: its output, or a panic (after killing it).
+fn wait_bounded(mut child: Child, limit: Duration) -> Output {
+    let until = Instant::now() + limit;
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > until {
+            child.kill().ok();
+            panic!("process still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn json(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// metrics.json without the figures that differ between any two runs (wall-clock time) or
+/// that the controller side knows only up to its last state (physics steps).
+fn comparable_metrics(path: &Path) -> Value {
+    fn strip(value: &mut Value) {
+        if let Value::Object(map) = value {
+            for key in ["wall_time_s", "real_time_factor", "physics_steps"] {
+                map.remove(key);
+            }
+            map.values_mut().for_each(strip);
+        } else if let Value::Array(items) = value {
+            items.iter_mut().for_each(strip);
+        }
+    }
+    let mut value = json(path);
+    strip(&mut value);
+    value
+}
+
+/// The rows of a CSV file as maps from column to text.
+fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            headers
+                .iter()
+                .zip(r.iter())
+                .map(|(h, v)| (h.to_owned(), v.to_owned()))
+                .collect()
+        })
+        .collect()
+}
+
+fn assert_no_panic(output: &Output) {
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn lockstep_over_loopback_reproduces_run_bit_for_bit() {
+    for (scenario, name) in [(FIG07, "fig07"), (FIG08, "fig08")] {
+        let dir = scratch(&format!("lockstep_{name}"));
+        let local = dir.join("run");
+        let output = scorbot(&[
+            "run",
+            scenario,
+            "--no-rrd",
+            "--out",
+            local.to_str().unwrap(),
+        ]);
+        assert_eq!(output.status.code(), Some(0), "{output:?}");
+
+        let served = serve(scenario, &dir.join("serve"), &["--lockstep"]);
+        let remote = dir.join("control");
+        let control = control_command(scenario, served.addr, &remote, &[])
+            .output()
+            .unwrap();
+        assert_no_panic(&control);
+        assert_eq!(control.status.code(), Some(0), "{control:?}");
+        let serve_out = wait_bounded(served.child, Duration::from_secs(20));
+        assert_eq!(serve_out.status.code(), Some(0), "{serve_out:?}");
+
+        // The same trace bit for bit: every force (so within one sensor count, 0.0981 N, by
+        // far), every position, every phase.
+        let a = std::fs::read(local.join("trace.csv")).unwrap();
+        let b = std::fs::read(remote.join("trace.csv")).unwrap();
+        assert!(a == b, "{name}: the traces differ");
+        // The same metrics, exactly (so within the check bands).
+        assert_eq!(
+            comparable_metrics(&local.join("metrics.json")),
+            comparable_metrics(&remote.join("metrics.json")),
+            "{name}"
+        );
+        // The robot side applied one command per period and never held.
+        let report = json(&dir.join("serve").join("serve.json"));
+        for session in report["sessions"].as_array().unwrap() {
+            assert_eq!(session["held_periods"], 0, "{session}");
+            assert_eq!(session["stopped"], false, "{session}");
+            assert_eq!(session["link"]["dropped"]["bad_checksum"], 0, "{session}");
+        }
+        let link = json(&remote.join("link.json"));
+        assert_eq!(
+            link["runs"].as_array().unwrap().len(),
+            report["sessions"].as_array().unwrap().len()
+        );
+    }
+}
+
+#[test]
+fn killing_the_controller_stops_the_robot_side_within_its_watchdog() {
+    let dir = scratch("kill_controller");
+    // Paced at twice real time: fig08 would take 19 s; the watchdog's floor of 200 ms is
+    // above this shared machine's scheduling hiccups.
+    let watchdog = ["--watchdog-periods", "3", "--watchdog-min-ms", "200"];
+    let mut args = vec!["--pace", "2"];
+    args.extend(watchdog);
+    let served = serve(FIG08, &dir.join("serve"), &args);
+    let mut control = control_command(FIG08, served.addr, &dir.join("control"), &watchdog)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    control.kill().unwrap();
+    control.wait().unwrap();
+    let killed = Instant::now();
+    let out = wait_bounded(served.child, Duration::from_secs(10));
+    let stopped_after = killed.elapsed();
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    // Generous: the watchdog needs 200 ms; writing the outputs takes a few more.
+    assert!(stopped_after < Duration::from_secs(5), "{stopped_after:?}");
+
+    let report = json(&dir.join("serve").join("serve.json"));
+    let session = &report["sessions"][0];
+    assert_eq!(session["stopped"], true, "{session}");
+    assert!(
+        session["end"].as_str().unwrap().starts_with("watchdog"),
+        "{session}"
+    );
+    // The robot trace: commands applied up to the kill, then only holds (zero motion), no
+    // fewer than the watchdog's periods and no more than its floor allows at this pace
+    // (200 ms x 2 = 40 periods of 10 ms, with a margin for a late stop).
+    let rows = csv_rows(&dir.join("serve").join("robot_trace.csv"));
+    let last_applied = rows.iter().rposition(|r| r["applied"] == "true").unwrap();
+    assert!(
+        last_applied > 50,
+        "killed mid-run: {last_applied} periods applied"
+    );
+    let after = &rows[last_applied + 1..];
+    assert!(after.len() >= 3, "{} holds", after.len());
+    assert!(
+        session["end"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("{} periods", after.len())),
+        "{session}"
+    );
+    assert!(after.len() <= 100, "{} holds", after.len());
+    for row in after {
+        assert_eq!(row["applied"], "false");
+        assert_eq!(row["dx_mm"].parse::<f64>().unwrap(), 0.0);
+        assert_eq!(row["dy_mm"].parse::<f64>().unwrap(), 0.0);
+    }
+    assert_eq!(
+        session["last_applied_period"],
+        rows[last_applied]["period"].parse::<u64>().unwrap()
+    );
+}
+
+#[test]
+fn killing_the_robot_side_stops_the_controller_within_its_watchdog() {
+    let dir = scratch("kill_robot");
+    let watchdog = ["--watchdog-periods", "3", "--watchdog-min-ms", "200"];
+    let mut args = vec!["--pace", "2"];
+    args.extend(watchdog);
+    let mut served = serve(FIG08, &dir.join("serve"), &args);
+    let remote = dir.join("control");
+    let control = control_command(FIG08, served.addr, &remote, &watchdog)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    served.child.kill().unwrap();
+    served.child.wait().unwrap();
+    let killed = Instant::now();
+    let out = wait_bounded(control, Duration::from_secs(10));
+    assert!(
+        killed.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        killed.elapsed()
+    );
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+
+    // Complete, readable outputs up to the stop, saying why.
+    let metrics = json(&remote.join("metrics.json"));
+    let reason = metrics["stop_reason"].as_str().unwrap();
+    assert!(reason.contains("link watchdog: no fresh state"), "{reason}");
+    let rows = csv_rows(&remote.join("trace.csv"));
+    assert_eq!(
+        rows.len() as u64,
+        metrics["control_periods"].as_u64().unwrap()
+    );
+    assert!(rows.len() > 50, "stopped mid-run: {} periods", rows.len());
+    assert!(metrics["sim_time_s"].as_f64().unwrap() < 30.0);
+    let link = json(&remote.join("link.json"));
+    assert!(
+        link["runs"][0]["end"]
+            .as_str()
+            .unwrap()
+            .contains("link watchdog"),
+        "{link}"
+    );
+    assert!(remote.join("force.png").exists());
+}
+
+/// A controller in the test: a socket on loopback speaking the protocol by hand.
+struct FakeController {
+    socket: UdpSocket,
+    serve: SocketAddr,
+}
+
+impl FakeController {
+    fn new(serve: SocketAddr) -> Self {
+        let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+        socket
+            .set_read_timeout(Some(Duration::from_millis(100)))
+            .unwrap();
+        Self { socket, serve }
+    }
+
+    fn send(&self, bytes: &[u8]) {
+        self.socket.send_to(bytes, self.serve).unwrap();
+    }
+
+    /// The next decodable message, within 5 s.
+    fn receive(&self) -> Message {
+        let until = Instant::now() + Duration::from_secs(5);
+        let mut buffer = [0u8; 2048];
+        while Instant::now() < until {
+            if let Ok((n, _)) = self.socket.recv_from(&mut buffer)
+                && let Ok(message) = link::decode(&buffer[..n])
+            {
+                return message;
+            }
+        }
+        panic!("nothing from serve within 5 s");
+    }
+
+    /// The next state with a sequence number above `after`.
+    fn state_after(&self, after: Option<u64>) -> State {
+        loop {
+            if let Message::State(state) = self.receive()
+                && after.is_none_or(|a| state.seq > a)
+            {
+                return state;
+            }
+        }
+    }
+}
+
+fn crc_of(scenario: &str) -> u32 {
+    let scenario = scorbot_sim::scenario::Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join(scenario),
+    )
+    .unwrap();
+    link::scenario_crc(&scenario)
+}
+
+fn command(session: u64, seq: u64, answers: u64, dx: f64) -> LinkCommand {
+    LinkCommand {
+        session,
+        seq,
+        answers,
+        displacement_t: [dx, 0.0, 0.0],
+        duration_s: 0.01,
+    }
+}
+
+/// Ways to spoil a valid datagram, each of which must be dropped.
+fn spoiled(valid: &[u8], i: usize) -> Vec<Vec<u8>> {
+    let mut flipped = valid.to_vec();
+    flipped[6 + i % (valid.len() - 10)] ^= 1 << (i % 8);
+    let mut oversized = valid.to_vec();
+    oversized.resize(MAX_DATAGRAM + 1 + i, 0xAB);
+    vec![
+        valid[..valid.len() - 1 - i % 5].to_vec(),
+        valid[..3].to_vec(),
+        flipped,
+        oversized,
+        Vec::new(),
+        (0..(i * 37 % 300)).map(|b| (b * 131 + i) as u8).collect(),
+    ]
+}
+
+#[test]
+fn bad_datagrams_at_serve_are_counted_and_never_applied() {
+    let dir = scratch("fuzz_serve");
+    let served = serve(
+        FIG08,
+        &dir.join("serve"),
+        &[
+            "--lockstep",
+            "--resend-ms",
+            "500",
+            "--hello-timeout-s",
+            "10",
+        ],
+    );
+    let fake = FakeController::new(served.addr);
+    let session = 0x5eed;
+    let hello = Message::Hello(Hello {
+        session,
+        scenario: "fig08_path".into(),
+        scenario_crc: crc_of(FIG08),
+        run_index: 0,
+        period_s: 0.01,
+    });
+    fake.send(&link::encode(&hello));
+    assert!(matches!(fake.receive(), Message::Welcome(w) if w.session == session));
+
+    // Valid commands move by 1–20 µm along x; every bad one by 0.7 mm, so any applied bad
+    // command would show in the robot trace.
+    const BAD_DX: f64 = 7e-4;
+    let mut last: Option<u64> = None;
+    let mut sent_valid = Vec::new();
+    for period in 0..20u64 {
+        let state = fake.state_after(last);
+        last = Some(state.seq);
+        let k = state.seq;
+        // Sequence numbers: the bad commands of period k take 10k + 1 … 10k + 4, the valid
+        // one 10k + 9, so each bad one is new when it arrives and judged on its merits.
+        let mut bad_commands = vec![
+            command(session + 1, 10 * k + 1, k, BAD_DX), // another session
+            command(session, 10 * k + 2, k + 5, BAD_DX), // answers a state not yet sent
+            LinkCommand {
+                duration_s: 0.02, // not the control period
+                ..command(session, 10 * k + 3, k, BAD_DX)
+            },
+            command(session, 10 * k + 4, k, 0.05), // 5 m/s: too fast
+        ];
+        if k > 0 {
+            // New, but answers the state the last applied command answered: stale.
+            bad_commands.push(command(session, 10 * k + 7, k - 1, BAD_DX));
+        }
+        for bad in bad_commands {
+            fake.send(&link::encode(&Message::Command(bad)));
+        }
+        // Valid ones, spoiled on the wire.
+        let good = command(session, 10 * k + 9, k, 1e-6 * (period + 1) as f64);
+        let bytes = link::encode(&Message::Command(good));
+        for bytes in spoiled(&bytes, period as usize) {
+            fake.send(&bytes);
+        }
+        // Another version, a NaN: well framed, still dropped.
+        fake.send(&link::encode_as(
+            &Message::Command(command(session, 10 * k + 5, k, BAD_DX)),
+            2,
+        ));
+        let nan = command(session, 10 * k + 6, k, f64::NAN);
+        fake.send(&link::encode(&Message::Command(nan)));
+        // The real one, then a replay of it and of the one before (duplicate, out of order).
+        fake.send(&bytes);
+        sent_valid.push(good.displacement_t[0]);
+        fake.send(&bytes);
+        if k > 0 {
+            let old = command(session, 10 * (k - 1) + 9, k - 1, BAD_DX);
+            fake.send(&link::encode(&Message::Command(old)));
+        }
+    }
+    let bye = Message::Bye(Bye {
+        session,
+        reason: "test over".into(),
+    });
+    for _ in 0..3 {
+        fake.send(&link::encode(&bye));
+    }
+    let out = wait_bounded(served.child, Duration::from_secs(20));
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+
+    let rows = csv_rows(&dir.join("serve").join("robot_trace.csv"));
+    let applied: Vec<f64> = rows
+        .iter()
+        .filter(|r| r["applied"] == "true")
+        .map(|r| r["dx_mm"].parse::<f64>().unwrap() * 1e-3)
+        .collect();
+    assert_eq!(applied.len(), sent_valid.len(), "{rows:?}");
+    for (a, v) in applied.iter().zip(&sent_valid) {
+        assert!((a - v).abs() < 1e-12, "applied {a}, sent {v}");
+        assert!((a - BAD_DX).abs() > 1e-4);
+    }
+    let report = json(&dir.join("serve").join("serve.json"));
+    let dropped = &report["sessions"][0]["link"]["dropped"];
+    for reason in [
+        "truncated",
+        "oversized",
+        "bad_checksum",
+        "bad_magic",
+        "wrong_version",
+        "malformed",
+        "wrong_session",
+        "duplicate",
+        "out_of_order",
+        "invalid",
+        "stale",
+    ] {
+        assert!(dropped[reason].as_u64().unwrap() > 0, "{reason}: {dropped}");
+    }
+}
+
+/// A robot side in the test: answers control's hello, then sends states of its own making.
+#[test]
+fn bad_datagrams_at_control_are_counted_and_never_answered() {
+    let dir = scratch("fuzz_control");
+    let robot = UdpSocket::bind("127.0.0.1:0").unwrap();
+    robot
+        .set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let addr = robot.local_addr().unwrap();
+    let remote = dir.join("control");
+    let control = control_command(FIG08, addr, &remote, &["--watchdog-min-ms", "0"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut buffer = [0u8; 2048];
+    let until = Instant::now() + Duration::from_secs(10);
+    let (session, peer) = loop {
+        assert!(Instant::now() < until, "no hello within 10 s");
+        if let Ok((n, from)) = robot.recv_from(&mut buffer)
+            && let Ok(Message::Hello(hello)) = link::decode(&buffer[..n])
+        {
+            break (hello.session, from);
+        }
+    };
+    let welcome = Message::Welcome(Welcome {
+        session,
+        run_index: 0,
+        period_s: 0.01,
+        pacing: Pacing::Lockstep,
+        resend_s: 0.1,
+        watchdog_periods: 3,
+    });
+    robot.send_to(&link::encode(&welcome), peer).unwrap();
+    let state = |seq: u64, session: u64| State {
+        session,
+        seq,
+        time_s: seq as f64 * 0.01,
+        joint_angles_rad: Some([0.0; 5]),
+        tool_centre_t: [0.06, 0.025, 0.01],
+        sensor_origin_t: [0.06, 0.025, 0.26],
+        sensor_rotation_t: [1.0, 0.0, 0.0, 0.0],
+        force_s: [0.0; 3],
+        torque_s: [0.0; 3],
+        status: RobotStatus::Running,
+        sim_truth: Some(SimTruth {
+            contact_force_t: [0.0; 3],
+            probe_centre_t: [0.06, 0.025, 0.01],
+            physics_steps: seq * 10,
+        }),
+    };
+    let mut answered = Vec::new();
+    let receive_command = |answered: &mut Vec<u64>| {
+        let until = Instant::now() + Duration::from_secs(5);
+        let mut buffer = [0u8; 2048];
+        while Instant::now() < until {
+            if let Ok((n, _)) = robot.recv_from(&mut buffer)
+                && let Ok(Message::Command(c)) = link::decode(&buffer[..n])
+            {
+                answered.push(c.answers);
+                return;
+            }
+        }
+        panic!("no command within 5 s");
+    };
+    for seq in 0..10u64 {
+        let valid = link::encode(&Message::State(state(seq, session)));
+        for bytes in spoiled(&valid, seq as usize) {
+            robot.send_to(&bytes, peer).unwrap();
+        }
+        for bad in [
+            link::encode(&Message::State(state(seq + 100, session + 1))),
+            link::encode_as(&Message::State(state(seq + 100, session)), 9),
+        ] {
+            robot.send_to(&bad, peer).unwrap();
+        }
+        if seq > 1 {
+            // An old state, out of order.
+            let old = link::encode(&Message::State(state(seq - 2, session)));
+            robot.send_to(&old, peer).unwrap();
+        }
+        robot.send_to(&valid, peer).unwrap();
+        receive_command(&mut answered);
+    }
+    // Silence: the controller's watchdog stops it.
+    let out = wait_bounded(control, Duration::from_secs(10));
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    // Every command answered a valid state, in order, and nothing else.
+    assert_eq!(answered, (0..10).collect::<Vec<_>>());
+    let link_report = json(&remote.join("link.json"));
+    let dropped = &link_report["runs"][0]["link"]["dropped"];
+    for reason in [
+        "truncated",
+        "oversized",
+        "bad_checksum",
+        "wrong_version",
+        "wrong_session",
+        "out_of_order",
+    ] {
+        assert!(dropped[reason].as_u64().unwrap() > 0, "{reason}: {dropped}");
+    }
+    let metrics = json(&remote.join("metrics.json"));
+    assert_eq!(metrics["control_periods"], 10);
+    assert!(
+        metrics["stop_reason"]
+            .as_str()
+            .unwrap()
+            .contains("link watchdog"),
+        "{metrics}"
+    );
+}
+
+#[test]
+fn a_version_mismatch_is_refused_at_connect() {
+    // A robot side of version 2: control refuses it in one line.
+    let dir = scratch("version");
+    let robot = UdpSocket::bind("127.0.0.1:0").unwrap();
+    robot
+        .set_read_timeout(Some(Duration::from_secs(5)))
+        .unwrap();
+    let control = control_command(
+        FIG08,
+        robot.local_addr().unwrap(),
+        &dir.join("control"),
+        &[],
+    )
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    let mut buffer = [0u8; 2048];
+    let (n, peer) = robot.recv_from(&mut buffer).unwrap();
+    let Ok(Message::Hello(hello)) = link::decode(&buffer[..n]) else {
+        panic!("not a hello");
+    };
+    let refuse = link::refusal(hello.session, "version 2 says no");
+    robot.send_to(&link::encode_as(&refuse, 2), peer).unwrap();
+    let out = wait_bounded(control, Duration::from_secs(10));
+    assert_one_line(&out, "--connect", "protocol version 2");
+    assert!(!dir.join("control").join("trace.csv").exists());
+
+    // A controller of version 2: serve refuses it, in its own version, and keeps serving.
+    let served = serve(
+        FIG08,
+        &dir.join("serve"),
+        &["--lockstep", "--hello-timeout-s", "2"],
+    );
+    let fake = FakeController::new(served.addr);
+    let hello = Message::Hello(Hello {
+        session: 9,
+        scenario: "fig08_path".into(),
+        scenario_crc: crc_of(FIG08),
+        run_index: 0,
+        period_s: 0.01,
+    });
+    fake.send(&link::encode_as(&hello, 2));
+    let mut buffer = [0u8; 2048];
+    let (n, _) = fake.socket.recv_from(&mut buffer).unwrap();
+    assert_eq!(
+        link::frame_version(&buffer[..n]),
+        Some(link::PROTOCOL_VERSION)
+    );
+    let Ok(Message::Refuse(refuse)) = link::decode(&buffer[..n]) else {
+        panic!("not a refusal");
+    };
+    assert!(refuse.reason.contains("protocol version 2"), "{refuse:?}");
+    // No controller of this version comes: serve gives up after its hello timeout.
+    let out = wait_bounded(served.child, Duration::from_secs(20));
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let report = json(&dir.join("serve").join("serve.json"));
+    assert!(
+        report["refused"][0]
+            .as_str()
+            .unwrap()
+            .contains("protocol version 2")
+    );
+}
+
+fn assert_one_line(output: &Output, flag: &str, needle: &str) {
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
+    assert!(err.contains(flag), "names {flag}: {err}");
+    assert!(err.contains(needle), "says {needle:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn bad_link_flags_name_the_flag() {
+    let dir = scratch("bad_flags");
+    let out: PathBuf = dir.join("out");
+    let out = out.to_str().unwrap();
+    let serve_with = |args: &[&str]| {
+        let mut all = vec!["serve", FIG08, "--out", out];
+        all.extend(args);
+        scorbot(&all)
+    };
+    let control_with = |args: &[&str]| {
+        let mut all = vec!["control", FIG08, "--out", out, "--no-rrd"];
+        all.extend(args);
+        scorbot(&all)
+    };
+    let listen = ["--listen", "127.0.0.1:0"];
+    let cases: Vec<(Output, &str, &str)> = vec![
+        (
+            serve_with(&["--listen", "nowhere"]),
+            "--listen",
+            "not an address",
+        ),
+        (
+            serve_with(&["--listen", "127.0.0.1:99999"]),
+            "--listen",
+            "not an address",
+        ),
+        (
+            serve_with(&[&listen[..], &["--link-loss", "1.5"]].concat()),
+            "--link-loss",
+            "fraction",
+        ),
+        (
+            serve_with(&[&listen[..], &["--link-reorder", "NaN"]].concat()),
+            "--link-reorder",
+            "fraction",
+        ),
+        (
+            serve_with(&[&listen[..], &["--link-latency-ms=-5"]].concat()),
+            "--link-latency-ms",
+            "delay",
+        ),
+        (
+            serve_with(&[&listen[..], &["--pace", "0"]].concat()),
+            "--pace",
+            "positive",
+        ),
+        (
+            serve_with(&[&listen[..], &["--watchdog-periods", "0"]].concat()),
+            "--watchdog-periods",
+            "from 1",
+        ),
+        (
+            control_with(&["--connect", "robot"]),
+            "--connect",
+            "not an address",
+        ),
+        (
+            control_with(&["--connect", "127.0.0.1:9", "--link-loss", "NaN"]),
+            "--link-loss",
+            "fraction",
+        ),
+        (
+            control_with(&["--connect", "127.0.0.1:9", "--link-jitter-ms", "inf"]),
+            "--link-jitter-ms",
+            "delay",
+        ),
+        // Nobody listens on port 9 of loopback: refused at once, or no answer in time.
+        (
+            control_with(&["--connect", "127.0.0.1:9", "--connect-timeout-s", "1"]),
+            "--connect 127.0.0.1:9",
+            "",
+        ),
+    ];
+    for (output, flag, needle) in &cases {
+        assert_one_line(output, flag, needle);
+    }
+    assert!(!dir.join("out").join("trace.csv").exists());
+}
