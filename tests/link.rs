@@ -7,6 +7,7 @@
 //! | killing the robot side: the controller latches a safety stop, outputs complete | `killing_the_robot_side_stops_the_controller_within_its_watchdog` |
 //! | arbitrary datagrams at a live `serve`: none applied, none panics | `bad_datagrams_at_serve_are_counted_and_never_applied` |
 //! | arbitrary datagrams at `control`: only fresh, valid states answered | `bad_datagrams_at_control_are_counted_and_never_answered` |
+//! | the decoder on arbitrary bytes and damaged frames: never a panic, never a message | `the_decoder_*` (proptest) |
 //! | a version mismatch is refused at connect, both ways | `a_version_mismatch_is_refused_at_connect` |
 //! | bad flags: one line naming the flag, exit 2, no panic | `bad_link_flags_name_the_flag` |
 //!
@@ -18,6 +19,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use scorbot_sim::link::{
     self, Bye, Command as LinkCommand, Hello, MAX_DATAGRAM, Message, Pacing, RobotStatus, SimTruth,
     State, Welcome,
@@ -338,7 +342,7 @@ impl FakeController {
             if let Message::State(state) = self.receive()
                 && after.is_none_or(|a| state.seq > a)
             {
-                return state;
+                return *state;
             }
         }
     }
@@ -409,6 +413,7 @@ fn bad_datagrams_at_serve_are_counted_and_never_applied() {
     const BAD_DX: f64 = 7e-4;
     let mut last: Option<u64> = None;
     let mut sent_valid = Vec::new();
+    let mut rng = ChaCha8Rng::seed_from_u64(15);
     for period in 0..20u64 {
         let state = fake.state_after(last);
         last = Some(state.seq);
@@ -444,6 +449,17 @@ fn bad_datagrams_at_serve_are_counted_and_never_applied() {
         ));
         let nan = command(session, 10 * k + 6, k, f64::NAN);
         fake.send(&link::encode(&Message::Command(nan)));
+        // Random bytes, and the valid command with random bytes overwritten.
+        for _ in 0..10 {
+            let length = rng.random_range(0..700);
+            fake.send(&(0..length).map(|_| rng.random::<u8>()).collect::<Vec<_>>());
+            let mut mutated = bytes.clone();
+            for _ in 0..rng.random_range(1..4) {
+                let at = rng.random_range(0..mutated.len());
+                mutated[at] ^= rng.random_range(1..=255u8);
+            }
+            fake.send(&mutated);
+        }
         // The real one, then a replay of it and of the one before (duplicate, out of order).
         fake.send(&bytes);
         sent_valid.push(good.displacement_t[0]);
@@ -560,19 +576,19 @@ fn bad_datagrams_at_control_are_counted_and_never_answered() {
         panic!("no command within 5 s");
     };
     for seq in 0..10u64 {
-        let valid = link::encode(&Message::State(state(seq, session)));
+        let valid = link::encode(&Message::State(Box::new(state(seq, session))));
         for bytes in spoiled(&valid, seq as usize) {
             robot.send_to(&bytes, peer).unwrap();
         }
         for bad in [
-            link::encode(&Message::State(state(seq + 100, session + 1))),
-            link::encode_as(&Message::State(state(seq + 100, session)), 9),
+            link::encode(&Message::State(Box::new(state(seq + 100, session + 1)))),
+            link::encode_as(&Message::State(Box::new(state(seq + 100, session))), 9),
         ] {
             robot.send_to(&bad, peer).unwrap();
         }
         if seq > 1 {
             // An old state, out of order.
-            let old = link::encode(&Message::State(state(seq - 2, session)));
+            let old = link::encode(&Message::State(Box::new(state(seq - 2, session))));
             robot.send_to(&old, peer).unwrap();
         }
         robot.send_to(&valid, peer).unwrap();
@@ -765,4 +781,93 @@ fn bad_link_flags_name_the_flag() {
         assert_one_line(output, flag, needle);
     }
     assert!(!dir.join("out").join("trace.csv").exists());
+}
+
+fn any_state() -> impl Strategy<Value = Message> {
+    (
+        any::<u64>(),
+        any::<u64>(),
+        -1e3..1e3f64,
+        prop::array::uniform3(-1.0..1.0f64),
+        prop::array::uniform3(-50.0..50.0f64),
+        prop::option::of(prop::array::uniform3(-50.0..50.0f64)),
+    )
+        .prop_map(|(session, seq, time_s, position, force, truth)| {
+            Message::State(Box::new(State {
+                session,
+                seq,
+                time_s,
+                joint_angles_rad: Some([position[0], position[1], position[2], 0.0, 0.0]),
+                tool_centre_t: position,
+                sensor_origin_t: position,
+                sensor_rotation_t: [0.0, 0.0, 0.0, 1.0],
+                force_s: force,
+                torque_s: force,
+                status: RobotStatus::Running,
+                sim_truth: truth.map(|t| SimTruth {
+                    contact_force_t: t,
+                    probe_centre_t: position,
+                    physics_steps: seq,
+                }),
+            }))
+        })
+}
+
+fn any_command() -> impl Strategy<Value = Message> {
+    (
+        any::<u64>(),
+        any::<u64>(),
+        any::<u64>(),
+        prop::array::uniform3(-1e-3..1e-3f64),
+    )
+        .prop_map(|(session, seq, answers, displacement_t)| {
+            Message::Command(LinkCommand {
+                session,
+                seq,
+                answers,
+                displacement_t,
+                duration_s: 0.01,
+            })
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    #[test]
+    fn the_decoder_never_panics_on_arbitrary_bytes(
+        bytes in prop::collection::vec(any::<u8>(), 0..700),
+    ) {
+        // Arbitrary bytes are refused (a 32-bit checksum over random bytes matches once in
+        // four billion, and then the message must decode too).
+        prop_assert!(link::decode(&bytes).is_err());
+    }
+
+    #[test]
+    fn the_decoder_refuses_every_damaged_frame(
+        message in prop_oneof![any_state(), any_command()],
+        at in any::<prop::sample::Index>(),
+        flip in 1..=255u8,
+        cut in any::<prop::sample::Index>(),
+        tail in prop::collection::vec(any::<u8>(), 1..64),
+    ) {
+        let bytes = link::encode(&message);
+        prop_assert!(bytes.len() <= MAX_DATAGRAM);
+        prop_assert_eq!(link::decode(&bytes), Ok(message));
+        // One byte changed: CRC-32 catches every error confined to 32 bits.
+        let mut flipped = bytes.clone();
+        flipped[at.index(bytes.len())] ^= flip;
+        prop_assert!(link::decode(&flipped).is_err());
+        // Cut short, or with bytes after it.
+        prop_assert!(link::decode(&bytes[..cut.index(bytes.len())]).is_err());
+        let mut longer = bytes.clone();
+        longer.extend(&tail);
+        prop_assert!(link::decode(&longer).is_err());
+        // Another version: refused as such, whatever the message.
+        let other = link::encode_as(&link::decode(&bytes).unwrap(), link::PROTOCOL_VERSION + 1);
+        prop_assert_eq!(
+            link::decode(&other),
+            Err(link::DecodeError::WrongVersion(link::PROTOCOL_VERSION + 1))
+        );
+    }
 }

@@ -498,10 +498,10 @@ fn session_number(run_index: usize) -> u64 {
 }
 
 /// The arm's link poses (base frame) at the joint angles the robot side sent.
-fn link_poses<'m>(
-    model: Option<&'m ArmModel>,
+fn link_poses(
+    model: Option<&ArmModel>,
     joint_angles: Option<[f64; 5]>,
-) -> Vec<(&'m str, nalgebra::Isometry3<f64>)> {
+) -> Vec<(&str, nalgebra::Isometry3<f64>)> {
     match (model, joint_angles) {
         (Some(model), Some(q)) => model
             .link_poses(&q)

@@ -264,7 +264,7 @@ impl LinkArm<'_> {
             let stats = self.endpoint.stats_mut();
             let state = match incoming {
                 None => return Ok(None),
-                Some(Incoming::Message(Message::State(state), _)) => state,
+                Some(Incoming::Message(Message::State(state), _)) => *state,
                 Some(Incoming::Message(Message::Welcome(w), _))
                     if w.session == self.welcome.session =>
                 {

@@ -48,8 +48,9 @@ pub enum Message {
     Welcome(Welcome),
     /// Robot → controller: the hello is refused, and why.
     Refuse(Refuse),
-    /// Robot → controller, once a control period: the arm's state.
-    State(State),
+    /// Robot → controller, once a control period: the arm's state (boxed: it is most of
+    /// the enum's size; postcard writes a box as its content).
+    State(Box<State>),
     /// Controller → robot, once a control period: the motion for the next period.
     Command(Command),
     /// Controller → robot: the controller's run is over (finished, stopped, timed out).
@@ -380,7 +381,7 @@ mod tests {
     use super::*;
 
     fn state() -> Message {
-        Message::State(State {
+        Message::State(Box::new(State {
             session: 7,
             seq: 42,
             time_s: 1.25,
@@ -396,7 +397,7 @@ mod tests {
                 probe_centre_t: [0.01, 0.02, 0.01],
                 physics_steps: 420,
             }),
-        })
+        }))
     }
 
     #[test]

@@ -434,14 +434,14 @@ where
                 missed_periods: missed,
             }
         };
-        let state = Message::State(State::from_measurement(
+        let state = Message::State(Box::new(State::from_measurement(
             session.welcome.session,
             session.seq,
             &measurement,
             rig.joint_angles_rad(),
             status,
             Some(truth(rig)),
-        ));
+        )));
         if let Err(end) = session.send(&state, false) {
             break end;
         }
@@ -520,7 +520,7 @@ fn announce_stop<R: Rig>(session: &mut Session<'_>, rig: &mut R, end: &SessionEn
     let Ok(measurement) = rig.read() else {
         return;
     };
-    let state = Message::State(State::from_measurement(
+    let state = Message::State(Box::new(State::from_measurement(
         session.welcome.session,
         session.seq + 1,
         &measurement,
@@ -529,7 +529,7 @@ fn announce_stop<R: Rig>(session: &mut Session<'_>, rig: &mut R, end: &SessionEn
             reason: one_line_text(&end.describe()),
         },
         Some(truth(rig)),
-    ));
+    )));
     for copy in 0..FINAL_COPIES {
         let _ = session.send(&state, copy > 0);
     }
