@@ -225,9 +225,11 @@ fn killing_the_controller_stops_the_robot_side_within_its_watchdog() {
         session["end"].as_str().unwrap().starts_with("watchdog"),
         "{session}"
     );
-    // The robot trace: commands applied up to the kill, then only holds (zero motion), no
-    // fewer than the watchdog's periods and no more than its floor allows at this pace
-    // (200 ms x 2 = 40 periods of 10 ms, with a margin for a late stop).
+    // The robot trace: commands applied up to the kill, then only holds, no fewer than the
+    // watchdog's periods and no more than its floor allows at this pace (200 ms x 2 = 40
+    // periods of 10 ms, with a margin for a late stop). A hold brings the arm to rest: the
+    // last motion once more, then half the previous each period, so the holds together
+    // move it at most twice the last command's displacement.
     let rows = csv_rows(&dir.join("serve").join("robot_trace.csv"));
     let last_applied = rows.iter().rposition(|r| r["applied"] == "true").unwrap();
     assert!(
@@ -236,6 +238,7 @@ fn killing_the_controller_stops_the_robot_side_within_its_watchdog() {
     );
     let after = &rows[last_applied + 1..];
     assert!(after.len() >= 3, "{} holds", after.len());
+    assert!(after.len() <= 100, "{} holds", after.len());
     assert!(
         session["end"]
             .as_str()
@@ -243,12 +246,21 @@ fn killing_the_controller_stops_the_robot_side_within_its_watchdog() {
             .contains(&format!("{} periods", after.len())),
         "{session}"
     );
-    assert!(after.len() <= 100, "{} holds", after.len());
+    let motion = |r: &std::collections::HashMap<String, String>| {
+        f64::hypot(r["dx_mm"].parse().unwrap(), r["dy_mm"].parse().unwrap())
+    };
+    let mut previous = motion(&rows[last_applied]);
+    let mut travel = 0.0;
     for row in after {
         assert_eq!(row["applied"], "false");
-        assert_eq!(row["dx_mm"].parse::<f64>().unwrap(), 0.0);
-        assert_eq!(row["dy_mm"].parse::<f64>().unwrap(), 0.0);
+        assert!(motion(row) <= previous + 1e-12, "{row:?}");
+        previous = motion(row);
+        travel += previous;
     }
+    assert!(
+        travel <= 2.0 * motion(&rows[last_applied]) + 1e-9,
+        "{travel} mm"
+    );
     assert_eq!(
         session["last_applied_period"],
         rows[last_applied]["period"].parse::<u64>().unwrap()

@@ -28,9 +28,9 @@ pub use protocol::{
     frame_version, one_line_text,
 };
 pub use robot_side::{
-    FINAL_COPIES, MAX_SPEED_M_S, Rig, RigFactory, RobotRow, ServeOptions, ServeRecord, ServedRig,
-    ServedScenario, SessionEnd, SessionRecord, SessionSummary, check_hello, refusal, run_session,
-    serve,
+    FINAL_COPIES, HOLD_DECAY, MAX_SPEED_M_S, Rig, RigFactory, RobotRow, ServeOptions, ServeRecord,
+    ServedRig, ServedScenario, SessionEnd, SessionRecord, SessionSummary, check_hello, refusal,
+    run_session, serve,
 };
 pub use stats::{DropCounts, LinkStats};
 

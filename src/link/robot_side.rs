@@ -10,6 +10,10 @@
 //! a session is always waited for in lockstep, so a session's start (building the world,
 //! the handshake) costs no periods.
 //!
+//! A period without a valid command is a hold: the arm is brought to rest (the first such
+//! period repeats the last displacement, each further one moves [`HOLD_DECAY`] of the
+//! previous one's); once the watchdog expires it is not moved again.
+//!
 //! A command is valid when it is of this session, new (its sequence number above every one
 //! seen), answers a state already sent and newer than the one the last applied command
 //! answered, at most `watchdog_periods` old, spread over the control period, and no faster
@@ -34,6 +38,12 @@ use crate::world::World;
 /// The fastest tool-centre motion the robot side accepts, m/s: the SCORBOT-ER VII's
 /// maximum path speed.
 pub const MAX_SPEED_M_S: f64 = 1.0;
+
+/// The first period without a valid command repeats the last displacement; each further
+/// one moves this fraction of the previous period's: the motion decays to rest within two
+/// periods' travel, as a drive's controlled stop does, instead of stopping dead, and a
+/// command resumed after one lost period meets no step in velocity.
+pub const HOLD_DECAY: f64 = 0.5;
 
 /// Copies of a final message (a stop, a bye) sent, since nothing answers them.
 pub const FINAL_COPIES: usize = 3;
@@ -93,7 +103,8 @@ pub struct RobotRow {
     pub time_s: f64,
     /// The state the applied command answered (`None`: the arm held).
     pub answered: Option<u64>,
-    /// The displacement applied over the period, task frame, m (zero when holding).
+    /// The displacement applied over the period, task frame, m (when holding, the decaying
+    /// remainder of the last command's).
     pub displacement_t: Vector3<f64>,
     /// Periods in a row without a valid command, this one included.
     pub missed_periods: u32,
@@ -418,6 +429,8 @@ where
     };
     let mut rows = Vec::new();
     let mut missed = 0u32;
+    // The displacement applied last period, m.
+    let mut last_motion = Vector3::zeros();
     let mut last_valid = Instant::now();
     let watchdog_min = Duration::from_secs_f64(options.watchdog_min_s);
     // The paced schedule's last deadline: set once the first command is applied.
@@ -474,9 +487,17 @@ where
             }
             None => {
                 missed += if waited { watchdog } else { 1 };
-                CartesianCommand::hold(period_s)
+                // Brought to rest, not stopped dead: a step in velocity rings the sensor's
+                // flexure (about Δv·√(k·m), 0.45 N for 18 mm/s), and in free space the
+                // controller took that for a contact.
+                let decay = if missed == 1 { 1.0 } else { HOLD_DECAY };
+                CartesianCommand {
+                    displacement_t: last_motion * decay,
+                    duration_s: period_s,
+                }
             }
         };
+        last_motion = applied.displacement_t;
         // In lockstep the wait itself counted the watchdog's silences; paced, the periods
         // must also have lasted the watchdog's wall-clock floor.
         let expired = missed >= watchdog && (waited || last_valid.elapsed() >= watchdog_min);
