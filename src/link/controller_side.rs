@@ -257,10 +257,13 @@ impl LinkArm<'_> {
     /// The next fresh state by `deadline`, dropping (and counting) everything else.
     fn fresh_state(&mut self, deadline: Instant) -> Result<Option<protocol::State>, LinkError> {
         loop {
-            let incoming = self
-                .endpoint
-                .receive(deadline)
-                .map_err(|e| LinkError::Socket(e.to_string()))?;
+            let incoming = match self.endpoint.receive(deadline) {
+                Ok(incoming) => incoming,
+                // The robot side's port closed: no state will come, and the watchdog says
+                // so in its own time, as it would for a silent peer.
+                Err(error) if error.kind() == io::ErrorKind::ConnectionRefused => continue,
+                Err(error) => return Err(LinkError::Socket(error.to_string())),
+            };
             let stats = self.endpoint.stats_mut();
             let state = match incoming {
                 None => return Ok(None),

@@ -95,8 +95,14 @@ impl Endpoint {
         for (bytes, to) in self.faults.take_due(Instant::now()) {
             match self.socket.send_to(&bytes, to) {
                 Ok(_) => {}
-                // A full send buffer loses the datagram, as a congested network would.
-                Err(error) if error.kind() == io::ErrorKind::WouldBlock => {}
+                // A full send buffer loses the datagram, as a congested network would; an
+                // ICMP error reported here belongs to an earlier datagram (the receiver
+                // reports a peer that is not there, see `receive`).
+                Err(error)
+                    if matches!(
+                        error.kind(),
+                        io::ErrorKind::WouldBlock | io::ErrorKind::ConnectionRefused
+                    ) => {}
                 Err(error) => return Err(error),
             }
         }

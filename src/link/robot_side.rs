@@ -720,7 +720,11 @@ fn wait_for_hello(
     };
     loop {
         match endpoint.receive(deadline) {
-            Ok(None) | Err(_) => return None,
+            Ok(None) => return None,
+            Err(error) => {
+                log(&format!("socket: {error}"));
+                return None;
+            }
             Ok(Some(Incoming::OtherVersion(version, from))) => refuse(
                 endpoint,
                 0,
