@@ -3,6 +3,7 @@
 //! | what | test |
 //! |---|---|
 //! | lockstep reproduces the in-process `run` of Fig. 7 and Fig. 8 bit for bit | `lockstep_over_loopback_reproduces_run_bit_for_bit` |
+//! | the same through seeded loss, reordering and jitter | `lockstep_through_loss_reordering_and_jitter_still_reproduces_run` |
 //! | killing the controller: the robot side holds and stops within its watchdog | `killing_the_controller_stops_the_robot_side_within_its_watchdog` |
 //! | killing the robot side: the controller latches a safety stop, outputs complete | `killing_the_robot_side_stops_the_controller_within_its_watchdog` |
 //! | arbitrary datagrams at a live `serve`: none applied, none panics | `bad_datagrams_at_serve_are_counted_and_never_applied` |
@@ -483,6 +484,7 @@ fn bad_datagrams_at_serve_are_counted_and_never_applied() {
     }
     let bye = Message::Bye(Bye {
         session,
+        completed: true,
         reason: "test over".into(),
     });
     for _ in 0..3 {
@@ -881,5 +883,60 @@ proptest! {
             link::decode(&other),
             Err(link::DecodeError::WrongVersion(link::PROTOCOL_VERSION + 1))
         );
+    }
+}
+
+#[test]
+fn lockstep_through_loss_reordering_and_jitter_still_reproduces_run() {
+    // Faults on both sides, seeded: every lost state or command is recovered by the robot
+    // side's resend and the controller's answer to it, a reordered or late datagram is
+    // dropped as a duplicate or out of order, and the world sees the same commands in the
+    // same order, so the trace is the in-process one bit for bit.
+    let dir = scratch("lockstep_faults");
+    let local = dir.join("run");
+    let output = scorbot(&["run", FIG07, "--no-rrd", "--out", local.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(0), "{output:?}");
+    // A watchdog of ten silences: three in a row (a lost command, then its resends lost or
+    // held) come often enough at these rates to stop a run of 2000 periods.
+    let faults = [
+        "--watchdog-periods",
+        "10",
+        "--link-loss",
+        "0.02",
+        "--link-reorder",
+        "0.05",
+        "--link-jitter-ms",
+        "0.5",
+    ];
+    let mut serve_args = vec!["--lockstep", "--resend-ms", "20"];
+    serve_args.extend(faults);
+    let served = serve(FIG07, &dir.join("serve"), &serve_args);
+    let remote = dir.join("control");
+    let control = control_command(FIG07, served.addr, &remote, &faults)
+        .output()
+        .unwrap();
+    assert_no_panic(&control);
+    assert_eq!(control.status.code(), Some(0), "{control:?}");
+    let serve_out = wait_bounded(served.child, Duration::from_secs(60));
+    assert_eq!(serve_out.status.code(), Some(0), "{serve_out:?}");
+    let a = std::fs::read(local.join("trace.csv")).unwrap();
+    let b = std::fs::read(remote.join("trace.csv")).unwrap();
+    assert!(a == b, "the traces differ");
+    // The faults did happen, and were recovered from.
+    let link = json(&remote.join("link.json"));
+    let report = json(&dir.join("serve").join("serve.json"));
+    for (side, stats) in [
+        ("controller", &link["runs"][0]["link"]),
+        ("robot", &report["sessions"][0]["link"]),
+    ] {
+        assert!(
+            stats["injected_losses"].as_u64().unwrap() > 0,
+            "{side}: {stats}"
+        );
+        assert!(
+            stats["injected_reorders"].as_u64().unwrap() > 0,
+            "{side}: {stats}"
+        );
+        assert!(stats["resent"].as_u64().unwrap() > 0, "{side}: {stats}");
     }
 }

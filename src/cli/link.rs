@@ -395,7 +395,7 @@ pub fn control(args: &ControlArgs) -> ExitCode {
                 },
             );
             let physics_steps = arm.physics_steps();
-            arm.finish(&bye_reason(&record.end));
+            arm.finish(record.end.completed(), &bye_reason(&record.end));
             let run = replay::law_run(
                 &scenario,
                 law,

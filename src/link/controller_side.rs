@@ -224,11 +224,12 @@ impl LinkArm<'_> {
         self.truth.physics_steps
     }
 
-    /// Ends the session: tells the robot side why (a few copies, since nothing answers),
-    /// and lets them leave.
-    pub fn finish(self, reason: &str) {
+    /// Ends the session: tells the robot side whether the run met its goal and why (a few
+    /// copies, since nothing answers), and lets them leave.
+    pub fn finish(self, completed: bool, reason: &str) {
         let bye = Message::Bye(Bye {
             session: self.welcome.session,
+            completed,
             reason: one_line_text(reason),
         });
         for copy in 0..FINAL_COPIES {

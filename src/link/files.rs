@@ -10,7 +10,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::robot_side::{ServeRecord, SessionSummary};
+use super::robot_side::SessionSummary;
+use super::serving::ServeRecord;
 use super::stats::LinkStats;
 use crate::output::{self, OutputError};
 

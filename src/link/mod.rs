@@ -14,6 +14,7 @@ mod faults;
 mod files;
 mod protocol;
 mod robot_side;
+mod serving;
 mod stats;
 
 pub use controller_side::{
@@ -28,10 +29,10 @@ pub use protocol::{
     frame_version, one_line_text,
 };
 pub use robot_side::{
-    FINAL_COPIES, HOLD_DECAY, MAX_SPEED_M_S, Rig, RigFactory, RobotRow, ServeOptions, ServeRecord,
-    ServedRig, ServedScenario, SessionEnd, SessionRecord, SessionSummary, check_hello, refusal,
-    run_session, serve,
+    FINAL_COPIES, HOLD_DECAY, MAX_SPEED_M_S, Rig, RobotRow, ServeOptions, SessionEnd,
+    SessionRecord, SessionSummary, check_hello, run_session,
 };
+pub use serving::{RigFactory, ServeRecord, ServedRig, ServedScenario, refusal, serve};
 pub use stats::{DropCounts, LinkStats};
 
 use crate::scenario::Scenario;

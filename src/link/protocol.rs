@@ -190,6 +190,8 @@ pub struct Command {
 pub struct Bye {
     /// The session.
     pub session: u64,
+    /// Whether the run met its goal (otherwise the robot side serves no further run).
+    pub completed: bool,
     /// How the run ended, one line (`finished: …`, a stop reason).
     pub reason: String,
 }
