@@ -104,7 +104,8 @@ pub struct RobotRow {
     /// The state the applied command answered (`None`: the arm held).
     pub answered: Option<u64>,
     /// The displacement applied over the period, task frame, m (when holding, the decaying
-    /// remainder of the last command's).
+    /// remainder of the last command's; zero in the period the watchdog expired, after which
+    /// the arm is not moved).
     pub displacement_t: Vector3<f64>,
     /// Periods in a row without a valid command, this one included.
     pub missed_periods: u32,
@@ -493,14 +494,22 @@ where
             Err(end) => break end,
         };
         let watchdog = options.watchdog_periods;
+        if command.is_none() {
+            missed += if waited { watchdog } else { 1 };
+        }
+        // In lockstep the wait itself counted the watchdog's silences; paced, the periods
+        // must also have lasted the watchdog's wall-clock floor.
+        let expired = missed >= watchdog && (waited || last_valid.elapsed() >= watchdog_min);
         let applied = match command {
             Some(command) => {
                 missed = 0;
+                last_valid = Instant::now();
                 session.last_answered = Some(command.answers);
                 command.cartesian()
             }
+            // Expired: the arm is not moved again.
+            None if expired => CartesianCommand::hold(period_s),
             None => {
-                missed += if waited { watchdog } else { 1 };
                 // Brought to rest, not stopped dead: a step in velocity rings the sensor's
                 // flexure (about Δv·√(k·m), 0.45 N for 18 mm/s), and in free space the
                 // controller took that for a contact.
@@ -512,12 +521,6 @@ where
             }
         };
         last_motion = applied.displacement_t;
-        // In lockstep the wait itself counted the watchdog's silences; paced, the periods
-        // must also have lasted the watchdog's wall-clock floor.
-        let expired = missed >= watchdog && (waited || last_valid.elapsed() >= watchdog_min);
-        if command.is_some() {
-            last_valid = Instant::now();
-        }
         rows.push(RobotRow {
             period: session.seq,
             time_s: measurement.time_s,
