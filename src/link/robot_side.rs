@@ -499,7 +499,9 @@ where
         }
         // In lockstep the wait itself counted the watchdog's silences; paced, the periods
         // must also have lasted the watchdog's wall-clock floor.
-        let expired = missed >= watchdog && (waited || last_valid.elapsed() >= watchdog_min);
+        let expired = command.is_none()
+            && missed >= watchdog
+            && (waited || last_valid.elapsed() >= watchdog_min);
         let applied = match command {
             Some(command) => {
                 missed = 0;
