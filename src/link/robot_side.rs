@@ -585,3 +585,105 @@ fn truth<R: Rig>(rig: &R) -> SimTruth {
         physics_steps: rig.physics_steps(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::net::UdpSocket;
+
+    use nalgebra::{Point2, Vector2};
+
+    use super::*;
+    use crate::link::faults::FaultConfig;
+    use crate::link::protocol::{self, encode};
+
+    /// No wall anywhere: the plant moves freely.
+    struct NoWall;
+
+    impl Wall for NoWall {
+        fn penetration(&self, _centre: Point2<f64>, _radius: f64) -> Vector2<f64> {
+            Vector2::zeros()
+        }
+    }
+
+    fn command(seq: u64, answers: u64) -> Vec<u8> {
+        encode(&Message::Command(Command {
+            session: 1,
+            seq,
+            answers,
+            displacement_t: [1e-4, 0.0, 0.0],
+            duration_s: 0.01,
+        }))
+    }
+
+    /// The sequence numbers of the states waiting on `socket`, oldest first.
+    fn states(socket: &UdpSocket, wait: Duration) -> Vec<u64> {
+        socket.set_read_timeout(Some(wait)).unwrap();
+        let mut seqs = Vec::new();
+        let mut buffer = [0u8; 1024];
+        while let Ok((n, _)) = socket.recv_from(&mut buffer) {
+            if let Ok(Message::State(state)) = protocol::decode(&buffer[..n]) {
+                seqs.push(state.seq);
+            }
+            socket
+                .set_read_timeout(Some(Duration::from_millis(1)))
+                .unwrap();
+        }
+        seqs
+    }
+
+    #[test]
+    fn a_silence_shorter_than_the_floor_is_held_through_then_a_longer_one_stops_the_arm() {
+        let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let mut endpoint = Endpoint::new(socket, FaultConfig::none(0), 1.0).unwrap();
+        let robot = endpoint.local_addr().unwrap();
+        let controller = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let peer = controller.local_addr().unwrap();
+        let options = ServeOptions {
+            pacing: Pacing::RealTime { pace: 1.0 },
+            watchdog_periods: 3,
+            watchdog_min_s: 0.3,
+            resend_s: 0.5,
+        };
+        let welcome = Welcome {
+            session: 1,
+            run_index: 0,
+            period_s: 0.01,
+            pacing: options.pacing,
+            resend_s: options.resend_s,
+            watchdog_periods: 3,
+        };
+        let fake = std::thread::spawn(move || {
+            // Answer the first state, then stay silent 100 ms: ten periods, more than the
+            // watchdog's three but within its 300 ms floor; then answer the newest state and
+            // fall silent for good.
+            let first = states(&controller, Duration::from_secs(5));
+            controller.send_to(&command(0, first[0]), robot).unwrap();
+            std::thread::sleep(Duration::from_millis(100));
+            let newest = *states(&controller, Duration::from_millis(20))
+                .last()
+                .unwrap();
+            controller.send_to(&command(1, newest), robot).unwrap();
+        });
+        let mut plant = SpringWallPlant::new(NoWall, 5000.0, 0.005, Point2::origin());
+        let (rows, end) = run_session(&mut endpoint, welcome, peer, &mut plant, options);
+        fake.join().unwrap();
+        let applied: Vec<usize> = (0..rows.len())
+            .filter(|&i| rows[i].answered.is_some())
+            .collect();
+        assert_eq!(applied.len(), 2, "{rows:?}");
+        assert!(applied[1] - applied[0] > 3, "held through {rows:?}");
+        let SessionEnd::Watchdog {
+            periods, waited_ms, ..
+        } = end
+        else {
+            panic!("{end:?}");
+        };
+        assert!(waited_ms >= 300.0, "{waited_ms} ms");
+        assert_eq!(periods as usize, rows.len() - 1 - applied[1]);
+        // Every hold is no larger than the one before it, and the last moves nothing.
+        for pair in rows[applied[1]..].windows(2) {
+            assert!(pair[1].displacement_t.norm() <= pair[0].displacement_t.norm());
+        }
+        assert_eq!(rows.last().unwrap().displacement_t.norm(), 0.0);
+    }
+}
