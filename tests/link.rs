@@ -9,6 +9,7 @@
 //! | arbitrary datagrams at a live `serve`: none applied, none panics | `bad_datagrams_at_serve_are_counted_and_never_applied` |
 //! | arbitrary datagrams at `control`: only fresh, valid states answered | `bad_datagrams_at_control_are_counted_and_never_answered` |
 //! | the decoder on arbitrary bytes and damaged frames: never a panic, never a message | `the_decoder_*` (proptest) |
+//! | a hello for another scenario or other settings: refused in one line | `a_hello_for_another_scenario_or_other_settings_is_refused_in_one_line` |
 //! | a version mismatch is refused at connect, both ways | `a_version_mismatch_is_refused_at_connect` |
 //! | bad flags: one line naming the flag, exit 2, no panic | `bad_link_flags_name_the_flag` |
 //!
@@ -939,4 +940,46 @@ fn lockstep_through_loss_reordering_and_jitter_still_reproduces_run() {
         );
         assert!(stats["resent"].as_u64().unwrap() > 0, "{side}: {stats}");
     }
+}
+
+#[test]
+fn a_hello_for_another_scenario_or_other_settings_is_refused_in_one_line() {
+    let dir = scratch("refused");
+    let served = serve(
+        FIG08,
+        &dir.join("serve"),
+        &["--lockstep", "--hello-timeout-s", "3"],
+    );
+    let other = control_command(FIG07, served.addr, &dir.join("fig07"), &[])
+        .output()
+        .unwrap();
+    assert_one_line(
+        &other,
+        "--connect",
+        "refused by the robot side: this robot side serves scenario fig08_path, not fig07",
+    );
+    let reseeded = control_command(FIG08, served.addr, &dir.join("fig08"), &["--seed", "3"])
+        .output()
+        .unwrap();
+    assert_one_line(&reseeded, "--connect", "differs between the two sides");
+    let out = wait_bounded(served.child, Duration::from_secs(20));
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let report = json(&dir.join("serve").join("serve.json"));
+    // At least one refusal each (a hello resent while the world was being built is refused
+    // again).
+    let refused = report["refused"].as_array().unwrap();
+    assert!(
+        refused
+            .iter()
+            .any(|r| r.as_str().unwrap().contains("not fig07")),
+        "{report}"
+    );
+    assert!(
+        refused
+            .iter()
+            .any(|r| r.as_str().unwrap().contains("differs")),
+        "{report}"
+    );
+    assert_eq!(report["sessions"].as_array().unwrap().len(), 0, "{report}");
 }
