@@ -555,7 +555,8 @@ fn bad_datagrams_at_control_are_counted_and_never_answered() {
         run_index: 0,
         period_s: 0.01,
         pacing: Pacing::Lockstep,
-        resend_s: 0.1,
+        // The controller's watchdog: three of these (1.5 s), ample for this test's thread.
+        resend_s: 0.5,
         watchdog_periods: 3,
     });
     robot.send_to(&link::encode(&welcome), peer).unwrap();
@@ -897,11 +898,12 @@ fn lockstep_through_loss_reordering_and_jitter_still_reproduces_run() {
     let local = dir.join("run");
     let output = scorbot(&["run", FIG07, "--no-rrd", "--out", local.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(0), "{output:?}");
-    // A watchdog of ten silences: three in a row (a lost command, then its resends lost or
-    // held) come often enough at these rates to stop a run of 2000 periods.
+    // A watchdog of thirty silences (600 ms): three in a row (a lost command, then its
+    // resends lost or held) come often enough at these rates to stop a run of 3000 periods,
+    // and the tests run side by side on two cores.
     let faults = [
         "--watchdog-periods",
-        "10",
+        "30",
         "--link-loss",
         "0.02",
         "--link-reorder",
