@@ -9,10 +9,13 @@ use std::time::Instant;
 use nalgebra::Isometry3;
 
 use crate::plant::{SpringWallPlant, ToolPathWall};
-use crate::report::{self, FrictionSetting, JudgedPath, Metrics};
+use crate::report::{self, FrictionSetting};
 use crate::runner::{self, RunRecord, TraceRow};
 use crate::scenario::{PlantKind, ReportSpec, Scenario};
 use crate::world::{World, WorldError};
+
+/// What a replay returns per controller; defined with the report that judges and scores it.
+pub use crate::report::LawRun;
 
 /// Sees a replay as it runs (a live viewer, a progress bar). Every method does nothing by
 /// default.
@@ -27,30 +30,6 @@ pub trait Observer {
 
 /// An observer that sees nothing.
 impl Observer for () {}
-
-/// One controller's run of a scenario.
-#[derive(Debug, Clone)]
-pub struct LawRun {
-    /// The step law's name.
-    pub law: &'static str,
-    /// Every control period and how it ended.
-    pub record: RunRecord,
-    /// The rebuilt, judged path.
-    pub path: JudgedPath,
-    /// The run's figures against the exact contour.
-    pub metrics: Metrics,
-    /// Physics steps taken (0 on the ideal plant).
-    pub physics_steps: u64,
-    /// Wall-clock time of the run, s (not deterministic; everything else is).
-    pub wall_time_s: f64,
-}
-
-impl LawRun {
-    /// Simulated time over wall-clock time of the run.
-    pub fn real_time_factor(&self) -> f64 {
-        self.metrics.sim_time_s / self.wall_time_s.max(f64::MIN_POSITIVE)
-    }
-}
 
 /// The plant's friction and the controller's compensation, as the metrics report them.
 pub fn friction_setting(scenario: &Scenario) -> FrictionSetting {

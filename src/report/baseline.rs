@@ -17,8 +17,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::LawRun;
 use crate::output::{self, OutputError};
-use crate::replay::LawRun;
 use crate::runner::TraceRow;
 use crate::units::STANDARD_GRAVITY;
 

@@ -21,8 +21,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
 
+use super::LawRun;
 use crate::output;
-use crate::replay::LawRun;
 use crate::report::baseline::{Baseline, FORCE_BAND_KGF};
 use crate::report::path::first_contact;
 use crate::runner::TraceRow;

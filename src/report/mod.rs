@@ -2,10 +2,12 @@
 
 pub mod baseline;
 pub mod figures;
+mod law_run;
 mod metrics;
 pub mod path;
 mod run_report;
 
+pub use law_run::LawRun;
 pub use metrics::{
     ContactLoss, FeatureStats, FirstContact, ForceStats, FrictionSetting, FrictionStats, Metrics,
     NormalStats, PathStats, TrueForceStats, compute,

@@ -6,9 +6,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::Metrics;
+use super::{LawRun, Metrics};
 use crate::output::{self, OutputError};
-use crate::replay::LawRun;
 use crate::scenario::Scenario;
 
 /// The whole document.
