@@ -199,8 +199,8 @@ const SLIDE_MAX_COS_TO_FORCE: f64 = -0.866;
 /// materials.
 pub(crate) const MU_MAX: f64 = 1.5;
 
-/// μ̂ steers the normal only once its standard error is this small; before, the normal is
-/// the force direction (the paper's law). The first samples of a slide include the break
+/// μ̂ steers the normal only once its standard error is this small; before, the onset
+/// reading does, or none (the paper's law). The first samples of a slide include the break
 /// from sticking, whose friction is no estimate of μ.
 const MU_CONFIDENT_STD_ERROR: f64 = 0.02;
 
