@@ -161,8 +161,7 @@ impl FrictionEstimator {
     fn estimate_steering(&self, steering_mu: f64) -> FrictionEstimate {
         FrictionEstimate {
             mu: self.mu,
-            std_error: (self.samples >= 2)
-                .then(|| (self.covariance * self.residual_power).max(0.0).sqrt()),
+            std_error: self.std_error(),
             samples: self.samples,
             steering_mu,
         }
@@ -173,14 +172,19 @@ impl FrictionEstimator {
         self.estimate_steering(self.confident_mu().unwrap_or(0.0))
     }
 
+    /// The standard error of μ̂ from the residuals and the information collected, once there
+    /// are two samples.
+    fn std_error(&self) -> Option<f64> {
+        (self.samples >= 2).then(|| (self.covariance * self.residual_power).max(0.0).sqrt())
+    }
+
     /// μ̂, clamped to what the steering believes, once it is sure.
     fn confident_mu(&self) -> Option<f64> {
-        let estimate = self.estimate_steering(0.0);
-        let confident = estimate.samples >= MU_CONFIDENT_SAMPLES
-            && estimate
-                .std_error
+        let confident = self.samples >= MU_CONFIDENT_SAMPLES
+            && self
+                .std_error()
                 .is_some_and(|e| e <= MU_CONFIDENT_STD_ERROR);
-        confident.then(|| estimate.mu.clamp(0.0, MU_MAX))
+        confident.then(|| self.mu.clamp(0.0, MU_MAX))
     }
 }
 
