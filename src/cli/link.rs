@@ -154,22 +154,23 @@ fn positive(flag: &str, value: f64, want: &str) -> Result<f64, String> {
     }
 }
 
-fn watchdog(periods: u32) -> Result<u32, String> {
-    if (1..=1000).contains(&periods) {
-        Ok(periods)
-    } else {
-        Err(format!(
+/// The watchdog from `--watchdog-periods` and `--watchdog-min-ms`, each checked against its
+/// range.
+fn watchdog(periods: u32, min_ms: f64) -> Result<Watchdog, String> {
+    if !(1..=1000).contains(&periods) {
+        return Err(format!(
             "--watchdog-periods {periods}: must be from 1 to 1000"
-        ))
+        ));
     }
-}
-
-fn watchdog_min(ms: f64) -> Result<f64, String> {
-    if (0.0..=60_000.0).contains(&ms) {
-        Ok(ms * 1e-3)
-    } else {
-        Err(format!("--watchdog-min-ms {ms}: must be from 0 to 60000"))
+    if !(0.0..=60_000.0).contains(&min_ms) {
+        return Err(format!(
+            "--watchdog-min-ms {min_ms}: must be from 0 to 60000"
+        ));
     }
+    Ok(Watchdog {
+        periods,
+        min_s: min_ms * 1e-3,
+    })
 }
 
 fn served(scenario: &Scenario) -> ServedScenario {
@@ -212,8 +213,7 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
         };
         let options = ServeOptions {
             pacing,
-            watchdog_periods: watchdog(args.watchdog_periods)?,
-            watchdog_min_s: watchdog_min(args.watchdog_min_ms)?,
+            watchdog: watchdog(args.watchdog_periods, args.watchdog_min_ms)?,
             resend_s: positive("--resend-ms", args.resend_ms, "must be a positive time")? * 1e-3,
         };
         let hello_timeout = positive(
@@ -281,7 +281,7 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
         protocol_version: PROTOCOL_VERSION,
         listen: bound,
         pacing,
-        watchdog_periods: options.watchdog_periods,
+        watchdog_periods: options.watchdog.periods,
         completed: record.completed,
         end: &record.end,
         refused: &record.refused,
@@ -317,10 +317,7 @@ pub fn control(args: &ControlArgs) -> ExitCode {
     let setup = || -> Result<_, String> {
         let scenario = load(&args.scenario, args.seed)?;
         let peer = address("--connect", &args.connect)?;
-        let watchdog = Watchdog {
-            periods: watchdog(args.watchdog_periods)?,
-            min_s: watchdog_min(args.watchdog_min_ms)?,
-        };
+        let watchdog = watchdog(args.watchdog_periods, args.watchdog_min_ms)?;
         let timeout = positive(
             "--connect-timeout-s",
             args.connect_timeout_s,

@@ -4,7 +4,7 @@
 //!
 //! `read` waits for a fresh state (a sequence number above every one seen) and takes the
 //! newest if several are waiting; `write` answers it. The watchdog: when no fresh state
-//! comes for `watchdog_periods` periods of the robot's pace (or of its resend interval in
+//! comes for `watchdog.periods` periods of the robot's pace (or of its resend interval in
 //! lockstep and for the first state), the link latches a safety stop, and every later read
 //! fails with the same reason; so does a robot that reports it has stopped.
 
@@ -20,6 +20,7 @@ use super::protocol::{
     self, Bye, Command, Hello, Message, Pacing, RobotStatus, SimTruth, Welcome, one_line_text,
 };
 use super::robot_side::FINAL_COPIES;
+use super::watchdog::Watchdog;
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement};
 use crate::runner::GroundTruth;
 
@@ -82,23 +83,14 @@ pub enum LinkError {
     Socket(String),
 }
 
-/// The controller side's watchdog.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Watchdog {
-    /// Periods (of the robot side's pace) without a fresh state before the safety stop.
-    pub periods: u32,
-    /// The least wall-clock wait before it, s (see [`super::ServeOptions::watchdog_min_s`]).
-    pub min_s: f64,
-}
-
 /// The robot across the link, as the controller's hardware.
 #[derive(Debug)]
 pub struct LinkArm<'a> {
     endpoint: &'a mut Endpoint,
     peer: SocketAddr,
     welcome: Welcome,
-    watchdog_periods: u32,
-    watchdog_min_s: f64,
+    /// Periods of the robot side's pace without a fresh state before the safety stop.
+    watchdog: Watchdog,
     /// The newest state's sequence number.
     last_seq: Option<u64>,
     /// The last command sent, resent when its state comes again.
@@ -192,8 +184,7 @@ pub fn connect<'a>(
         endpoint,
         peer,
         welcome,
-        watchdog_periods: watchdog.periods,
-        watchdog_min_s: watchdog.min_s,
+        watchdog,
         last_seq: None,
         last_command: None,
         next_command_seq: 0,
@@ -246,7 +237,7 @@ impl LinkArm<'_> {
             _ => self.welcome.resend_s,
         };
         Duration::from_secs_f64(
-            (period * f64::from(self.watchdog_periods)).max(self.watchdog_min_s),
+            (period * f64::from(self.watchdog.periods)).max(self.watchdog.min_s),
         )
     }
 
@@ -328,7 +319,7 @@ impl HardwareInterface for LinkArm<'_> {
         let started = Instant::now();
         let Some(mut state) = self.fresh_state(started + wait)? else {
             let error = LinkError::NoFreshState {
-                periods: self.watchdog_periods,
+                periods: self.watchdog.periods,
                 waited_ms: started.elapsed().as_secs_f64() * 1e3,
             };
             return Err(self.latch(error));

@@ -16,9 +16,10 @@ mod protocol;
 mod robot_side;
 mod serving;
 mod stats;
+mod watchdog;
 
 pub use controller_side::{
-    ConnectError, HELLO_RETRY_S, LinkArm, LinkError, SessionRequest, Watchdog, connect,
+    ConnectError, HELLO_RETRY_S, LinkArm, LinkError, SessionRequest, connect,
 };
 pub use endpoint::{Endpoint, Incoming};
 pub use faults::{Fate, FaultConfig, FaultError, FaultyLink, MAX_DELAY_S};
@@ -34,15 +35,9 @@ pub use robot_side::{
 };
 pub use serving::{RigFactory, ServeRecord, ServedRig, ServedScenario, refusal, serve};
 pub use stats::{DropCounts, LinkStats};
+pub use watchdog::{DEFAULT_WATCHDOG_MIN_S, DEFAULT_WATCHDOG_PERIODS, Watchdog};
 
 use crate::scenario::Scenario;
-
-/// The default watchdog: periods without a valid command (robot side) or a fresh state
-/// (controller side) before a stop.
-pub const DEFAULT_WATCHDOG_PERIODS: u32 = 3;
-
-/// The default least wall-clock time of either watchdog, s.
-pub const DEFAULT_WATCHDOG_MIN_S: f64 = 0.020;
 
 /// The scenario's fingerprint both sides compare at the hello: CRC-32 of its settings as
 /// loaded, seed included.

@@ -1,6 +1,6 @@
 //! The robot side of the link (`serve`): the simulated plant behind a socket. Each control
 //! period it reads the plant, sends the state, and applies the command that answers it; when
-//! no valid command comes for `watchdog_periods` periods it holds the arm and stops, as a
+//! no valid command comes for `watchdog.periods` periods it holds the arm and stops, as a
 //! real arm's external-control interface does.
 //!
 //! Pacing: in lockstep the plant waits for the command answering each state (the state is
@@ -16,7 +16,7 @@
 //!
 //! A command is valid when it is of this session, new (its sequence number above every one
 //! seen), answers a state already sent and newer than the one the last applied command
-//! answered, at most `watchdog_periods` old, spread over the control period, and no faster
+//! answered, at most `watchdog.periods` old, spread over the control period, and no faster
 //! than [`MAX_SPEED_M_S`].
 
 use std::net::SocketAddr;
@@ -30,6 +30,7 @@ use super::protocol::{
     Bye, Command, Hello, Message, Pacing, RobotStatus, SimTruth, State, Welcome, one_line_text,
 };
 use super::stats::LinkStats;
+use super::watchdog::Watchdog;
 use crate::controller::{CartesianCommand, HardwareInterface};
 use crate::plant::{SpringWallPlant, Wall};
 use crate::runner::GroundTruth;
@@ -82,13 +83,9 @@ impl<W: Wall> Rig for SpringWallPlant<W> {
 pub struct ServeOptions {
     /// Lockstep, or real time at a pace.
     pub pacing: Pacing,
-    /// Periods without a valid command after which the arm stops (default 3).
-    pub watchdog_periods: u32,
-    /// The least wall-clock time without a valid command before the arm stops, s: at a
-    /// high pace the watchdog's periods are shorter than the operating system's
-    /// scheduling hiccups (several ms on a loaded machine). Default 20 ms, below the
-    /// 30 ms of three 10 ms periods at real time.
-    pub watchdog_min_s: f64,
+    /// Periods without a valid command after which the arm stops (default 3), and the least
+    /// wall-clock time of that silence.
+    pub watchdog: Watchdog,
     /// Silence after which a state is sent again, in lockstep and for a session's first
     /// state, wall clock, s.
     pub resend_s: f64,
@@ -346,7 +343,7 @@ impl Session<'_> {
                     return Event::Nothing;
                 }
                 let superseded = self.last_answered.is_some_and(|a| command.answers <= a);
-                let too_old = self.seq - command.answers > u64::from(self.options.watchdog_periods);
+                let too_old = self.seq - command.answers > u64::from(self.options.watchdog.periods);
                 if superseded || too_old {
                     stats.dropped.stale += 1;
                     return Event::Nothing;
@@ -380,7 +377,7 @@ impl Session<'_> {
     /// each silence of `resend_s`: `Ok(None)` when the watchdog's periods pass in silence.
     fn wait_in_lockstep(&mut self, state: &Message) -> Result<Option<Command>, SessionEnd> {
         let resend = Duration::from_secs_f64(self.options.resend_s);
-        for silence in 0..self.options.watchdog_periods {
+        for silence in 0..self.options.watchdog.periods {
             if silence > 0 {
                 self.send(state, true)?;
             }
@@ -447,7 +444,7 @@ where
     // The displacement applied last period, m.
     let mut last_motion = Vector3::zeros();
     let mut last_valid = Instant::now();
-    let watchdog_min = Duration::from_secs_f64(options.watchdog_min_s);
+    let watchdog_min = Duration::from_secs_f64(options.watchdog.min_s);
     // The paced schedule's last deadline: set once the first command is applied.
     let mut last_deadline: Option<Instant> = None;
     let end = loop {
@@ -493,7 +490,7 @@ where
             Ok(command) => command,
             Err(end) => break end,
         };
-        let watchdog = options.watchdog_periods;
+        let watchdog = options.watchdog.periods;
         if command.is_none() {
             missed += if waited { watchdog } else { 1 };
         }
@@ -640,8 +637,10 @@ mod tests {
         let peer = controller.local_addr().unwrap();
         let options = ServeOptions {
             pacing: Pacing::RealTime { pace: 1.0 },
-            watchdog_periods: 3,
-            watchdog_min_s: 0.3,
+            watchdog: Watchdog {
+                periods: 3,
+                min_s: 0.3,
+            },
             resend_s: 0.5,
         };
         let welcome = Welcome {

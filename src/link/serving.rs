@@ -122,7 +122,7 @@ pub fn serve<F: RigFactory>(
             period_s: scenario.period_s,
             pacing: options.pacing,
             resend_s: options.resend_s,
-            watchdog_periods: options.watchdog_periods,
+            watchdog_periods: options.watchdog.periods,
         };
         endpoint.set_peer(Some(peer));
         let sent = endpoint.send(&Message::Welcome(welcome.clone()), peer, false);
