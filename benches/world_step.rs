@@ -1,9 +1,10 @@
 //! Cost of the rapier world.
 //!
-//! - `world/fig08_first_5_s_closed_loop`: the first 5 s of `paper_fig8` (approach, first
-//!   contact, tracking along the bottom wall) with the realistic sensor, 5000 physics steps
-//!   at 1 ms with the scenario's solver settings. Divide by 5000 for the cost of one physics
-//!   step, and 5 s by it for the real-time factor.
+//! - `world/fig08_first_5_s_closed_loop/{chain,multibody}`: the first 5 s of `paper_fig8`
+//!   (approach, first contact, tracking along the bottom wall) with the realistic sensor,
+//!   controller and all, 5000 physics steps at 1 ms with the scenario's solver settings, on
+//!   each arm plant. Divide by 5000 for the cost of one physics step, and 5 s by it for the
+//!   real-time factor.
 //! - `rapier_floor/arm_alone_1000_steps`: rapier by itself: the URDF with the sensor and
 //!   the tool fused onto the flange (six multibody links, as the world has, the probe rigid),
 //!   loaded by rapier3d-urdf into a fixed-base multibody, five joint motors holding the arm
@@ -14,52 +15,75 @@
 //!   probe (the URDF tool's sphere and mass) on the rig's flexure (5 kN/m) under a kinematic
 //!   sensor body that slides it along `paper_fig8`'s bottom wall at 10 mm/s, pressed 1.08 mm
 //!   in (5.4 N), with μ = 0.3 and the rig's solver settings (one substep, twenty iterations).
-//!   The least a step costs with the contact kept in rapier and the arm's dynamics anywhere
-//!   else.
+//!   The probe is held as the chain plant holds it: its rotations locked on the body, the
+//!   flexure's three springs as a joint to the sensor body. The least a step costs with the
+//!   contact kept in rapier and the arm's dynamics anywhere else.
+//! - Last, a summary: the two closed loops and the contact-only floor timed in turn, seven
+//!   rounds, printed as the median µs per physics step (with the spread) and their ratios.
 //!
 //! `cargo bench --bench world_step`.
 
 use std::hint::black_box;
 use std::path::Path;
+use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::world::{
-    Physics, World, WorldConfig, flexure_joint, fuse_fixed_child, rig_parameters,
+    ArmPlant, Physics, World, WorldConfig, flexure_springs, fuse_fixed_child, rig_parameters,
 };
 
 fn urdf_path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf")
 }
 
+/// Physics steps of the closed-loop benchmark: 5 s at 1 ms.
+const CLOSED_LOOP_STEPS: f64 = 5000.0;
+/// Steps of each floor benchmark.
+const FLOOR_STEPS: usize = 1000;
+
+/// `paper_fig8` on `arm`, built and settled, ready for its first 5 s.
+struct ClosedLoop {
+    world: World,
+    controller: scorbot_sim::controller::TrackingController,
+}
+
+impl ClosedLoop {
+    fn load(arm: ArmPlant) -> Self {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
+        let scenario = Scenario::load(&path).unwrap();
+        let config = WorldConfig {
+            arm,
+            ..scenario.world_config()
+        };
+        let world = World::new(config, &scenario.workpiece, scenario.tool_start_t()).unwrap();
+        Self {
+            world,
+            controller: scenario.controller.clone(),
+        }
+    }
+
+    fn run(mut self) -> usize {
+        let record =
+            scorbot_sim::runner::run(&mut self.controller, &mut self.world, 5.0, |_, _| {});
+        record.rows.len()
+    }
+}
+
 fn closed_loop(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
-    let scenario = Scenario::load(&path).unwrap();
-    let config = WorldConfig {
-        ..scenario.world_config()
-    };
-    let start = scenario.tool_start_t();
-    let mut group = c.benchmark_group("world");
+    let mut group = c.benchmark_group("world/fig08_first_5_s_closed_loop");
     group.sample_size(10);
-    group.bench_function("fig08_first_5_s_closed_loop", |b| {
-        b.iter_batched(
-            || {
-                let world = World::new(config.clone(), &scenario.workpiece, start).unwrap();
-                (world, scenario.controller.clone())
-            },
-            |(mut world, mut controller)| {
-                black_box(scorbot_sim::runner::run(
-                    &mut controller,
-                    &mut world,
-                    5.0,
-                    |_, _| {},
-                ))
-            },
-            criterion::BatchSize::LargeInput,
-        )
-    });
+    for arm in [ArmPlant::Chain, ArmPlant::Multibody] {
+        group.bench_function(arm.key(), |b| {
+            b.iter_batched(
+                || ClosedLoop::load(arm),
+                |run| black_box(run.run()),
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
     group.finish();
 }
 
@@ -162,6 +186,7 @@ impl ContactOnly {
         let probe = bodies.insert(
             RigidBodyBuilder::dynamic()
                 .translation(start + Vector::new(0.0, Self::PRESS_M as Real, 0.0))
+                .lock_rotations()
                 .can_sleep(false)
                 .build(),
         );
@@ -184,7 +209,7 @@ impl ContactOnly {
         let mut physics = Physics::new(parameters, bodies, colliders, MultibodyJointSet::new());
         let k = config.flexure_stiffness_n_per_m;
         let damping = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
-        let joint = flexure_joint(k, damping, Pose::IDENTITY);
+        let joint = flexure_springs(k, damping, Pose::IDENTITY);
         physics.impulse_joints.insert(sensor, probe, joint, true);
         Self {
             physics,
@@ -211,7 +236,7 @@ fn rapier_floor(c: &mut Criterion) {
         b.iter_batched(
             BareArm::load,
             |mut arm| {
-                for _ in 0..1000 {
+                for _ in 0..FLOOR_STEPS {
                     arm.physics.step();
                 }
                 black_box(arm.physics.bodies.len())
@@ -223,7 +248,7 @@ fn rapier_floor(c: &mut Criterion) {
         b.iter_batched(
             ContactOnly::load,
             |mut world| {
-                for i in 0..1000 {
+                for i in 0..FLOOR_STEPS {
                     world.step(i);
                 }
                 black_box(world.physics.narrow_phase.contact_pairs().count())
@@ -234,5 +259,70 @@ fn rapier_floor(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, closed_loop, rapier_floor);
+/// µs per physics step of one timed call of `work` after `setup`, `steps` steps.
+fn time_per_step<T, R>(setup: impl Fn() -> T, work: impl Fn(T) -> R, steps: f64) -> f64 {
+    let input = setup();
+    let started = Instant::now();
+    black_box(work(input));
+    started.elapsed().as_secs_f64() * 1e6 / steps
+}
+
+fn median_and_spread(mut values: Vec<f64>) -> (f64, f64, f64) {
+    values.sort_by(f64::total_cmp);
+    (
+        values[values.len() / 2],
+        values[0],
+        values[values.len() - 1],
+    )
+}
+
+/// The closed loops on both plants and the contact-only floor, timed in turn round by round
+/// so that the machine's drift falls on all three alike; prints medians and ratios.
+fn summary(_: &mut Criterion) {
+    const ROUNDS: usize = 7;
+    let (mut chain, mut multibody, mut floor) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        chain.push(time_per_step(
+            || ClosedLoop::load(ArmPlant::Chain),
+            ClosedLoop::run,
+            CLOSED_LOOP_STEPS,
+        ));
+        multibody.push(time_per_step(
+            || ClosedLoop::load(ArmPlant::Multibody),
+            ClosedLoop::run,
+            CLOSED_LOOP_STEPS,
+        ));
+        floor.push(time_per_step(
+            ContactOnly::load,
+            |mut world| {
+                for i in 0..FLOOR_STEPS {
+                    world.step(i);
+                }
+            },
+            FLOOR_STEPS as f64,
+        ));
+    }
+    let (chain, multibody, floor) = (
+        median_and_spread(chain),
+        median_and_spread(multibody),
+        median_and_spread(floor),
+    );
+    let line = |name: &str, (median, low, high): (f64, f64, f64)| {
+        println!(
+            "  {name:<40} {median:>6.2} µs per step ({low:.2}–{high:.2}), {:>5.0}× real time",
+            1e3 / median
+        );
+    };
+    println!("summary: median of {ROUNDS} rounds, µs per 1 ms physics step (min–max)");
+    line("fig08 closed loop, arm = \"multibody\"", multibody);
+    line("fig08 closed loop, arm = \"chain\"", chain);
+    line("rapier contact-only floor", floor);
+    println!(
+        "  multibody / chain {:.2}×, chain / contact floor {:.2}×",
+        multibody.0 / chain.0,
+        chain.0 / floor.0
+    );
+}
+
+criterion_group!(benches, closed_loop, rapier_floor, summary);
 criterion_main!(benches);

@@ -6,6 +6,7 @@
 
 pub mod cli;
 pub mod controller;
+pub mod equivalence;
 pub mod link;
 pub mod output;
 pub mod plant;

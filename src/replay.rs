@@ -67,7 +67,7 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
                         &mut world,
                         scenario.max_duration_s,
                         |row, world| {
-                            let links: Vec<_> = world.link_poses_b().collect();
+                            let links = world.link_poses_b();
                             observer.period(row, &links);
                         },
                     );

@@ -2,6 +2,7 @@
 
 mod check;
 mod curve;
+mod equivalence;
 mod link;
 mod outputs;
 mod parallel;
@@ -96,6 +97,13 @@ enum Command {
         /// Worker threads. Default: the available cores.
         #[arg(long)]
         jobs: Option<usize>,
+    },
+    /// Run scenarios on the fast arm plant and on the reference (`arm = "chain"` against
+    /// `arm = "multibody"`) and print one Markdown table row each (exit 1 if any is outside
+    /// the equivalence bands).
+    Equivalence {
+        /// Scenario files. Default: every scenarios/*.toml.
+        scenarios: Vec<PathBuf>,
     },
     /// The robot side of a link: serve the scenario's world on a UDP socket, a state each
     /// control period, applying the commands a `control` process sends; write serve.json
@@ -198,13 +206,9 @@ pub fn main() -> ExitCode {
             out,
             jobs,
         } => {
-            let scenarios = if scenarios.is_empty() {
-                match suite::scenario_files(Path::new("scenarios")) {
-                    Ok(files) => files,
-                    Err(error) => return bad_input(&format!("scenarios: cannot list: {error}")),
-                }
-            } else {
-                scenarios
+            let scenarios = match scenarios_or_all(scenarios) {
+                Ok(files) => files,
+                Err(code) => return code,
             };
             let request = check::CheckRequest {
                 scenarios,
@@ -217,6 +221,17 @@ pub fn main() -> ExitCode {
                 check::CheckOutcome::Passed => ExitCode::SUCCESS,
                 check::CheckOutcome::Regressed => ExitCode::from(EXIT_RUN_FAILED),
                 check::CheckOutcome::BadInput => ExitCode::from(EXIT_BAD_INPUT),
+            }
+        }
+        Command::Equivalence { scenarios } => {
+            let scenarios = match scenarios_or_all(scenarios) {
+                Ok(files) => files,
+                Err(code) => return code,
+            };
+            match equivalence::equivalence(&scenarios) {
+                equivalence::EquivalenceOutcome::Equivalent => ExitCode::SUCCESS,
+                equivalence::EquivalenceOutcome::Differs => ExitCode::from(EXIT_RUN_FAILED),
+                equivalence::EquivalenceOutcome::BadInput => ExitCode::from(EXIT_BAD_INPUT),
             }
         }
         Command::Serve(args) => link::serve(&args),
@@ -247,6 +262,15 @@ pub fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// `scenarios`, or every `scenarios/*.toml` when none is given.
+fn scenarios_or_all(scenarios: Vec<PathBuf>) -> Result<Vec<PathBuf>, ExitCode> {
+    if !scenarios.is_empty() {
+        return Ok(scenarios);
+    }
+    suite::scenario_files(Path::new("scenarios"))
+        .map_err(|error| bad_input(&format!("scenarios: cannot list: {error}")))
 }
 
 fn available_cores() -> usize {

@@ -1,4 +1,4 @@
-//! The SCORBOT-ER VII arm model: URDF loading, forward and inverse kinematics.
+//! The SCORBOT-ER VII arm model: URDF loading, forward and inverse kinematics, dynamics.
 //!
 //! [`ArmModel`] reads the serial chain from the URDF (`assets/scorbot_er7.urdf`): five
 //! revolute joints ([`JOINT_NAMES`]: base, shoulder, elbow, wrist pitch, wrist roll), then the
@@ -16,8 +16,12 @@
 //! - [`ArmModel::ik_tool_down`]: closed-form joint angles with the tool pointing straight
 //!   down, for a tool-centre position, a tool roll and an [`Elbow`] choice; never NaN.
 //! - [`ArmModel::tool_centre_jacobian`]: ∂p_C/∂q, for velocity feed-forward.
+//! - [`ChainDynamics`]: the chain's mass matrix, bias torques (Newton–Euler) and the torques
+//!   of a force on the last link, in fixed-size arithmetic, for a plant that steps the arm's
+//!   dynamics itself.
 
 mod chain;
+mod dynamics;
 mod error;
 mod ik;
 mod kinematics;
@@ -28,6 +32,7 @@ pub use chain::{
     AXIS_UNIT_TOLERANCE, FIXED_JOINT_NAMES, FixedJoint, JOINT_COUNT, JOINT_NAMES, JointLimits,
     LINK_COUNT, RevoluteJoint,
 };
+pub use dynamics::{ChainDynamics, ChainPose, LinkInertia};
 pub use error::{IkError, UnreachableReason, UrdfError};
 pub use ik::{Elbow, LIMIT_TOLERANCE, MIN_AXIS_DISTANCE};
 pub use kinematics::{ArmPose, LinkPose};

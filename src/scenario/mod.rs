@@ -22,7 +22,7 @@ use crate::controller::{
 use crate::robot::UrdfSource;
 use crate::sensor::SensorConfig;
 use crate::workpiece::{Workpiece, WorkpieceSpec};
-use crate::world::WorldConfig;
+use crate::world::{ArmPlant, WorldConfig};
 
 pub use controller_spec::{
     ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec, FrictionCompensationSpec,
@@ -166,6 +166,9 @@ pub struct PlantSpec {
     pub solver_iterations: usize,
     /// `realistic` or `ideal`. Default `realistic`.
     pub sensor: SensorKind,
+    /// The rapier world's arm: `chain` (its dynamics in fixed-size code, the contact in
+    /// rapier) or `multibody` (the reference: the whole rig in rapier). Default `chain`.
+    pub arm: ArmPlant,
 }
 
 impl Default for PlantSpec {
@@ -180,6 +183,7 @@ impl Default for PlantSpec {
             solver_substeps: WorldConfig::DEFAULT_SOLVER_SUBSTEPS,
             solver_iterations: WorldConfig::DEFAULT_SOLVER_ITERATIONS,
             sensor: SensorKind::Realistic,
+            arm: ArmPlant::Chain,
         }
     }
 }
@@ -430,6 +434,7 @@ impl Scenario {
         let period = self.controller.config().period_s;
         WorldConfig {
             urdf: self.urdf.clone(),
+            arm: plant.arm,
             tool_radius_m: self.tool_radius_m,
             friction: plant.friction,
             physics_step_s: self.physics_step_s,

@@ -1,7 +1,12 @@
-//! The rapier world: the SCORBOT-ER VII multibody loaded from its URDF, servoed joint by
-//! joint; the tool on a compliant sensor element at the wrist; the workpiece wall; and the
-//! simulated wrist sensor. It implements the controller's [`HardwareInterface`], so the
-//! controller drives it exactly as it would drive the real arm.
+//! The rapier world: the SCORBOT-ER VII from its URDF, servoed joint by joint; the tool on a
+//! compliant sensor element at the wrist; the workpiece wall; and the simulated wrist
+//! sensor. It implements the controller's [`HardwareInterface`], so the controller drives it
+//! exactly as it would drive the real arm.
+//!
+//! Two plants carry the arm ([`ArmPlant`]): `chain` (the default) steps the arm's dynamics in
+//! fixed-size code and keeps only the contact (probe, flexure, wall) in rapier; `multibody`,
+//! the reference, puts the whole rig in one rapier world, the arm a rapier multibody. Both
+//! load the same URDF, servo the same gains and feed the same sensor.
 //!
 //! One control period (`write`): the Cartesian command is ramped across the period; at every
 //! physics step the ramped tool-centre target goes through the closed-form inverse kinematics
@@ -15,30 +20,94 @@
 //! itself is made stiff (2400 Hz contact softness), so the flexure is the softest element
 //! in the loop.
 
-mod arm;
+mod chain_arm;
+mod contact;
 mod convert;
 mod fuse;
+mod multibody_arm;
 mod physics;
+mod servo;
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 use crate::robot::{ArmModel, IkError, UrdfError, UrdfSource};
 use crate::sensor::{SensorConfig, WrenchSensor};
-use crate::workpiece::{
-    TOOL_COLLISION_GROUP, WORKPIECE_COLLISION_GROUP, Workpiece, WorkpieceError,
-};
-use arm::Arm;
+use crate::workpiece::{Workpiece, WorkpieceError};
+use chain_arm::ChainArm;
 pub use fuse::fuse_fixed_child;
-pub use physics::{Physics, flexure_joint, rig_parameters};
+use multibody_arm::MultibodyArm;
+pub use physics::{Physics, flexure_joint, flexure_springs, rig_parameters};
+
+/// Which plant carries the arm's dynamics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ArmPlant {
+    /// The arm as a five-joint chain in fixed-size arithmetic (mass matrix, Newton–Euler
+    /// bias, servos solved implicitly in one 5×5 Cholesky), the contact in a small rapier
+    /// world whose sensor body follows the flange.
+    #[default]
+    Chain,
+    /// The reference: the arm as a rapier multibody, its servos rapier's motors, the
+    /// flexure and the contact in the same rapier world.
+    Multibody,
+}
+
+impl ArmPlant {
+    /// The value of `plant.arm` that selects it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Chain => "chain",
+            Self::Multibody => "multibody",
+        }
+    }
+}
+
+/// A simulated arm carrying the tool on its flexure against the wall: what [`World`] steps.
+trait SimulatedArm {
+    /// Adds the workpiece wall at `base_from_task` with Coulomb friction `friction`.
+    fn add_workpiece(
+        &mut self,
+        workpiece: &Workpiece,
+        base_from_task: Isometry3<f64>,
+        friction: f64,
+    ) -> Result<(), WorldError>;
+    /// The pose of every URDF link frame as simulated, base frame, by link name.
+    fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)>;
+    /// The joint angles (ideal encoders), rad.
+    fn joint_angles(&self) -> [f64; 5];
+    /// Sets each servo's target angle (rad) and rate (rad/s) for the next step of `dt` (s).
+    fn set_targets(&mut self, q: &[f64; 5], rate: &[f64; 5], dt: f64);
+    /// One physics step of `dt` (s).
+    fn step(&mut self, dt: f64);
+    /// The wrench the tool applies to the sensor through the flexure, sensor frame, about its
+    /// origin.
+    fn flexure_wrench_s(&self) -> Wrench;
+    /// The probe's centre as simulated, base frame, m.
+    fn probe_centre_b(&self) -> Point3<f64>;
+    /// The contact force the wall exerted on the tool over the last step of `dt` (s), base
+    /// frame, N.
+    fn contact_force_b(&self, dt: f64) -> Vector3<f64>;
+    /// Whether the state is finite.
+    fn is_finite(&self) -> bool;
+}
+
+/// The tool centre in the sensor frame, m.
+fn sensor_to_tool_centre(model: &ArmModel) -> Vector3<f64> {
+    (model.flange_to_sensor().inverse() * model.flange_to_tool_centre())
+        .translation
+        .vector
+}
 
 /// Everything that sets up the world, SI units.
 #[derive(Debug, Clone)]
 pub struct WorldConfig {
     /// The arm's URDF.
     pub urdf: UrdfSource,
+    /// The plant that carries the arm's dynamics. Default [`ArmPlant::Chain`].
+    pub arm: ArmPlant,
     /// Radius of the probe sphere, m: the URDF's `tool` collision sphere is resized to it, so
     /// the world simulates the tool the scenario describes.
     pub tool_radius_m: f64,
@@ -129,7 +198,7 @@ pub enum WorldError {
 pub struct World {
     config: WorldConfig,
     model: ArmModel,
-    arm: Arm,
+    arm: Box<dyn SimulatedArm + Send>,
     sensor: WrenchSensor,
     base_from_task: Isometry3<f64>,
     /// Commanded tool-centre position, base frame, m.
@@ -139,6 +208,9 @@ pub struct World {
     /// Length of the last physics step, s.
     last_step_s: f64,
     physics_steps: u64,
+    /// The encoders minus the commanded joint angles, averaged over the last command's
+    /// physics steps, rad.
+    servo_error_q: [f64; 5],
 }
 
 impl World {
@@ -157,7 +229,10 @@ impl World {
         let q0 = model
             .ik_tool_down(target_b, 0.0, crate::robot::Elbow::Up)
             .map_err(|error| WorldError::Unreachable { time_s: 0.0, error })?;
-        let mut arm = Arm::build(&config, &model, &q0)?;
+        let mut arm: Box<dyn SimulatedArm + Send> = match config.arm {
+            ArmPlant::Chain => Box::new(ChainArm::build(&config, &model, &q0)?),
+            ArmPlant::Multibody => Box::new(MultibodyArm::build(&config, &model, &q0)?),
+        };
         arm.add_workpiece(workpiece, base_from_task, config.friction)?;
         let sensor = WrenchSensor::new(config.sensor, config.seed)?;
         let mut world = Self {
@@ -170,6 +245,7 @@ impl World {
             time_s: 0.0,
             last_step_s: 0.0,
             physics_steps: 0,
+            servo_error_q: [0.0; 5],
         };
         world.settle_and_tare(&q0)?;
         Ok(world)
@@ -182,7 +258,7 @@ impl World {
 
     /// The pose of every URDF link frame as simulated, base frame (m), by link name: what a
     /// viewer draws.
-    pub fn link_poses_b(&self) -> impl Iterator<Item = (&str, Isometry3<f64>)> {
+    pub fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)> {
         self.arm.link_poses_b()
     }
 
@@ -194,6 +270,18 @@ impl World {
     /// The joint angles as simulated, rad, base to wrist roll: what the encoders read.
     pub fn joint_angles(&self) -> [f64; 5] {
         self.arm.joint_angles()
+    }
+
+    /// How far the joint servos left the tool centre from where they were commanded over the
+    /// last control period: the encoders' tool centre minus the commanded one, averaged over
+    /// the period's physics steps (a box filter before the period's sampling), task frame,
+    /// m. Mapped from the mean joint-angle error through the tool-centre Jacobian, which is
+    /// exact to first order in errors of micro-radians.
+    pub fn servo_tracking_error_t(&self) -> Vector3<f64> {
+        let q = self.arm.joint_angles();
+        let error_b =
+            self.model.tool_centre_jacobian(&q) * nalgebra::Vector5::from(self.servo_error_q);
+        self.base_from_task.inverse_transform_vector(&error_b)
     }
 
     /// Physics steps taken since the run started.
@@ -276,6 +364,7 @@ impl HardwareInterface for World {
             .base_from_task
             .transform_vector(&command.displacement_t);
         let mut previous = self.ik(start)?;
+        let mut error_sum = [0.0; 5];
         for i in 1..=steps {
             let target = start + delta_b * (i as f64 / steps as f64);
             let q = self.ik(target)?;
@@ -294,8 +383,13 @@ impl HardwareInterface for World {
                     time_s: self.time_s,
                 });
             }
+            let measured = self.arm.joint_angles();
+            for j in 0..5 {
+                error_sum[j] += measured[j] - q[j];
+            }
             previous = q;
         }
+        self.servo_error_q = error_sum.map(|sum| sum / steps as f64);
         self.target_b = start + delta_b;
         Ok(())
     }
@@ -350,21 +444,4 @@ fn check_reach(
             .map_err(|error| WorldError::PathOutOfReach { point_t, error })?;
     }
     Ok(())
-}
-
-/// Collision groups: the tool's probe against the workpiece, and nothing else.
-fn tool_groups() -> InteractionGroups {
-    InteractionGroups::new(
-        Group::from_bits_truncate(TOOL_COLLISION_GROUP),
-        Group::from_bits_truncate(WORKPIECE_COLLISION_GROUP),
-        InteractionTestMode::And,
-    )
-}
-
-fn workpiece_groups() -> InteractionGroups {
-    InteractionGroups::new(
-        Group::from_bits_truncate(WORKPIECE_COLLISION_GROUP),
-        Group::from_bits_truncate(TOOL_COLLISION_GROUP),
-        InteractionTestMode::And,
-    )
 }

@@ -9,8 +9,11 @@ use rapier3d::prelude::*;
 /// (fig07: 1200–3600 Hz all give 0.052 ± 0.001 N RMS; 6000 Hz adds solver jitter, 0.065 N).
 const CONTACT_SOFTNESS_HZ: Real = 2400.0;
 
-/// Gravity, base frame (z up), m/s².
-const GRAVITY: Vector = Vector::new(0.0, 0.0, -9.81);
+/// Gravity along the base frame's z (up), m/s².
+pub const GRAVITY_Z_M_S2: f64 = -9.81;
+
+/// Gravity, base frame, as rapier takes it.
+const GRAVITY: Vector = Vector::new(0.0, 0.0, GRAVITY_Z_M_S2 as Real);
 
 /// Every rapier set and pipeline stage of one world.
 pub struct Physics {
@@ -87,8 +90,8 @@ pub fn rig_parameters(step_s: f64, substeps: usize, iterations: usize) -> Integr
         // The probe moves at most a few mm/s against a wall 20 mm thick: it cannot
         // tunnel, and continuous collision detection would only cost time.
         max_ccd_substeps: 0,
-        contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
-        static_contact_softness: SpringCoefficients::new(CONTACT_SOFTNESS_HZ, 1.0),
+        contact_softness: contact_softness(1.0),
+        static_contact_softness: contact_softness(1.0),
         contact_recycling: false,
         // Clustering merges the manifolds of a compound's parts before the solver and
         // bent the contact normal on faceted concave arcs by up to ±4.5° (a tangential
@@ -107,6 +110,16 @@ pub fn rig_parameters(step_s: f64, substeps: usize, iterations: usize) -> Integr
     }
 }
 
+/// The rig's contact softness for a contact whose effective mass is `mass_ratio` times the
+/// reference rig's. rapier's soft contact is a spring k = m ω² and damper c = 2ζ m ω on the
+/// contact's effective mass m; scaling ω and ζ by 1/√ratio keeps k and c, so the probe sinks
+/// as far into the wall under the same load (about 1 µm at 5.4 N, near the Hertz compliance
+/// of a 5 mm steel ball on aluminium).
+pub fn contact_softness(mass_ratio: f64) -> SpringCoefficients<Real> {
+    let scale = (1.0 / mass_ratio).sqrt() as Real;
+    SpringCoefficients::new(CONTACT_SOFTNESS_HZ * scale, scale)
+}
+
 /// The sensor flexure between the sensor face (`sensor_frame`, in the first body's frame) and
 /// the tool: three linear springs of `stiffness_n_per_m` with `damping_n_s_per_m` damping,
 /// rotations locked, no contact between the two bodies.
@@ -115,7 +128,36 @@ pub fn flexure_joint(
     damping_n_s_per_m: f64,
     sensor_frame: Pose,
 ) -> GenericJoint {
-    let mut builder = GenericJointBuilder::new(JointAxesMask::ANG_AXES)
+    flexure(
+        JointAxesMask::ANG_AXES,
+        stiffness_n_per_m,
+        damping_n_s_per_m,
+        sensor_frame,
+    )
+}
+
+/// The flexure's three linear springs alone, as [`flexure_joint`] makes them, for a tool
+/// body whose rotations are held some other way (the body's own locked axes).
+pub fn flexure_springs(
+    stiffness_n_per_m: f64,
+    damping_n_s_per_m: f64,
+    sensor_frame: Pose,
+) -> GenericJoint {
+    flexure(
+        JointAxesMask::empty(),
+        stiffness_n_per_m,
+        damping_n_s_per_m,
+        sensor_frame,
+    )
+}
+
+fn flexure(
+    locked: JointAxesMask,
+    stiffness_n_per_m: f64,
+    damping_n_s_per_m: f64,
+    sensor_frame: Pose,
+) -> GenericJoint {
+    let mut builder = GenericJointBuilder::new(locked)
         .local_frame1(sensor_frame)
         .contacts_enabled(false);
     for axis in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ] {

@@ -1,26 +1,23 @@
-//! The rapier side of the world: bodies, joints, servos, the flexure, stepping.
+//! The reference plant (`arm = "multibody"`): the whole rig in one rapier world, the arm a
+//! rapier multibody servoed by rapier's joint motors, the tool on an impulse-joint flexure.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
+use super::contact::Probe;
 use super::physics::{Physics, flexure_joint, rig_parameters};
-use super::{WorldConfig, WorldError, tool_groups, workpiece_groups};
+use super::servo::{SERVO_DAMPING, SERVO_STIFFNESS, ServoIntegrators};
+use super::{SimulatedArm, WorldConfig, WorldError};
 use super::{convert, fuse};
 use crate::controller::Wrench;
 use crate::robot::{ArmModel, FIXED_JOINT_NAMES};
 use crate::workpiece::Workpiece;
 
-/// Joint servo gains (stiffness N·m/rad, damping N·m·s/rad) per axis, base … roll: chosen
-/// for about 50–200 Hz joint bandwidth with the URDF inertias, as a stiff harmonic-drive
-/// servo. The URDF effort is the torque limit.
-const SERVO_STIFFNESS: [f64; 5] = [2.0e5, 2.0e5, 1.0e5, 2.0e4, 2.0e3];
-const SERVO_DAMPING: [f64; 5] = [1.5e3, 1.0e3, 4.0e2, 30.0, 1.0];
-/// Integral time of the servos' integral action, s: removes the gravity sag.
-const SERVO_INTEGRAL_TIME_S: f64 = 0.1;
-
-/// Handles and state of the simulated arm.
-pub struct Arm {
+/// The reference plant's arm: the URDF loaded by rapier3d-urdf into a fixed-base multibody,
+/// its joints servoed by rapier's force-based motors, with the tool on an impulse-joint
+/// flexure in the same rapier world.
+pub struct MultibodyArm {
     physics: Physics,
     /// Every URDF link by name, with the body that carries it and the link frame in that
     /// body's frame (the tool's body is the flexure-borne probe; `ft_sensor` rides on the
@@ -29,20 +26,15 @@ pub struct Arm {
     /// The five servoed links, base … roll.
     joint_bodies: [RigidBodyHandle; 5],
     effort: [f64; 5],
-    integral: [f64; 5],
+    integrators: ServoIntegrators,
     /// The flange: the sensor's body.
     flange_body: RigidBodyHandle,
     /// The sensor frame S in the flange frame.
     flange_to_sensor: Isometry3<f64>,
-    tool_body: RigidBodyHandle,
-    tool_collider: ColliderHandle,
-    wall_collider: Option<ColliderHandle>,
-    flexure_stiffness: f64,
-    /// Tool-centre offset in the tool/sensor frame, m.
-    sensor_to_tool_centre: Vector3<f64>,
+    probe: Probe,
 }
 
-impl Arm {
+impl MultibodyArm {
     /// Loads the URDF into rapier with its joints at `q0`, the tool split off onto the
     /// flexure.
     pub fn build(
@@ -116,15 +108,11 @@ impl Arm {
                 *body.activation_mut() = RigidBodyActivation::cannot_sleep();
             }
         }
-        // The probe touches the workpiece, and nothing else.
         let tool_collider = handles.links[tool_index]
             .colliders
             .first()
             .map(|c| c.handle)
             .ok_or_else(|| rapier_error("link `tool` has no collision shape".to_owned()))?;
-        if let Some(c) = colliders.get_mut(tool_collider) {
-            c.set_collision_groups(tool_groups());
-        }
 
         let effort = std::array::from_fn(|i| model.joints()[i].limits.effort);
         let parameters = rig_parameters(
@@ -132,39 +120,27 @@ impl Arm {
             config.solver_substeps,
             config.solver_iterations,
         );
+        let mut physics = Physics::new(parameters, bodies, colliders, multibody_joints);
+        let probe = Probe::new(
+            &mut physics,
+            tool_body,
+            tool_collider,
+            config.flexure_stiffness_n_per_m,
+            super::sensor_to_tool_centre(model),
+        );
         let mut arm = Self {
-            physics: Physics::new(parameters, bodies, colliders, multibody_joints),
+            physics,
             links,
             joint_bodies,
             effort,
-            integral: [0.0; 5],
+            integrators: ServoIntegrators::default(),
             flange_body,
             flange_to_sensor,
-            tool_body,
-            tool_collider,
-            wall_collider: None,
-            flexure_stiffness: config.flexure_stiffness_n_per_m,
-            sensor_to_tool_centre: (model.flange_to_sensor().inverse()
-                * model.flange_to_tool_centre())
-            .translation
-            .vector,
+            probe,
         };
         arm.set_configuration(model, q0);
         arm.add_flexure(config);
         Ok(arm)
-    }
-
-    /// The pose of every URDF link frame as simulated, base frame, by link name.
-    pub fn link_poses_b(&self) -> impl Iterator<Item = (&str, Isometry3<f64>)> {
-        self.links
-            .iter()
-            .filter_map(|(name, handle, body_to_link)| {
-                let body = self.physics.bodies.get(*handle)?;
-                Some((
-                    name.as_str(),
-                    convert::isometry(body.position()) * body_to_link,
-                ))
-            })
     }
 
     /// Places the joints at `q` (rapier has no initial-configuration API: displace the
@@ -205,7 +181,7 @@ impl Arm {
             multibody.update_rigid_bodies(&mut self.physics.bodies, true);
         }
         let sensor_pose = convert::pose(&model.fk(q).sensor);
-        if let Some(tool) = self.physics.bodies.get_mut(self.tool_body) {
+        if let Some(tool) = self.physics.bodies.get_mut(self.probe.body) {
             tool.set_body_type(RigidBodyType::Dynamic, true);
             *tool.activation_mut() = RigidBodyActivation::cannot_sleep();
             tool.set_position(sensor_pose, true);
@@ -219,41 +195,41 @@ impl Arm {
         let mass = self
             .physics
             .bodies
-            .get(self.tool_body)
+            .get(self.probe.body)
             .map_or(0.1, |b| b.mass() as f64);
         let c = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
         let joint = flexure_joint(k, c, convert::pose(&self.flange_to_sensor));
         self.physics
             .impulse_joints
-            .insert(self.flange_body, self.tool_body, joint, true);
+            .insert(self.flange_body, self.probe.body, joint, true);
     }
+}
 
-    /// Adds the workpiece wall as a fixed collider at `base_from_task`, with Coulomb
-    /// friction `friction` against the probe: both colliders carry μ and combine by `Min`,
-    /// so the pair's coefficient is μ exactly (one coefficient, no static/dynamic split).
-    pub fn add_workpiece(
+impl SimulatedArm for MultibodyArm {
+    fn add_workpiece(
         &mut self,
         workpiece: &Workpiece,
         base_from_task: Isometry3<f64>,
         friction: f64,
     ) -> Result<(), WorldError> {
-        let shape = workpiece.wall_collider_shape()?;
-        let collider = ColliderBuilder::new(shape)
-            .position(convert::pose(&base_from_task))
-            .collision_groups(workpiece_groups())
-            .friction(friction as Real)
-            .friction_combine_rule(CoefficientCombineRule::Min)
-            .build();
-        self.wall_collider = Some(self.physics.colliders.insert(collider));
-        if let Some(tool) = self.physics.colliders.get_mut(self.tool_collider) {
-            tool.set_friction(friction as Real);
-            tool.set_friction_combine_rule(CoefficientCombineRule::Min);
-        }
-        Ok(())
+        self.probe
+            .add_wall(&mut self.physics, workpiece, base_from_task, friction)
     }
 
-    /// The joint angles (ideal encoders), rad.
-    pub fn joint_angles(&self) -> [f64; 5] {
+    fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)> {
+        self.links
+            .iter()
+            .filter_map(|(name, handle, body_to_link)| {
+                let body = self.physics.bodies.get(*handle)?;
+                Some((
+                    name.as_str(),
+                    convert::isometry(body.position()) * body_to_link,
+                ))
+            })
+            .collect()
+    }
+
+    fn joint_angles(&self) -> [f64; 5] {
         std::array::from_fn(|i| {
             self.physics
                 .multibody_joints
@@ -268,12 +244,10 @@ impl Arm {
         })
     }
 
-    /// Sets each servo's target angle and rate for the next step, with integral action.
-    pub fn set_targets(&mut self, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
+    fn set_targets(&mut self, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
         let measured = self.joint_angles();
+        let targets = self.integrators.targets(q, rate, &measured, dt);
         for i in 0..5 {
-            self.integral[i] += (q[i] - measured[i]) * dt / SERVO_INTEGRAL_TIME_S;
-            let target = q[i] + self.integral[i];
             let Some(link) = self
                 .physics
                 .multibody_joints
@@ -294,8 +268,8 @@ impl Arm {
                 .data
                 .set_motor(
                     JointAxis::AngX,
-                    target as Real,
-                    rate[i] as Real,
+                    targets.angle[i] as Real,
+                    targets.rate[i] as Real,
                     SERVO_STIFFNESS[i] as Real,
                     SERVO_DAMPING[i] as Real,
                 )
@@ -304,84 +278,28 @@ impl Arm {
         }
     }
 
-    /// One physics step.
-    pub fn step(&mut self, dt: f64) {
+    fn step(&mut self, dt: f64) {
         self.physics.parameters.dt = dt as Real;
         self.physics.step();
     }
 
-    /// The wrench the tool applies to the sensor through the flexure, in the sensor frame
-    /// about its origin: k times the deflection (what a strain gauge sees); the torque is the
-    /// lever to the probe centre, through which a frictionless contact force acts, crossed
-    /// with that force.
-    pub fn flexure_wrench_s(&self) -> Wrench {
-        let (Some(flange), Some(tool)) = (
-            self.physics.bodies.get(self.flange_body),
-            self.physics.bodies.get(self.tool_body),
-        ) else {
+    fn flexure_wrench_s(&self) -> Wrench {
+        let Some(flange) = self.physics.bodies.get(self.flange_body) else {
             return Wrench::default();
         };
-        let sensor_pose = convert::isometry(flange.position()) * self.flange_to_sensor;
-        let tool_origin = convert::point(tool.position().translation);
-        let deflection = sensor_pose.inverse_transform_point(&tool_origin).coords;
-        let force = deflection * self.flexure_stiffness;
-        Wrench {
-            force,
-            torque: self.sensor_to_tool_centre.cross(&force),
-        }
+        let sensor_b = convert::isometry(flange.position()) * self.flange_to_sensor;
+        self.probe.flexure_wrench_s(&self.physics, &sensor_b)
     }
 
-    /// The probe's centre as simulated, base frame, m.
-    pub fn probe_centre_b(&self) -> Point3<f64> {
-        self.physics
-            .bodies
-            .get(self.tool_body)
-            .map_or(Point3::origin(), |tool| {
-                convert::isometry(tool.position()) * Point3::from(self.sensor_to_tool_centre)
-            })
+    fn probe_centre_b(&self) -> Point3<f64> {
+        self.probe.centre_b(&self.physics)
     }
 
-    /// The contact force the wall exerts on the tool, base frame, N, from the solver's
-    /// impulses over the last step: the normal impulses along the manifolds' normals plus
-    /// every contact point's friction impulse.
-    pub fn contact_force_b(&self, dt: f64) -> Vector3<f64> {
-        let Some(wall) = self.wall_collider else {
-            return Vector3::zeros();
-        };
-        let Some(pair) = self
-            .physics
-            .narrow_phase
-            .contact_pair(self.tool_collider, wall)
-        else {
-            return Vector3::zeros();
-        };
-        let friction: Vector3<f64> = pair
-            .solver_manifolds()
-            .iter()
-            .flat_map(|m| &m.points)
-            .map(|point| convert::vector(point.data.warmstart_tangent_world))
-            .sum();
-        // The normal impulses act on collider2 along +normal; the friction impulses as
-        // stored act on collider1.
-        let impulse = (convert::vector(pair.total_impulse()) - friction) / dt;
-        if pair.collider2 == self.tool_collider {
-            impulse
-        } else {
-            -impulse
-        }
+    fn contact_force_b(&self, dt: f64) -> Vector3<f64> {
+        self.probe.contact_force_b(&self.physics, dt)
     }
 
-    /// Whether the tool body's state is finite.
-    pub fn is_finite(&self) -> bool {
-        self.physics.bodies.get(self.tool_body).is_some_and(|b| {
-            let t = b.translation();
-            let v = b.linvel();
-            t.x.is_finite()
-                && t.y.is_finite()
-                && t.z.is_finite()
-                && v.x.is_finite()
-                && v.y.is_finite()
-                && v.z.is_finite()
-        })
+    fn is_finite(&self) -> bool {
+        self.probe.is_finite(&self.physics)
     }
 }
