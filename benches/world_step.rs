@@ -1,10 +1,9 @@
 //! Cost of the rapier world.
 //!
-//! - `world/fig08_first_5_s_closed_loop/{chain,multibody}`: the first 5 s of `paper_fig8`
-//!   (approach, first contact, tracking along the bottom wall) with the realistic sensor,
-//!   controller and all, 5000 physics steps at 1 ms with the scenario's solver settings, on
-//!   each arm plant. Divide by 5000 for the cost of one physics step, and 5 s by it for the
-//!   real-time factor.
+//! - `world/fig08_closed_loop_recorded/{chain,multibody}`: the whole of `fig08_path` (the
+//!   approach, the loop round corners A–E, 38.8 s, about 38 800 physics steps at 1 ms) as
+//!   `run` replays it: realistic sensor, controller, inverse kinematics, and the rerun
+//!   recording written to a file; on each arm plant. The summary divides by the physics steps.
 //! - `rapier_floor/arm_alone_1000_steps`: rapier by itself: the URDF with the sensor and
 //!   the tool fused onto the flange (six multibody links, as the world has, the probe rigid),
 //!   loaded by rapier3d-urdf into a fixed-base multibody, five joint motors holding the arm
@@ -14,11 +13,12 @@
 //! - `rapier_floor/contact_only_1000_steps`: rapier's contact world without the arm: the
 //!   probe (the URDF tool's sphere and mass) on the rig's flexure (5 kN/m) under a kinematic
 //!   sensor body that slides it along `paper_fig8`'s bottom wall at 10 mm/s, pressed 1.08 mm
-//!   in (5.4 N), with μ = 0.3 and the rig's solver settings (one substep, twenty iterations).
-//!   The probe is held as the chain plant holds it: its rotations locked on the body, the
-//!   flexure's three springs as a joint to the sensor body. The least a step costs with the
+//!   in (5.4 N), with μ = 0.3 and the chain plant's solver settings (one substep, four
+//!   iterations). The probe is held as the chain plant holds it: a ball whose rotations are
+//!   locked on the body, the flexure's three springs a joint from the sensor body to its
+//!   centre. The least a step costs with the
 //!   contact kept in rapier and the arm's dynamics anywhere else.
-//! - Last, a summary: the two closed loops and the contact-only floor timed in turn, seven
+//! - Last, a summary: the two closed loops and the contact-only floor timed in turn, five
 //!   rounds, printed as the median µs per physics step (with the spread) and their ratios.
 //!
 //! `cargo bench --bench world_step`.
@@ -30,61 +30,48 @@ use std::time::Instant;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use scorbot_sim::replay;
 use scorbot_sim::scenario::Scenario;
-use scorbot_sim::world::{
-    ArmPlant, Physics, World, WorldConfig, flexure_springs, fuse_fixed_child, rig_parameters,
-};
+use scorbot_sim::trace::{Recorder, RecordingTarget};
+use scorbot_sim::world::{ArmPlant, Physics, flexure_springs, fuse_fixed_child, rig_parameters};
 
 fn urdf_path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf")
 }
 
-/// Physics steps of the closed-loop benchmark: 5 s at 1 ms.
-const CLOSED_LOOP_STEPS: f64 = 5000.0;
 /// Steps of each floor benchmark.
 const FLOOR_STEPS: usize = 1000;
 
-/// `paper_fig8` on `arm`, built and settled, ready for its first 5 s.
-struct ClosedLoop {
-    world: World,
-    controller: scorbot_sim::controller::TrackingController,
-}
-
-impl ClosedLoop {
-    fn load(arm: ArmPlant) -> Self {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
-        let scenario = Scenario::load(&path).unwrap();
-        let config = WorldConfig {
-            arm,
-            ..scenario.world_config()
-        };
-        let world = World::new(config, &scenario.workpiece, scenario.tool_start_t()).unwrap();
-        Self {
-            world,
-            controller: scenario.controller.clone(),
-        }
-    }
-
-    fn run(mut self) -> usize {
-        let record =
-            scorbot_sim::runner::run(&mut self.controller, &mut self.world, 5.0, |_, _| {});
-        record.rows.len()
-    }
+/// `fig08_path` on `arm`, replayed as `run` replays it, its recording written into `dir`;
+/// returns the physics steps taken.
+fn recorded_fig08(arm: ArmPlant, dir: &Path) -> u64 {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
+    let mut scenario = Scenario::load(&path).unwrap();
+    scenario.spec.plant.arm = arm;
+    let target = RecordingTarget::File(dir.join(format!("{}.rrd", arm.key())));
+    let mut recorder = Recorder::new(&scenario, target).unwrap();
+    let runs = replay::replay(&scenario, &mut recorder).unwrap();
+    recorder.finish(&runs).unwrap();
+    runs.iter().map(|run| run.physics_steps).sum()
 }
 
 fn closed_loop(c: &mut Criterion) {
-    let mut group = c.benchmark_group("world/fig08_first_5_s_closed_loop");
+    let dir = recordings_dir();
+    let mut group = c.benchmark_group("world/fig08_closed_loop_recorded");
     group.sample_size(10);
     for arm in [ArmPlant::Chain, ArmPlant::Multibody] {
         group.bench_function(arm.key(), |b| {
-            b.iter_batched(
-                || ClosedLoop::load(arm),
-                |run| black_box(run.run()),
-                criterion::BatchSize::LargeInput,
-            )
+            b.iter(|| black_box(recorded_fig08(arm, &dir)))
         });
     }
     group.finish();
+}
+
+/// A fresh folder for the benchmark's recordings, under the target directory.
+fn recordings_dir() -> std::path::PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-recordings");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
 }
 
 /// The bare rapier multibody of the URDF, its revolute joints servoed to hold zero.
@@ -259,12 +246,12 @@ fn rapier_floor(c: &mut Criterion) {
     group.finish();
 }
 
-/// µs per physics step of one timed call of `work` after `setup`, `steps` steps.
-fn time_per_step<T, R>(setup: impl Fn() -> T, work: impl Fn(T) -> R, steps: f64) -> f64 {
+/// µs per step of one timed call of `work` on what `setup` built; `work` returns the steps.
+fn time_per_step<T>(setup: impl Fn() -> T, work: impl Fn(T) -> u64) -> f64 {
     let input = setup();
     let started = Instant::now();
-    black_box(work(input));
-    started.elapsed().as_secs_f64() * 1e6 / steps
+    let steps = black_box(work(input));
+    started.elapsed().as_secs_f64() * 1e6 / steps as f64
 }
 
 fn median_and_spread(mut values: Vec<f64>) -> (f64, f64, f64) {
@@ -279,28 +266,24 @@ fn median_and_spread(mut values: Vec<f64>) -> (f64, f64, f64) {
 /// The closed loops on both plants and the contact-only floor, timed in turn round by round
 /// so that the machine's drift falls on all three alike; prints medians and ratios.
 fn summary(_: &mut Criterion) {
-    const ROUNDS: usize = 7;
+    const ROUNDS: usize = 5;
+    let dir = recordings_dir();
     let (mut chain, mut multibody, mut floor) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         chain.push(time_per_step(
-            || ClosedLoop::load(ArmPlant::Chain),
-            ClosedLoop::run,
-            CLOSED_LOOP_STEPS,
+            || (),
+            |()| recorded_fig08(ArmPlant::Chain, &dir),
         ));
         multibody.push(time_per_step(
-            || ClosedLoop::load(ArmPlant::Multibody),
-            ClosedLoop::run,
-            CLOSED_LOOP_STEPS,
+            || (),
+            |()| recorded_fig08(ArmPlant::Multibody, &dir),
         ));
-        floor.push(time_per_step(
-            ContactOnly::load,
-            |mut world| {
-                for i in 0..FLOOR_STEPS {
-                    world.step(i);
-                }
-            },
-            FLOOR_STEPS as f64,
-        ));
+        floor.push(time_per_step(ContactOnly::load, |mut world| {
+            for i in 0..FLOOR_STEPS {
+                world.step(i);
+            }
+            FLOOR_STEPS as u64
+        }));
     }
     let (chain, multibody, floor) = (
         median_and_spread(chain),
@@ -309,13 +292,13 @@ fn summary(_: &mut Criterion) {
     );
     let line = |name: &str, (median, low, high): (f64, f64, f64)| {
         println!(
-            "  {name:<40} {median:>6.2} µs per step ({low:.2}–{high:.2}), {:>5.0}× real time",
+            "  {name:<44} {median:>6.2} µs per step ({low:.2}–{high:.2}), {:>5.0}× real time",
             1e3 / median
         );
     };
     println!("summary: median of {ROUNDS} rounds, µs per 1 ms physics step (min–max)");
-    line("fig08 closed loop, arm = \"multibody\"", multibody);
-    line("fig08 closed loop, arm = \"chain\"", chain);
+    line("fig08 recorded closed loop, arm = \"multibody\"", multibody);
+    line("fig08 recorded closed loop, arm = \"chain\"", chain);
     line("rapier contact-only floor", floor);
     println!(
         "  multibody / chain {:.2}×, chain / contact floor {:.2}×",

@@ -162,8 +162,10 @@ pub struct PlantSpec {
     /// Solver substeps per physics step (rapier's `num_solver_iterations`). Default 1.
     pub solver_substeps: usize,
     /// Constraint-solver iterations per substep (rapier's `num_internal_pgs_iterations`).
-    /// Default 20.
-    pub solver_iterations: usize,
+    /// Default: the arm plant's ([`ArmPlant::default_solver_iterations`]: 4 for `chain`,
+    /// 20 for `multibody`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solver_iterations: Option<usize>,
     /// `realistic` or `ideal`. Default `realistic`.
     pub sensor: SensorKind,
     /// The rapier world's arm: `chain` (its dynamics in fixed-size code, the contact in
@@ -181,7 +183,7 @@ impl Default for PlantSpec {
             urdf: None,
             physics_step_ms: 1.0,
             solver_substeps: WorldConfig::DEFAULT_SOLVER_SUBSTEPS,
-            solver_iterations: WorldConfig::DEFAULT_SOLVER_ITERATIONS,
+            solver_iterations: None,
             sensor: SensorKind::Realistic,
             arm: ArmPlant::Chain,
         }
@@ -295,9 +297,12 @@ impl Scenario {
         let max_duration_s = positive("run.max_duration_s", spec.run.max_duration_s)?;
         let physics_step_s = positive("plant.physics_step_ms", spec.plant.physics_step_ms)? * 1e-3;
         for (key, count) in [
-            ("plant.solver_substeps", spec.plant.solver_substeps),
+            ("plant.solver_substeps", Some(spec.plant.solver_substeps)),
             ("plant.solver_iterations", spec.plant.solver_iterations),
-        ] {
+        ]
+        .into_iter()
+        .filter_map(|(key, count)| Some((key, count?)))
+        {
             if !(1..=WorldConfig::MAX_SOLVER_ITERATIONS).contains(&count) {
                 return Err(invalid(
                     key,
@@ -439,7 +444,9 @@ impl Scenario {
             friction: plant.friction,
             physics_step_s: self.physics_step_s,
             solver_substeps: plant.solver_substeps,
-            solver_iterations: plant.solver_iterations,
+            solver_iterations: plant
+                .solver_iterations
+                .unwrap_or_else(|| plant.arm.default_solver_iterations()),
             flexure_stiffness_n_per_m: self.stiffness_n_per_m,
             flexure_damping_ratio: 0.7,
             sensor: match plant.sensor {

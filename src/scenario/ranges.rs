@@ -217,9 +217,9 @@ pub const RANGES: &[KeyRange] = &[
     range!("plant.solver_substeps", 1.0, 64.0, |s| one(
         s.plant.solver_substeps as f64
     )),
-    range!("plant.solver_iterations", 1.0, 64.0, |s| one(
-        s.plant.solver_iterations as f64
-    )),
+    range!("plant.solver_iterations", 1.0, 64.0, |s| vec![
+        s.plant.solver_iterations.map(|n| n as f64)
+    ]),
     range!("sensor.force_resolution_kgf", 0.0, 1.0, |s| one(s
         .sensor
         .force_resolution_kgf)),

@@ -12,7 +12,6 @@
 
 use nalgebra::{Isometry3, Matrix5, Point3, Translation3, Vector3, Vector5};
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 use super::contact::Probe;
 use super::physics::{GRAVITY_Z_M_S2, Physics, contact_softness, flexure_springs, rig_parameters};
@@ -108,54 +107,47 @@ impl ChainArm {
             ColliderSet::new(),
             MultibodyJointSet::new(),
         );
-        let sensor_b = convert::pose(&model.fk(q0).sensor);
+        let sensor_b = model.fk(q0).sensor;
         let sensor_body = physics.bodies.insert(
             RigidBodyBuilder::kinematic_position_based()
-                .pose(sensor_b)
+                .pose(convert::pose(&sensor_b))
                 .build(),
         );
-        // The tool link alone, loaded as the reference loads it (mass properties, collider).
-        let tool_only = urdf_rs::Robot {
-            name: robot.name.clone(),
-            links: vec![tool],
-            joints: Vec::new(),
-            materials: Vec::new(),
-        };
-        let handles = UrdfRobot::from_robot(
-            &tool_only,
-            UrdfLoaderOptions::default(),
-            config.urdf.mesh_dir(),
-        )
-        .insert_using_impulse_joints(
-            &mut physics.bodies,
-            &mut physics.colliders,
-            &mut physics.impulse_joints,
+        // The probe: the tool link's mass on its collision sphere, the body's origin at the
+        // sphere's centre. The flexure holds the tool's rotations to the sensor's; here the
+        // body's own locks hold them, and a sphere turned about its centre meets the wall
+        // the same, so the body never needs turning.
+        let sphere_in_sensor = model.fixed_joints()[1].origin
+            * Point3::from(
+                tool.collision
+                    .first()
+                    .map_or(Vector3::zeros(), |c| Vector3::from(c.origin.xyz.0)),
+            );
+        let mass = tool.inertial.mass.value;
+        let tool_body = physics.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(convert::rapier_vector(
+                    &(sensor_b * sphere_in_sensor).coords,
+                ))
+                .additional_mass(mass as Real)
+                .lock_rotations()
+                .can_sleep(false)
+                .build(),
         );
-        let tool_link = handles
-            .links
-            .first()
-            .ok_or_else(|| rapier_error("link `tool` was not loaded".to_owned()))?;
-        let tool_collider = tool_link
-            .colliders
-            .first()
-            .map(|c| c.handle)
-            .ok_or_else(|| rapier_error("link `tool` has no collision shape".to_owned()))?;
-        let tool_body = tool_link.body;
-        let mass = physics.bodies.get_mut(tool_body).map_or(0.1, |body| {
-            body.set_body_type(RigidBodyType::Dynamic, true);
-            *body.activation_mut() = RigidBodyActivation::cannot_sleep();
-            // The flexure holds the tool's rotations to the sensor's: the body's own
-            // locks, with its orientation set from the sensor's at every step.
-            body.set_locked_axes(LockedAxes::ROTATION_LOCKED, true);
-            body.set_position(sensor_b, true);
-            f64::from(body.mass())
-        });
+        let tool_collider = physics.colliders.insert_with_parent(
+            ColliderBuilder::ball(config.tool_radius_m as Real)
+                .density(0.0)
+                .build(),
+            tool_body,
+            &mut physics.bodies,
+        );
         let k = config.flexure_stiffness_n_per_m;
         let damping = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
+        let anchor = Pose::from_translation(convert::rapier_vector(&sphere_in_sensor.coords));
         physics.impulse_joints.insert(
             sensor_body,
             tool_body,
-            flexure_springs(k, damping, Pose::IDENTITY),
+            flexure_springs(k, damping, anchor),
             true,
         );
         let probe = Probe::new(
@@ -164,7 +156,8 @@ impl ChainArm {
             tool_collider,
             k,
             super::sensor_to_tool_centre(model),
-        );
+        )
+        .with_origin_in_sensor(sphere_in_sensor.coords);
         Ok(Self {
             dynamics,
             model: model.clone(),
@@ -242,14 +235,9 @@ impl ChainArm {
             })
     }
 
-    /// How far the flexure has carried the tool from the sensor frame, base frame, m.
+    /// How far the flexure has carried the tool from where the sensor holds it, base frame, m.
     fn deflection_b(&self) -> Vector3<f64> {
-        self.physics
-            .bodies
-            .get(self.probe.body)
-            .map_or(Vector3::zeros(), |tool| {
-                convert::vector(tool.translation()) - self.sensor_b().translation.vector
-            })
+        self.probe.deflection_b(&self.physics, &self.sensor_b())
     }
 }
 
@@ -338,11 +326,7 @@ impl SimulatedArm for ChainArm {
             self.q[i] += self.qd[i] * dt;
         }
 
-        let sensor_start = self.sensor_b();
         let sensor_end = convert::pose(&self.model.fk(&self.q).sensor);
-        if let Some(tool) = self.physics.bodies.get_mut(self.probe.body) {
-            tool.set_rotation(convert::pose(&sensor_start).rotation, false);
-        }
         if let Some(sensor) = self.physics.bodies.get_mut(self.sensor_body) {
             sensor.set_next_kinematic_position(sensor_end);
         }

@@ -17,10 +17,9 @@ pub fn isometry(pose: &Pose) -> Isometry3<f64> {
 
 /// An f64 isometry as a rapier pose.
 pub fn pose(isometry: &Isometry3<f64>) -> Pose {
-    let t = isometry.translation.vector;
     let q = isometry.rotation;
     Pose::from_parts(
-        Vector::new(t.x as Real, t.y as Real, t.z as Real),
+        rapier_vector(&isometry.translation.vector),
         Rotation::from_xyzw(q.i as Real, q.j as Real, q.k as Real, q.w as Real),
     )
 }
@@ -33,4 +32,9 @@ pub fn vector(v: Vector) -> Vector3<f64> {
 /// A rapier point (a vector) as an f64 point.
 pub fn point(v: Vector) -> Point3<f64> {
     Point3::from(vector(v))
+}
+
+/// An f64 vector as a rapier vector.
+pub fn rapier_vector(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x as Real, v.y as Real, v.z as Real)
 }

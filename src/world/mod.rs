@@ -56,6 +56,19 @@ pub enum ArmPlant {
 }
 
 impl ArmPlant {
+    /// rapier's constraint-solver iterations per substep when the scenario gives none. The
+    /// multibody needs [`WorldConfig::DEFAULT_SOLVER_ITERATIONS`] for its flexure's locked
+    /// rotations; the chain's contact world holds one body, and four iterations give its
+    /// twenty's figures (fig07, fig08 and both friction runs against the reference: force
+    /// RMS, path RMS and max, loop time all alike within the runs' own scatter) at 80 % of
+    /// the cost (fig08: 7.0 against 8.8 µs a step).
+    pub fn default_solver_iterations(self) -> usize {
+        match self {
+            Self::Chain => 4,
+            Self::Multibody => WorldConfig::DEFAULT_SOLVER_ITERATIONS,
+        }
+    }
+
     /// The value of `plant.arm` that selects it.
     pub fn key(self) -> &'static str {
         match self {
