@@ -134,9 +134,8 @@ pub struct Equivalence {
 /// sensor) and compares them.
 pub fn compare(scenario: &Scenario) -> Result<Equivalence, WorldError> {
     let config = |arm: ArmPlant, seed: u64| WorldConfig {
-        arm,
         seed,
-        ..scenario.world_config()
+        ..scenario.world_config_on(arm)
     };
     let seed = scenario.spec.seed;
     let reference = run_with(scenario, config(ArmPlant::Multibody, seed))?;

@@ -12,7 +12,7 @@ use scorbot_sim::controller::{CartesianCommand, HardwareInterface};
 use scorbot_sim::equivalence::{self, SENSOR_COUNT_N};
 use scorbot_sim::runner::GroundTruth;
 use scorbot_sim::scenario::Scenario;
-use scorbot_sim::world::{ArmPlant, World, WorldConfig};
+use scorbot_sim::world::{ArmPlant, World};
 
 fn scenario(name: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
@@ -20,11 +20,12 @@ fn scenario(name: &str) -> Scenario {
 }
 
 fn world(scenario: &Scenario, arm: ArmPlant) -> World {
-    let config = WorldConfig {
-        arm,
-        ..scenario.world_config()
-    };
-    World::new(config, &scenario.workpiece, scenario.tool_start_t()).unwrap()
+    World::new(
+        scenario.world_config_on(arm),
+        &scenario.workpiece,
+        scenario.tool_start_t(),
+    )
+    .unwrap()
 }
 
 /// What one period of an open-loop replay leaves behind.

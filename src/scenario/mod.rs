@@ -435,18 +435,25 @@ impl Scenario {
     /// (the `[sensor]` table's, or ideal and sampled at the faster of the physics and control
     /// rates), the seed, and 1 s of settling before the tare.
     pub fn world_config(&self) -> WorldConfig {
+        self.world_config_on(self.spec.plant.arm)
+    }
+
+    /// [`Self::world_config`] with `arm` carrying the arm, whatever the scenario says, and that
+    /// plant's solver iterations unless the scenario sets them: the same scenario on the other
+    /// plant.
+    pub fn world_config_on(&self, arm: ArmPlant) -> WorldConfig {
         let plant = &self.spec.plant;
         let period = self.controller.config().period_s;
         WorldConfig {
             urdf: self.urdf.clone(),
-            arm: plant.arm,
+            arm,
             tool_radius_m: self.tool_radius_m,
             friction: plant.friction,
             physics_step_s: self.physics_step_s,
             solver_substeps: plant.solver_substeps,
             solver_iterations: plant
                 .solver_iterations
-                .unwrap_or_else(|| plant.arm.default_solver_iterations()),
+                .unwrap_or_else(|| arm.default_solver_iterations()),
             flexure_stiffness_n_per_m: self.stiffness_n_per_m,
             flexure_damping_ratio: 0.7,
             sensor: match plant.sensor {
