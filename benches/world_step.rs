@@ -18,7 +18,7 @@
 //!   locked on the body, the flexure's three springs a joint from the sensor body to its
 //!   centre. The least a step costs with the
 //!   contact kept in rapier and the arm's dynamics anywhere else.
-//! - Last, a summary: the two closed loops and the contact-only floor timed in turn, five
+//! - Last, a summary: the two closed loops and the contact-only floor timed in turn, nine
 //!   rounds, printed as the median µs per physics step (with the spread) and their ratios.
 //!
 //! `cargo bench --bench world_step`.
@@ -266,7 +266,7 @@ fn median_and_spread(mut values: Vec<f64>) -> (f64, f64, f64) {
 /// The closed loops on both plants and the contact-only floor, timed in turn round by round
 /// so that the machine's drift falls on all three alike; prints medians and ratios.
 fn summary(_: &mut Criterion) {
-    const ROUNDS: usize = 5;
+    const ROUNDS: usize = 9;
     let dir = recordings_dir();
     let (mut chain, mut multibody, mut floor) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {

@@ -103,6 +103,14 @@ fn the_same_commands_read_and_deflect_alike_on_both_plants() {
             worst_reading <= SENSOR_COUNT_N * 1.001,
             "{name}: readings {worst_reading} N apart"
         );
+        for (k, (r, c)) in pairs().enumerate() {
+            if (r.true_force_n - c.true_force_n).abs() > 0.005 {
+                eprintln!(
+                    "{name} {k}: true {} {} read {} {}",
+                    r.true_force_n, c.true_force_n, r.reading_n, c.reading_n
+                );
+            }
+        }
         let worst_true = pairs()
             .map(|(r, c)| (r.true_force_n - c.true_force_n).abs())
             .fold(0.0, f64::max);
@@ -142,10 +150,11 @@ fn fig08_is_equivalent_on_both_plants() {
 }
 
 /// Closed loop on fig07: every band holds but the mean force RMS error, which the chain
-/// plant puts 7.7 % above the reference's (0.0531 against 0.0493 N over eight seeds) — a known
-/// gap, open in issue #14: open loop the two plants read alike (above), and the gap follows
-/// the flexure's load on the arm (0.0489 N with the arm unloaded), whose deflection itself
-/// matches the reference's to 0.1 µm. This test keeps every other band honest meanwhile.
+/// plant puts about 8 % above the reference's over eight seeds: a known gap, open in issue
+/// #14. Open loop the two plants read alike (above), and the gap grows with the flexure's load
+/// on the arm (gone with the arm unloaded), whose deflection itself matches the reference's
+/// to 0.1 µm; on fig08's placement of the part it is 1 %. This test keeps every other band
+/// honest meanwhile.
 #[test]
 fn fig07_is_equivalent_on_both_plants_but_for_its_force_rms() {
     let comparison = equivalence::compare(&scenario("fig07_fuzzy_vs_constant")).unwrap();

@@ -12,13 +12,16 @@
 
 use nalgebra::{Isometry3, Matrix5, Point3, Translation3, Vector3, Vector5};
 use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 use super::contact::Probe;
 use super::physics::{GRAVITY_Z_M_S2, Physics, contact_softness, flexure_springs, rig_parameters};
 use super::servo::{SERVO_DAMPING, SERVO_STIFFNESS, ServoIntegrators, ServoTargets};
 use super::{SimulatedArm, WorldConfig, WorldError, convert, fuse};
 use crate::controller::Wrench;
-use crate::robot::{ArmModel, ChainDynamics, FIXED_JOINT_NAMES, JOINT_COUNT, LinkInertia};
+use crate::robot::{
+    ArmModel, ChainDynamics, ChainPose, FIXED_JOINT_NAMES, JOINT_COUNT, LinkInertia,
+};
 use crate::workpiece::Workpiece;
 
 /// Viscous damping of each joint, N·m·s/rad, implicit: rapier gives every angular joint of a
@@ -34,6 +37,10 @@ pub struct ChainArm {
     q: [f64; JOINT_COUNT],
     /// Joint rates, rad/s.
     qd: Vector5<f64>,
+    /// The chain at `q`: what the next step's dynamics start from.
+    pose: ChainPose,
+    /// The sensor frame S in the flange frame.
+    flange_to_sensor: Isometry3<f64>,
     integrators: ServoIntegrators,
     targets: ServoTargets,
     /// Servo torque limits (URDF effort), N·m.
@@ -107,47 +114,54 @@ impl ChainArm {
             ColliderSet::new(),
             MultibodyJointSet::new(),
         );
-        let sensor_b = model.fk(q0).sensor;
+        let sensor_b = convert::pose(&model.fk(q0).sensor);
         let sensor_body = physics.bodies.insert(
             RigidBodyBuilder::kinematic_position_based()
-                .pose(convert::pose(&sensor_b))
+                .pose(sensor_b)
                 .build(),
         );
-        // The probe: the tool link's mass on its collision sphere, the body's origin at the
-        // sphere's centre. The flexure holds the tool's rotations to the sensor's; here the
-        // body's own locks hold them, and a sphere turned about its centre meets the wall
-        // the same, so the body never needs turning.
-        let sphere_in_sensor = model.fixed_joints()[1].origin
-            * Point3::from(
-                tool.collision
-                    .first()
-                    .map_or(Vector3::zeros(), |c| Vector3::from(c.origin.xyz.0)),
-            );
-        let mass = tool.inertial.mass.value;
-        let tool_body = physics.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(convert::rapier_vector(
-                    &(sensor_b * sphere_in_sensor).coords,
-                ))
-                .additional_mass(mass as Real)
-                .lock_rotations()
-                .can_sleep(false)
-                .build(),
-        );
-        let tool_collider = physics.colliders.insert_with_parent(
-            ColliderBuilder::ball(config.tool_radius_m as Real)
-                .density(0.0)
-                .build(),
-            tool_body,
+        // The tool link alone, loaded as the reference loads it (mass properties, collider).
+        let tool_only = urdf_rs::Robot {
+            name: robot.name.clone(),
+            links: vec![tool],
+            joints: Vec::new(),
+            materials: Vec::new(),
+        };
+        let handles = UrdfRobot::from_robot(
+            &tool_only,
+            UrdfLoaderOptions::default(),
+            config.urdf.mesh_dir(),
+        )
+        .insert_using_impulse_joints(
             &mut physics.bodies,
+            &mut physics.colliders,
+            &mut physics.impulse_joints,
         );
+        let tool_link = handles
+            .links
+            .first()
+            .ok_or_else(|| rapier_error("link `tool` was not loaded".to_owned()))?;
+        let tool_collider = tool_link
+            .colliders
+            .first()
+            .map(|c| c.handle)
+            .ok_or_else(|| rapier_error("link `tool` has no collision shape".to_owned()))?;
+        let tool_body = tool_link.body;
+        let mass = physics.bodies.get_mut(tool_body).map_or(0.1, |body| {
+            body.set_body_type(RigidBodyType::Dynamic, true);
+            *body.activation_mut() = RigidBodyActivation::cannot_sleep();
+            // The flexure holds the tool's rotations to the sensor's: the body's own
+            // locks, with its orientation set from the sensor's at every step.
+            body.set_locked_axes(LockedAxes::ROTATION_LOCKED, true);
+            body.set_position(sensor_b, true);
+            f64::from(body.mass())
+        });
         let k = config.flexure_stiffness_n_per_m;
         let damping = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
-        let anchor = Pose::from_translation(convert::rapier_vector(&sphere_in_sensor.coords));
         physics.impulse_joints.insert(
             sensor_body,
             tool_body,
-            flexure_springs(k, damping, anchor),
+            flexure_springs(k, damping, Pose::IDENTITY),
             true,
         );
         let probe = Probe::new(
@@ -156,13 +170,15 @@ impl ChainArm {
             tool_collider,
             k,
             super::sensor_to_tool_centre(model),
-        )
-        .with_origin_in_sensor(sphere_in_sensor.coords);
+        );
+        let pose = dynamics.pose(q0);
         Ok(Self {
             dynamics,
             model: model.clone(),
             q: *q0,
             qd: Vector5::zeros(),
+            pose,
+            flange_to_sensor: model.flange_to_sensor(),
             integrators: ServoIntegrators::default(),
             targets: ServoTargets {
                 angle: *q0,
@@ -235,9 +251,14 @@ impl ChainArm {
             })
     }
 
-    /// How far the flexure has carried the tool from where the sensor holds it, base frame, m.
+    /// How far the flexure has carried the tool from the sensor frame, base frame, m.
     fn deflection_b(&self) -> Vector3<f64> {
-        self.probe.deflection_b(&self.physics, &self.sensor_b())
+        self.physics
+            .bodies
+            .get(self.probe.body)
+            .map_or(Vector3::zeros(), |tool| {
+                convert::vector(tool.translation()) - self.sensor_b().translation.vector
+            })
     }
 }
 
@@ -308,14 +329,14 @@ impl SimulatedArm for ChainArm {
     }
 
     fn step(&mut self, dt: f64) {
-        let pose = self.dynamics.pose(&self.q);
+        let pose = &self.pose;
         // The joints' damping is implicit: −d·q̇⁺ over the step puts dt·d on the diagonal.
-        let mass = self.dynamics.mass_matrix(&pose);
+        let mass = self.dynamics.mass_matrix(pose);
         let damped = mass + Matrix5::identity() * (dt * JOINT_DAMPING_N_M_S_PER_RAD);
         let gravity = Vector3::new(0.0, 0.0, GRAVITY_Z_M_S2);
         let bias = self
             .dynamics
-            .inverse_dynamics(&pose, &self.qd, &Vector5::zeros(), &gravity);
+            .inverse_dynamics(pose, &self.qd, &Vector5::zeros(), &gravity);
         let load = pose.torques_of_force_on_last_link(
             &self.probe.centre_b(&self.physics),
             &-self.flexure_force_b,
@@ -326,7 +347,18 @@ impl SimulatedArm for ChainArm {
             self.q[i] += self.qd[i] * dt;
         }
 
-        let sensor_end = convert::pose(&self.model.fk(&self.q).sensor);
+        self.pose = self.dynamics.pose(&self.q);
+        let sensor_end = convert::pose(&(self.pose.links[JOINT_COUNT - 1] * self.flange_to_sensor));
+        let sensor_start = self
+            .physics
+            .bodies
+            .get(self.sensor_body)
+            .map(|sensor| sensor.position().rotation);
+        if let (Some(rotation), Some(tool)) =
+            (sensor_start, self.physics.bodies.get_mut(self.probe.body))
+        {
+            tool.set_rotation(rotation, false);
+        }
         if let Some(sensor) = self.physics.bodies.get_mut(self.sensor_body) {
             sensor.set_next_kinematic_position(sensor_end);
         }

@@ -20,18 +20,13 @@ pub struct Probe {
     /// Stiffness of the flexure (per axis), N/m.
     flexure_stiffness: f64,
     /// Tool-centre offset in the tool/sensor frame, m.
-    sensor_to_tool_centre: Vector3<f64>,
-    /// Where the body's origin rests in the sensor frame with the flexure undeflected, m: the
-    /// sensor's origin when the body is the `tool` link, the probe sphere's centre when the
-    /// body is the sphere alone.
-    origin_in_sensor: Vector3<f64>,
+    pub sensor_to_tool_centre: Vector3<f64>,
 }
 
 impl Probe {
-    /// The probe of `body` (the `tool` link, its origin on the sensor's) and `collider`, on a
-    /// flexure of `flexure_stiffness` (N/m), its centre `sensor_to_tool_centre` (m) from the
-    /// sensor frame's origin. The collider is put in the tool's collision group: it touches
-    /// the workpiece and nothing else.
+    /// The probe of `body` and `collider`, on a flexure of `flexure_stiffness` (N/m), its
+    /// centre `sensor_to_tool_centre` (m) from the sensor frame's origin. The collider is
+    /// put in the tool's collision group: it touches the workpiece and nothing else.
     pub fn new(
         physics: &mut Physics,
         body: RigidBodyHandle,
@@ -52,29 +47,7 @@ impl Probe {
             wall: None,
             flexure_stiffness,
             sensor_to_tool_centre,
-            origin_in_sensor: Vector3::zeros(),
         }
-    }
-
-    /// The same probe with its body's origin resting at `origin_in_sensor` (sensor frame, m)
-    /// instead of the sensor's origin. The body must keep the sensor's orientation, or any
-    /// orientation about that point if the body is a sphere centred on it.
-    pub fn with_origin_in_sensor(self, origin_in_sensor: Vector3<f64>) -> Self {
-        Self {
-            origin_in_sensor,
-            ..self
-        }
-    }
-
-    /// How far the flexure has carried the body from where the sensor (at `sensor_b`, base
-    /// frame) holds it, base frame, m.
-    pub fn deflection_b(&self, physics: &Physics, sensor_b: &Isometry3<f64>) -> Vector3<f64> {
-        physics
-            .bodies
-            .get(self.body)
-            .map_or(Vector3::zeros(), |body| {
-                convert::point(body.translation()) - sensor_b * Point3::from(self.origin_in_sensor)
-            })
     }
 
     /// Adds the workpiece wall as a fixed collider at `base_from_task`, with Coulomb
@@ -111,7 +84,11 @@ impl Probe {
     /// deflection (what a strain gauge sees); the torque is the lever to the probe centre,
     /// through which a frictionless contact force acts, crossed with that force.
     pub fn flexure_wrench_s(&self, physics: &Physics, sensor_b: &Isometry3<f64>) -> Wrench {
-        let deflection = sensor_b.inverse_transform_vector(&self.deflection_b(physics, sensor_b));
+        let Some(tool) = physics.bodies.get(self.body) else {
+            return Wrench::default();
+        };
+        let tool_origin = convert::point(tool.position().translation);
+        let deflection = sensor_b.inverse_transform_point(&tool_origin).coords;
         let force = deflection * self.flexure_stiffness;
         Wrench {
             force,
@@ -124,9 +101,8 @@ impl Probe {
         physics
             .bodies
             .get(self.body)
-            .map_or(Point3::origin(), |body| {
-                convert::isometry(body.position())
-                    * Point3::from(self.sensor_to_tool_centre - self.origin_in_sensor)
+            .map_or(Point3::origin(), |tool| {
+                convert::isometry(tool.position()) * Point3::from(self.sensor_to_tool_centre)
             })
     }
 
