@@ -11,7 +11,7 @@ use std::path::Path;
 use nalgebra::{DMatrix, Matrix5, Vector3, Vector5};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
-use scorbot_sim::robot::{ArmModel, ChainDynamics, LinkInertia};
+use scorbot_sim::robot::{ArmModel, ChainDynamics};
 use scorbot_sim::world::{Physics, fuse_fixed_child, rig_parameters};
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scorbot_er7.urdf");
@@ -38,15 +38,7 @@ fn rigid_arm() -> rapier3d_urdf::urdf_rs::Robot {
 
 fn chain(robot: &rapier3d_urdf::urdf_rs::Robot) -> ChainDynamics {
     let model = ArmModel::from_urdf_file(URDF).unwrap();
-    let links = model.joints().clone().map(|joint| {
-        let link = robot
-            .links
-            .iter()
-            .find(|l| l.name == joint.child_link)
-            .unwrap();
-        LinkInertia::from_urdf(&link.inertial)
-    });
-    ChainDynamics::new(model.joints().clone(), links)
+    ChainDynamics::from_urdf(robot, model.joints()).unwrap()
 }
 
 /// rapier's multibody of `robot`, unservoed, at `q`, at rest.

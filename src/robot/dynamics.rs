@@ -87,6 +87,28 @@ impl ChainDynamics {
         Self { joints, links }
     }
 
+    /// The chain of `joints` with each moving link's `<inertial>` read from `robot`; the error
+    /// names a child link `robot` does not have.
+    pub fn from_urdf(
+        robot: &urdf_rs::Robot,
+        joints: &[RevoluteJoint; JOINT_COUNT],
+    ) -> Result<Self, String> {
+        let mut links = [LinkInertia {
+            mass: 0.0,
+            centre: Vector3::zeros(),
+            inertia: Matrix3::zeros(),
+        }; JOINT_COUNT];
+        for (slot, joint) in links.iter_mut().zip(joints) {
+            let link = robot
+                .links
+                .iter()
+                .find(|l| l.name == joint.child_link)
+                .ok_or_else(|| format!("link `{}` not found", joint.child_link))?;
+            *slot = LinkInertia::from_urdf(&link.inertial);
+        }
+        Ok(Self::new(joints.clone(), links))
+    }
+
     /// The chain's link frames, axes and mass distribution at joint angles `q` (rad).
     pub fn pose(&self, q: &[f64; JOINT_COUNT]) -> ChainPose {
         let mut pose = ChainPose {
@@ -187,15 +209,7 @@ mod tests {
         let source = UrdfSource::Bundled;
         let model = source.model().unwrap();
         let robot = urdf_rs::read_from_string(&source.read().unwrap()).unwrap();
-        let links = model.joints().clone().map(|joint| {
-            let link = robot
-                .links
-                .iter()
-                .find(|l| l.name == joint.child_link)
-                .unwrap();
-            LinkInertia::from_urdf(&link.inertial)
-        });
-        ChainDynamics::new(model.joints().clone(), links)
+        ChainDynamics::from_urdf(&robot, model.joints()).unwrap()
     }
 
     const Q: [f64; 5] = [0.4, 0.7, -1.1, -0.9, 0.3];

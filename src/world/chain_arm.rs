@@ -10,7 +10,7 @@
 //! allocations at every step, and its constraint solver iterates the motors, the flexure and
 //! the contact together; five joints need none of that.
 
-use nalgebra::{Isometry3, Matrix5, Point3, Translation3, Vector3, Vector5};
+use nalgebra::{Isometry3, Matrix5, Translation3, Vector3, Vector5};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
@@ -22,7 +22,6 @@ use crate::controller::Wrench;
 use crate::robot::{
     ArmModel, ChainDynamics, ChainPose, FIXED_JOINT_NAMES, JOINT_COUNT, LinkInertia,
 };
-use crate::workpiece::Workpiece;
 
 /// Viscous damping of each joint, N·m·s/rad, implicit: rapier gives every angular joint of a
 /// multibody this much by default (`MultibodyJoint::default_damping`), so the reference
@@ -83,22 +82,7 @@ impl ChainArm {
         }
         fuse::fuse_fixed_child(&mut robot, sensor_mount)
             .map_err(|e| rapier_error(format!("cannot fuse `{sensor_mount}`: {e}")))?;
-        let inertias: Vec<LinkInertia> = model
-            .joints()
-            .iter()
-            .map(|joint| {
-                robot
-                    .links
-                    .iter()
-                    .find(|l| l.name == joint.child_link)
-                    .map(|link| LinkInertia::from_urdf(&link.inertial))
-                    .ok_or_else(|| rapier_error(format!("link `{}` not found", joint.child_link)))
-            })
-            .collect::<Result<_, _>>()?;
-        let inertias: [LinkInertia; JOINT_COUNT] = inertias
-            .try_into()
-            .map_err(|_| rapier_error("the chain does not have five links".to_owned()))?;
-        let dynamics = ChainDynamics::new(model.joints().clone(), inertias);
+        let dynamics = ChainDynamics::from_urdf(&robot, model.joints()).map_err(rapier_error)?;
 
         let mut parameters = rig_parameters(
             config.physics_step_s,
@@ -289,14 +273,12 @@ fn reference_contact_mass_ratio(tool: &urdf_rs::Link) -> f64 {
 }
 
 impl SimulatedArm for ChainArm {
-    fn add_workpiece(
-        &mut self,
-        workpiece: &Workpiece,
-        base_from_task: Isometry3<f64>,
-        friction: f64,
-    ) -> Result<(), WorldError> {
-        self.probe
-            .add_wall(&mut self.physics, workpiece, base_from_task, friction)
+    fn contact(&self) -> (&Physics, &Probe) {
+        (&self.physics, &self.probe)
+    }
+
+    fn contact_mut(&mut self) -> (&mut Physics, &mut Probe) {
+        (&mut self.physics, &mut self.probe)
     }
 
     fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)> {
@@ -381,14 +363,6 @@ impl SimulatedArm for ChainArm {
 
     fn flexure_wrench_s(&self) -> Wrench {
         self.probe.flexure_wrench_s(&self.physics, &self.sensor_b())
-    }
-
-    fn probe_centre_b(&self) -> Point3<f64> {
-        self.probe.centre_b(&self.physics)
-    }
-
-    fn contact_force_b(&self, dt: f64) -> Vector3<f64> {
-        self.probe.contact_force_b(&self.physics, dt)
     }
 
     fn is_finite(&self) -> bool {

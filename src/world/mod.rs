@@ -37,6 +37,7 @@ use crate::robot::{ArmModel, IkError, UrdfError, UrdfSource};
 use crate::sensor::{SensorConfig, WrenchSensor};
 use crate::workpiece::{Workpiece, WorkpieceError};
 use chain_arm::ChainArm;
+use contact::Probe;
 pub use fuse::fuse_fixed_child;
 use multibody_arm::MultibodyArm;
 pub use physics::{Physics, flexure_joint, flexure_springs, rig_parameters};
@@ -79,14 +80,13 @@ impl ArmPlant {
 }
 
 /// A simulated arm carrying the tool on its flexure against the wall: what [`World`] steps.
+/// The probe and the wall live in the plant's rapier world either way, so what concerns
+/// only them is provided here.
 trait SimulatedArm {
-    /// Adds the workpiece wall at `base_from_task` with Coulomb friction `friction`.
-    fn add_workpiece(
-        &mut self,
-        workpiece: &Workpiece,
-        base_from_task: Isometry3<f64>,
-        friction: f64,
-    ) -> Result<(), WorldError>;
+    /// The rapier world that holds the probe and the wall, and the probe in it.
+    fn contact(&self) -> (&Physics, &Probe);
+    /// The same, to change.
+    fn contact_mut(&mut self) -> (&mut Physics, &mut Probe);
     /// The pose of every URDF link frame as simulated, base frame, by link name.
     fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)>;
     /// The joint angles (ideal encoders), rad.
@@ -98,13 +98,32 @@ trait SimulatedArm {
     /// The wrench the tool applies to the sensor through the flexure, sensor frame, about its
     /// origin.
     fn flexure_wrench_s(&self) -> Wrench;
-    /// The probe's centre as simulated, base frame, m.
-    fn probe_centre_b(&self) -> Point3<f64>;
-    /// The contact force the wall exerted on the tool over the last step of `dt` (s), base
-    /// frame, N.
-    fn contact_force_b(&self, dt: f64) -> Vector3<f64>;
     /// Whether the state is finite.
     fn is_finite(&self) -> bool;
+
+    /// Adds the workpiece wall at `base_from_task` with Coulomb friction `friction`.
+    fn add_workpiece(
+        &mut self,
+        workpiece: &Workpiece,
+        base_from_task: Isometry3<f64>,
+        friction: f64,
+    ) -> Result<(), WorldError> {
+        let (physics, probe) = self.contact_mut();
+        probe.add_wall(physics, workpiece, base_from_task, friction)
+    }
+
+    /// The probe's centre as simulated, base frame, m.
+    fn probe_centre_b(&self) -> Point3<f64> {
+        let (physics, probe) = self.contact();
+        probe.centre_b(physics)
+    }
+
+    /// The contact force the wall exerted on the tool over the last step of `dt` (s), base
+    /// frame, N.
+    fn contact_force_b(&self, dt: f64) -> Vector3<f64> {
+        let (physics, probe) = self.contact();
+        probe.contact_force_b(physics, dt)
+    }
 }
 
 /// The tool centre in the sensor frame, m.

@@ -1,7 +1,7 @@
 //! The reference plant (`arm = "multibody"`): the whole rig in one rapier world, the arm a
 //! rapier multibody servoed by rapier's joint motors, the tool on an impulse-joint flexure.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::Isometry3;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
@@ -12,7 +12,6 @@ use super::{SimulatedArm, WorldConfig, WorldError};
 use super::{convert, fuse};
 use crate::controller::Wrench;
 use crate::robot::{ArmModel, FIXED_JOINT_NAMES};
-use crate::workpiece::Workpiece;
 
 /// The reference plant's arm: the URDF loaded by rapier3d-urdf into a fixed-base multibody,
 /// its joints servoed by rapier's force-based motors, with the tool on an impulse-joint
@@ -206,14 +205,12 @@ impl MultibodyArm {
 }
 
 impl SimulatedArm for MultibodyArm {
-    fn add_workpiece(
-        &mut self,
-        workpiece: &Workpiece,
-        base_from_task: Isometry3<f64>,
-        friction: f64,
-    ) -> Result<(), WorldError> {
-        self.probe
-            .add_wall(&mut self.physics, workpiece, base_from_task, friction)
+    fn contact(&self) -> (&Physics, &Probe) {
+        (&self.physics, &self.probe)
+    }
+
+    fn contact_mut(&mut self) -> (&mut Physics, &mut Probe) {
+        (&mut self.physics, &mut self.probe)
     }
 
     fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)> {
@@ -289,14 +286,6 @@ impl SimulatedArm for MultibodyArm {
         };
         let sensor_b = convert::isometry(flange.position()) * self.flange_to_sensor;
         self.probe.flexure_wrench_s(&self.physics, &sensor_b)
-    }
-
-    fn probe_centre_b(&self) -> Point3<f64> {
-        self.probe.centre_b(&self.physics)
-    }
-
-    fn contact_force_b(&self, dt: f64) -> Vector3<f64> {
-        self.probe.contact_force_b(&self.physics, dt)
     }
 
     fn is_finite(&self) -> bool {
