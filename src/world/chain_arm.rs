@@ -178,13 +178,12 @@ impl ChainArm {
         })
     }
 
-    /// The joint rates q̇⁺ at the end of a step of `dt` (s): `mass` (M(q), with the joints'
-    /// implicit damping on its diagonal) times the change of rate equals the momentum change
-    /// already known (`momentum` − M q̇: the bias and load torques over the step) plus the
-    /// servos' impulse, their PD law evaluated at the end of the step,
-    /// τ = K(q* + dt·q̇* − q − dt·q̇⁺) + D(q̇* − q̇⁺), as rapier's force-based motors impose
-    /// it, solved exactly in one Cholesky instead of by constraint iterations. A servo whose
-    /// torque would pass its limit holds the limit.
+    /// The joint rates q̇⁺ at the end of a step of `dt` (s), with `mass` M(q) (the joints'
+    /// implicit damping on its diagonal) and `momentum` M·q̇ plus the bias and load torques'
+    /// impulse over the step: mass·q̇⁺ = momentum + the servos' impulse. The servos' PD law is
+    /// evaluated at the end of the step, τ = K(q* + dt·q̇* − q − dt·q̇⁺) + D(q̇* − q̇⁺), as
+    /// rapier's force-based motors impose it, and solved exactly in one Cholesky instead of by
+    /// constraint iterations. A servo whose torque would pass its limit holds the limit.
     fn servoed_rates(&self, mass: &Matrix5<f64>, momentum: &Vector5<f64>, dt: f64) -> Vector5<f64> {
         let mut saturated: [Option<f64>; JOINT_COUNT] = [None; JOINT_COUNT];
         loop {

@@ -14,13 +14,13 @@ pub struct Probe {
     /// The tool body: the flexure-borne probe, its origin on the `tool` link frame.
     pub body: RigidBodyHandle,
     /// The probe sphere.
-    pub collider: ColliderHandle,
+    collider: ColliderHandle,
     /// The workpiece wall, once added.
     wall: Option<ColliderHandle>,
     /// Stiffness of the flexure (per axis), N/m.
     flexure_stiffness: f64,
     /// Tool-centre offset in the tool/sensor frame, m.
-    pub sensor_to_tool_centre: Vector3<f64>,
+    sensor_to_tool_centre: Vector3<f64>,
 }
 
 impl Probe {
