@@ -29,11 +29,12 @@ use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use scorbot_sim::replay;
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::trace::{Recorder, RecordingTarget};
-use scorbot_sim::world::{ArmPlant, Physics, flexure_springs, fuse_fixed_child, rig_parameters};
+use scorbot_sim::world::{
+    ArmPlant, Physics, UrdfMultibody, flexure_springs, fuse_fixed_child, rig_parameters,
+};
 
 fn urdf_path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf")
@@ -88,26 +89,9 @@ impl BareArm {
         for joint in ["tool_mount", "ft_sensor_mount"] {
             fuse_fixed_child(&mut robot, joint).unwrap();
         }
-        let options = UrdfLoaderOptions {
-            make_roots_fixed: true,
-            ..UrdfLoaderOptions::default()
-        };
-        let urdf_robot = UrdfRobot::from_robot(&robot, options, Path::new("."));
-        let mut bodies = RigidBodySet::new();
-        let mut colliders = ColliderSet::new();
-        let mut multibody_joints = MultibodyJointSet::new();
-        let handles = urdf_robot.insert_using_multibody_joints(
-            &mut bodies,
-            &mut colliders,
-            &mut multibody_joints,
-            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-        );
-        for link in &handles.links {
-            if let Some(body) = bodies.get_mut(link.body) {
-                *body.activation_mut() = RigidBodyActivation::cannot_sleep();
-            }
-        }
-        let root = handles.links[0].body;
+        let loaded = UrdfMultibody::load(&robot, Path::new("."));
+        let mut multibody_joints = loaded.multibody_joints;
+        let root = loaded.links[0].1.body;
         let multibody = multibody_joints
             .rigid_body_link(root)
             .map(|link| link.multibody)
@@ -129,7 +113,12 @@ impl BareArm {
             ..IntegrationParameters::default()
         };
         Self {
-            physics: Physics::new(parameters, bodies, colliders, multibody_joints),
+            physics: Physics::new(
+                parameters,
+                loaded.bodies,
+                loaded.colliders,
+                multibody_joints,
+            ),
         }
     }
 }

@@ -71,8 +71,6 @@ const SEGMENT: usize = 256;
 /// One plant's run of a scenario's first controller.
 #[derive(Debug, Clone)]
 pub struct PlantRun {
-    /// The plant.
-    pub arm: ArmPlant,
     /// The run, judged and scored as `run` scores it.
     pub run: LawRun,
     /// Each period's servo tracking error, task frame, m.
@@ -88,7 +86,6 @@ impl PlantRun {
 
 /// Runs `scenario`'s first controller on the rapier world `config`.
 pub fn run_with(scenario: &Scenario, config: WorldConfig) -> Result<PlantRun, WorldError> {
-    let arm = config.arm;
     let mut world = World::new(config, &scenario.workpiece, scenario.tool_start_t())?;
     let mut controller = scenario.controller.clone();
     let law = controller.step_law().name();
@@ -102,7 +99,6 @@ pub fn run_with(scenario: &Scenario, config: WorldConfig) -> Result<PlantRun, Wo
     );
     let wall_time_s = started.elapsed().as_secs_f64();
     Ok(PlantRun {
-        arm,
         run: law_run(scenario, law, record, world.physics_steps(), wall_time_s),
         servo_error_t,
     })

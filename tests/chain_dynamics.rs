@@ -10,9 +10,8 @@ use std::path::Path;
 
 use nalgebra::{DMatrix, Matrix5, Vector3, Vector5};
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use scorbot_sim::robot::{ArmModel, ChainDynamics};
-use scorbot_sim::world::{Physics, fuse_fixed_child, rig_parameters};
+use scorbot_sim::world::{Physics, UrdfMultibody, fuse_fixed_child, rig_parameters};
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scorbot_er7.urdf");
 const GRAVITY: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
@@ -52,40 +51,20 @@ struct Multibody {
 impl Multibody {
     fn at(robot: &rapier3d_urdf::urdf_rs::Robot, q: &[f64; 5]) -> Self {
         let model = ArmModel::from_urdf_file(URDF).unwrap();
-        let options = UrdfLoaderOptions {
-            make_roots_fixed: true,
-            ..UrdfLoaderOptions::default()
-        };
-        let names: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
-        let urdf = UrdfRobot::from_robot(robot, options, Path::new("."));
-        let loaded: Vec<String> = urdf
-            .links
-            .iter()
-            .map(|l| names[l.urdf_link_index].clone())
-            .collect();
-        let mut bodies = RigidBodySet::new();
-        let mut colliders = ColliderSet::new();
-        let mut joints = MultibodyJointSet::new();
-        let handles = urdf.insert_using_multibody_joints(
-            &mut bodies,
-            &mut colliders,
-            &mut joints,
-            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-        );
-        for link in &handles.links {
-            *bodies.get_mut(link.body).unwrap().activation_mut() =
-                RigidBodyActivation::cannot_sleep();
-        }
-        let body_of = |name: &str| {
-            let i = loaded.iter().position(|n| n == name).unwrap();
-            handles.links[i].body
-        };
-        let link_of = |name: &str| *joints.rigid_body_link(body_of(name)).unwrap();
-        let handle = link_of(&model.joints()[0].child_link).multibody;
-        let links = model
+        let loaded = UrdfMultibody::load(robot, Path::new("."));
+        let bodies_of_joints = model
             .joints()
             .clone()
-            .map(|joint| link_of(&joint.child_link).id);
+            .map(|joint| loaded.link(&joint.child_link).unwrap().body);
+        let UrdfMultibody {
+            mut bodies,
+            colliders,
+            multibody_joints: mut joints,
+            ..
+        } = loaded;
+        let link_of = |body: RigidBodyHandle| *joints.rigid_body_link(body).unwrap();
+        let handle = link_of(bodies_of_joints[0]).multibody;
+        let links = bodies_of_joints.map(|body| link_of(body).id);
         let multibody = joints.get_multibody_mut(handle).unwrap();
         let dofs = links.map(|id| multibody.link(id).unwrap().assembly_id());
         let mut displacement = vec![0.0; multibody.ndofs()];

@@ -38,8 +38,6 @@ pub struct ChainArm {
     qd: Vector5<f64>,
     /// The chain at `q`: what the next step's dynamics start from.
     pose: ChainPose,
-    /// The sensor frame S in the flange frame.
-    flange_to_sensor: Isometry3<f64>,
     integrators: ServoIntegrators,
     targets: ServoTargets,
     /// Servo torque limits (URDF effort), N·m.
@@ -162,7 +160,6 @@ impl ChainArm {
             q: *q0,
             qd: Vector5::zeros(),
             pose,
-            flange_to_sensor: model.flange_to_sensor(),
             integrators: ServoIntegrators::default(),
             targets: ServoTargets {
                 angle: *q0,
@@ -329,7 +326,8 @@ impl SimulatedArm for ChainArm {
         }
 
         self.pose = self.dynamics.pose(&self.q);
-        let sensor_end = convert::pose(&(self.pose.links[JOINT_COUNT - 1] * self.flange_to_sensor));
+        let sensor_end =
+            convert::pose(&(self.pose.links[JOINT_COUNT - 1] * self.model.flange_to_sensor()));
         let sensor_start = self
             .physics
             .bodies

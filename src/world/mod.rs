@@ -40,7 +40,7 @@ use chain_arm::ChainArm;
 use contact::Probe;
 pub use fuse::fuse_fixed_child;
 use multibody_arm::MultibodyArm;
-pub use physics::{Physics, flexure_joint, flexure_springs, rig_parameters};
+pub use physics::{Physics, UrdfMultibody, flexure_joint, flexure_springs, rig_parameters};
 
 /// Which plant carries the arm's dynamics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]

@@ -3,10 +3,9 @@
 
 use nalgebra::Isometry3;
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
 use super::contact::Probe;
-use super::physics::{Physics, flexure_joint, rig_parameters};
+use super::physics::{Physics, UrdfMultibody, flexure_joint, rig_parameters};
 use super::servo::{SERVO_DAMPING, SERVO_STIFFNESS, ServoIntegrators};
 use super::{SimulatedArm, WorldConfig, WorldError};
 use super::{convert, fuse};
@@ -57,33 +56,13 @@ impl MultibodyArm {
         // The sensor body is bolted to the flange: one body, one multibody link fewer.
         let flange_to_sensor = fuse::fuse_fixed_child(&mut robot, sensor_mount)
             .map_err(|e| rapier_error(format!("cannot fuse `{sensor_mount}`: {e}")))?;
-        let options = UrdfLoaderOptions {
-            make_roots_fixed: true,
-            ..UrdfLoaderOptions::default()
-        };
-        let urdf_robot = UrdfRobot::from_robot(&robot, options, config.urdf.mesh_dir());
-        let link_names: Vec<String> = urdf_robot
-            .links
-            .iter()
-            .map(|l| robot.links[l.urdf_link_index].name.clone())
-            .collect();
-
-        let mut bodies = RigidBodySet::new();
-        let mut colliders = ColliderSet::new();
-        let mut multibody_joints = MultibodyJointSet::new();
-        let handles = urdf_robot.insert_using_multibody_joints(
-            &mut bodies,
-            &mut colliders,
-            &mut multibody_joints,
-            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-        );
-        let body_of = |name: &str| {
-            link_names
-                .iter()
-                .position(|n| n == name)
-                .map(|i| handles.links[i].body)
+        let loaded = UrdfMultibody::load(&robot, config.urdf.mesh_dir());
+        let link_of = |name: &str| {
+            loaded
+                .link(name)
                 .ok_or_else(|| rapier_error(format!("link `{name}` was not loaded")))
         };
+        let body_of = |name: &str| link_of(name).map(|link| link.body);
         let joint_bodies = [
             body_of(&model.joints()[0].child_link)?,
             body_of(&model.joints()[1].child_link)?,
@@ -92,26 +71,19 @@ impl MultibodyArm {
             body_of(&model.joints()[4].child_link)?,
         ];
         let flange_body = joint_bodies[4];
-        let tool_body = body_of("tool")?;
-        let tool_index = link_names.iter().position(|n| n == "tool").unwrap_or(0);
-        let links = link_names
-            .iter()
-            .zip(&handles.links)
-            .map(|(name, link)| (name.clone(), link.body, Isometry3::identity()))
-            .chain([("ft_sensor".to_owned(), flange_body, flange_to_sensor)])
-            .collect();
-
-        // A servoed arm never sleeps: a sleeping island would ignore new motor targets.
-        for link in &handles.links {
-            if let Some(body) = bodies.get_mut(link.body) {
-                *body.activation_mut() = RigidBodyActivation::cannot_sleep();
-            }
-        }
-        let tool_collider = handles.links[tool_index]
+        let tool = link_of("tool")?;
+        let tool_body = tool.body;
+        let tool_collider = tool
             .colliders
             .first()
             .map(|c| c.handle)
             .ok_or_else(|| rapier_error("link `tool` has no collision shape".to_owned()))?;
+        let links = loaded
+            .links
+            .iter()
+            .map(|(name, link)| (name.clone(), link.body, Isometry3::identity()))
+            .chain([("ft_sensor".to_owned(), flange_body, flange_to_sensor)])
+            .collect();
 
         let effort = std::array::from_fn(|i| model.joints()[i].limits.effort);
         let parameters = rig_parameters(
@@ -119,7 +91,12 @@ impl MultibodyArm {
             config.solver_substeps,
             config.solver_iterations,
         );
-        let mut physics = Physics::new(parameters, bodies, colliders, multibody_joints);
+        let mut physics = Physics::new(
+            parameters,
+            loaded.bodies,
+            loaded.colliders,
+            loaded.multibody_joints,
+        );
         let probe = Probe::new(
             &mut physics,
             tool_body,

@@ -1,7 +1,10 @@
 //! The rapier state a world steps, and the step itself: one piece for the rig and for the
 //! benchmark that measures rapier alone.
 
+use std::path::Path;
+
 use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLinkHandle, UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, urdf_rs};
 
 /// Natural frequency of rapier's contact softness (ζ = 1), Hz. The probe settles into the
 /// wall until this soft constraint balances the load: at 600 Hz that was 17.5 µm at 5.4 N,
@@ -76,6 +79,64 @@ impl Physics {
             &(),
             &(),
         );
+    }
+}
+
+/// A URDF loaded by rapier3d-urdf into a multibody with its roots fixed, no self-contacts,
+/// and every link kept awake (a servoed arm never sleeps: a sleeping island would ignore new
+/// motor targets). The plant, the floor benchmark and the dynamics tests load the arm alike.
+pub struct UrdfMultibody {
+    /// The links' bodies.
+    pub bodies: RigidBodySet,
+    /// Their colliders (only what the URDF still has).
+    pub colliders: ColliderSet,
+    /// The multibody joints.
+    pub multibody_joints: MultibodyJointSet,
+    /// Every loaded link, by URDF name, with its handles, in loading order.
+    pub links: Vec<(String, UrdfLinkHandle)>,
+}
+
+impl UrdfMultibody {
+    /// Loads `robot`, its meshes relative to `mesh_dir`.
+    pub fn load(robot: &urdf_rs::Robot, mesh_dir: &Path) -> Self {
+        let options = UrdfLoaderOptions {
+            make_roots_fixed: true,
+            ..UrdfLoaderOptions::default()
+        };
+        let urdf_robot = UrdfRobot::from_robot(robot, options, mesh_dir);
+        let names: Vec<String> = urdf_robot
+            .links
+            .iter()
+            .map(|l| robot.links[l.urdf_link_index].name.clone())
+            .collect();
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let handles = urdf_robot.insert_using_multibody_joints(
+            &mut bodies,
+            &mut colliders,
+            &mut multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+        for link in &handles.links {
+            if let Some(body) = bodies.get_mut(link.body) {
+                *body.activation_mut() = RigidBodyActivation::cannot_sleep();
+            }
+        }
+        Self {
+            bodies,
+            colliders,
+            multibody_joints,
+            links: names.into_iter().zip(handles.links).collect(),
+        }
+    }
+
+    /// The handles of the loaded link `name`.
+    pub fn link(&self, name: &str) -> Option<&UrdfLinkHandle> {
+        self.links
+            .iter()
+            .find(|(link, _)| link == name)
+            .map(|(_, handles)| handles)
     }
 }
 
