@@ -35,7 +35,8 @@ pub struct TraceRow {
     /// The wall normal the controller used (unit, from the wall into the pocket, task plane;
     /// zero before the first contact).
     pub wall_normal_t: Vector2<f64>,
-    /// Force error e = F_set − F_n, N.
+    /// Force error e = F_set − F_n, N; exactly 0 within a part per billion of the set point
+    /// ([`crate::controller::SETPOINT_MATCH_FRACTION`]).
     pub error_n: f64,
     /// Signed normal step (positive toward the wall), m.
     pub normal_step_m: f64,

@@ -74,6 +74,43 @@ fn contact_turns_the_force_direction_into_the_wall_normal_and_the_feed_along_it(
     assert!((step.wall_normal_t - nalgebra::Vector2::new(0.0, 1.0)).norm() < 1e-12);
 }
 
+/// The reading a quantised sensor gives at the set point's count (0.55 kgf is 55 counts of
+/// 0.01 kgf), seen through a sensor turned about z as the arm's wrist is and tilted by
+/// `tilt_rad` out of the task plane, one period after a first contact.
+fn step_at_the_set_point_count(law: StepLaw, tilt_rad: f64, excess_n: f64) -> f64 {
+    let config = TrackingConfig::default();
+    let f = config.setpoint_n + excess_n;
+    let mut c = TrackingController::new(config, law).unwrap();
+    c.update(&reading(0.00, 0.0, 0.0, Vector3::zeros()));
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.2071);
+    let tilt = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), tilt_rad);
+    let mut m = reading(
+        0.01,
+        0.0,
+        -0.001,
+        turn.inverse() * Vector3::new(0.0, f, 0.0),
+    );
+    m.pose_t_s = Isometry3::from_parts(Default::default(), tilt * turn);
+    let step = c.update(&m);
+    assert_eq!(step.phase, Phase::Tracking);
+    step.normal_step_m
+}
+
+#[test]
+fn a_reading_at_the_set_point_is_no_error_through_any_small_tilt() {
+    let fuzzy = || StepLaw::Fuzzy(FuzzyStepLaw::new(FuzzySets::default()).unwrap());
+    let constant = || StepLaw::Constant(ConstantStep::new(2e-5).unwrap());
+    // The frame change leaves a residue of F·ε²/2 plus rounding (10⁻¹¹ N at 3 µrad): it is
+    // not an error, and neither law steps on it.
+    for tilt_rad in [0.0, 3e-6, 3e-5] {
+        assert_eq!(step_at_the_set_point_count(fuzzy(), tilt_rad, 0.0), 0.0);
+        assert_eq!(step_at_the_set_point_count(constant(), tilt_rad, 0.0), 0.0);
+    }
+    // A micronewton is an error: each law steps away from the wall on it.
+    assert!(step_at_the_set_point_count(fuzzy(), 3e-6, 1e-6) < 0.0);
+    assert_eq!(step_at_the_set_point_count(constant(), 3e-6, 1e-6), -2e-5);
+}
+
 #[test]
 fn over_force_stops_with_a_zero_command_and_stays_stopped() {
     let mut c = controller();

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
+use scorbot_sim::controller::SETPOINT_MATCH_FRACTION;
 use scorbot_sim::trace::csv::COLUMNS;
 use serde_json::Value;
 
@@ -102,7 +103,13 @@ fn metrics_json_has_every_documented_field_and_trace_csv_every_period() {
         let (fx, fy) = (number(row, "force_x_n"), number(row, "force_y_n"));
         assert!((fx.hypot(fy) - number(row, "force_n")).abs() < 1e-12);
         let setpoint = number(row, "setpoint_n");
-        assert!((setpoint - number(row, "force_n") - number(row, "error_n")).abs() < 1e-9);
+        // e = F_set − F_n, and exactly 0 where F_n is at the set point to a part per billion.
+        let difference = setpoint - number(row, "force_n");
+        if difference.abs() <= SETPOINT_MATCH_FRACTION * setpoint {
+            assert_eq!(number(row, "error_n"), 0.0);
+        } else {
+            assert!((difference - number(row, "error_n")).abs() < 1e-9);
+        }
         let verdict = text(row, "path_sample");
         if !verdict.is_empty() {
             judged += 1;

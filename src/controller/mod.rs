@@ -39,6 +39,6 @@ pub use membership::Trapezoid;
 pub use operating_point::{GainRange, OperatingPoint};
 pub use step_law::{ConstantStep, StepLaw};
 pub use tracking::{
-    ControlStep, FinishReason, LoopClosure, Phase, SETTLED_FRACTION, StopReason, TrackingConfig,
-    TrackingController, TravelDirection,
+    ControlStep, FinishReason, LoopClosure, Phase, SETPOINT_MATCH_FRACTION, SETTLED_FRACTION,
+    StopReason, TrackingConfig, TrackingController, TravelDirection,
 };

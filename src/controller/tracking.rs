@@ -332,7 +332,8 @@ pub struct ControlStep {
     /// The controlled force: the measured force's component along the wall normal in use,
     /// N (|F| itself without friction compensation).
     pub normal_force_n: f64,
-    /// Force error e = F_set − F_n, N.
+    /// Force error e = F_set − F_n, N; exactly 0 within [`SETPOINT_MATCH_FRACTION`] of the
+    /// set point.
     pub error_n: f64,
     /// Signed normal step of this period, m; positive is toward the wall.
     pub normal_step_m: f64,
@@ -399,6 +400,17 @@ pub struct TrackingController {
 /// The contact counts as steady for the sliding detector while |e| is within this fraction
 /// of the set point.
 const STEADY_FRACTION: f64 = 0.2;
+
+/// A measured force within this fraction of the set point (a part per billion) is at the set
+/// point: e = 0, and both step laws take no step. Below it the difference is the arithmetic of
+/// the frame change, not the measurement: a quantised reading at the set point's count (0.55
+/// kgf is 55 counts of 0.01 kgf), turned from the sensor frame into the task frame, comes back
+/// with rounding of about 10⁻¹⁶ of F, and short by F·ε²/2 when the sensor is tilted by ε out of
+/// the task plane (10⁻¹² of F at the simulated arm's µrad tilts). Taking sign(e) of that
+/// residue made the laws step ±Δx(0⁺) at every period the reading sat at the set point, and the
+/// force RMS hang on the rounding. A part per billion is far below what any force sensor
+/// resolves (the paper's count is 1.8 % of its set point) and covers tilts up to 45 µrad.
+pub const SETPOINT_MATCH_FRACTION: f64 = 1e-9;
 
 impl TrackingController {
     /// Builds the controller, rejecting invalid parameters with an error naming them.
@@ -545,7 +557,7 @@ impl TrackingController {
                 self.first_contact_t = Some(position);
             }
             self.phase = Phase::Tracking;
-            let error_n = self.config.setpoint_n - normal_force_n;
+            let error_n = self.force_error_n(normal_force_n);
             if self.closure_reference_t.is_none()
                 && error_n.abs() <= SETTLED_FRACTION * self.config.setpoint_n
             {
@@ -579,7 +591,7 @@ impl TrackingController {
             }
         }
 
-        let error_n = self.config.setpoint_n - normal_force_n;
+        let error_n = self.force_error_n(normal_force_n);
         let law_step_m = self.step_law.step_m(error_n);
         let period = self.config.period_s;
         let (displacement, normal_step_m, feed_m_s) = match self.phase {
@@ -647,6 +659,18 @@ impl TrackingController {
         closed.then_some(FinishReason::LoopClosed)
     }
 
+    /// The force error e = F_set − F_n, N: zero when F_n is at the set point to within
+    /// [`SETPOINT_MATCH_FRACTION`].
+    fn force_error_n(&self, normal_force_n: f64) -> f64 {
+        let setpoint_n = self.config.setpoint_n;
+        let error_n = setpoint_n - normal_force_n;
+        if error_n.abs() <= SETPOINT_MATCH_FRACTION * setpoint_n {
+            0.0
+        } else {
+            error_n
+        }
+    }
+
     fn stop(&mut self, time_s: f64, force_n: f64, reason: StopReason) -> ControlStep {
         self.phase = Phase::Stopped(reason);
         self.hold(time_s, force_n, force_n)
@@ -657,7 +681,7 @@ impl TrackingController {
         self.feed.halt();
         self.last_feed_m_s = 0.0;
         let error_n = if normal_force_n.is_finite() {
-            self.config.setpoint_n - normal_force_n
+            self.force_error_n(normal_force_n)
         } else {
             0.0
         };
