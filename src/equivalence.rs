@@ -21,14 +21,21 @@
 //! And with the ideal sensor (the flexure's force exactly, every step), where the trace is the
 //! plant's own: the controlled contact force within one sensor count (0.01 kgf) on ≥ 99 % of
 //! a 20 ms grid. With the realistic sensor the same quantisation makes that a measure of
-//! chaos, not of the plant: the reference against itself at 21 solver iterations scores 93 %
-//! on fig08.
+//! chaos, not of the plant.
+//!
+//! Beside the candidate, the reference is held against itself at one solver iteration more
+//! ([`Equivalence::reference_again`]): a change of no physics, the solver converged either
+//! way. Where the reference misses a band against itself, that band measures the scenario's
+//! own sensitivity (which sample a rejection filter lets through in a sharp corner, which of
+//! two force levels a stick–slip loop settles in), and the verdict says so beside the
+//! candidate's miss. The bands themselves stay as specified.
 
 use std::time::Instant;
 
 use nalgebra::Vector3;
 
 use crate::replay::{LawRun, law_run};
+use crate::report::Metrics;
 use crate::runner;
 use crate::scenario::Scenario;
 use crate::sensor::SensorConfig;
@@ -117,13 +124,129 @@ pub struct Equivalence {
     pub mean_force_rms_n: (f64, f64),
     /// With the ideal sensor: the reference's and the candidate's force RMS error, N.
     pub ideal_force_rms_n: (f64, f64),
-    /// With the ideal sensor: the share of the 20 ms grid where the two controlled forces are
-    /// within one count.
-    pub ideal_force_grid_share: f64,
     /// As written: the same share (for information; see the module notes).
     pub force_grid_share: f64,
     /// Per band of [`SPECTRUM_BANDS_HZ`]: the reference's and the candidate's RMS, m.
     pub spectrum_m: [(f64, f64); SPECTRUM_BANDS_HZ.len()],
+    /// The candidate against the reference, run against run.
+    pub candidate_difference: RunDifference,
+    /// The reference against itself at one solver iteration more (one fewer at the limit).
+    pub reference_again: RunDifference,
+    /// The solver iterations of that second reference run.
+    pub reference_again_iterations: usize,
+    /// The run-against-run figures over the [`SEEDS`] seeds: the reference's, the
+    /// candidate's.
+    pub seed_spread: (SeedSpread, SeedSpread),
+}
+
+/// The least and the greatest of a plant's run-against-run figures over several seeds, each
+/// as (least, greatest).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeedSpread {
+    /// Path RMS, mm.
+    pub path_rms_mm: (f64, f64),
+    /// Path maximum, mm.
+    pub path_max_mm: (f64, f64),
+    /// Loop time, s.
+    pub loop_time_s: (f64, f64),
+}
+
+impl SeedSpread {
+    /// One run's figures.
+    fn of(metrics: &Metrics) -> Self {
+        let one = |x: f64| (x, x);
+        Self {
+            path_rms_mm: one(metrics.path.rms_error_mm),
+            path_max_mm: one(metrics.path.max_error_mm),
+            loop_time_s: one(metrics.sim_time_s),
+        }
+    }
+
+    /// Widens the spread to another run's figures.
+    fn include(&mut self, metrics: &Metrics) {
+        let widen = |(low, high): (f64, f64), x: f64| (low.min(x), high.max(x));
+        self.path_rms_mm = widen(self.path_rms_mm, metrics.path.rms_error_mm);
+        self.path_max_mm = widen(self.path_max_mm, metrics.path.max_error_mm);
+        self.loop_time_s = widen(self.loop_time_s, metrics.sim_time_s);
+    }
+
+    /// The band `band` of this spread and the band's width, when the spread is wider than the
+    /// band, in words; `None` when it is not, or the band is not seeded.
+    fn wider_than(&self, band: RunBand) -> Option<String> {
+        let (range, width, unit) = match band {
+            RunBand::PathRms => (self.path_rms_mm, PATH_RMS_MM, "mm"),
+            RunBand::PathMax => (self.path_max_mm, PATH_MAX_MM, "mm"),
+            RunBand::LoopTime => (self.loop_time_s, LOOP_TIME_S, "s"),
+            RunBand::IdealForceGrid => return None,
+        };
+        (range.1 - range.0 > width)
+            .then(|| format!("{:.4}–{:.4} {unit} over {SEEDS} seeds", range.0, range.1))
+    }
+}
+
+/// A band compared run against run, with no seeds to average over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunBand {
+    /// The path RMS, within [`PATH_RMS_MM`].
+    PathRms,
+    /// The path maximum, within [`PATH_MAX_MM`].
+    PathMax,
+    /// The loop time, within [`LOOP_TIME_S`].
+    LoopTime,
+    /// The ideal sensor's force, within one count on [`FORCE_GRID_SHARE`] of the grid.
+    IdealForceGrid,
+}
+
+/// How far two runs of one scenario lie apart on the [`RunBand`]s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunDifference {
+    /// |Δ path RMS|, mm.
+    pub path_rms_mm: f64,
+    /// |Δ path maximum|, mm.
+    pub path_max_mm: f64,
+    /// |Δ loop (simulated) time|, s.
+    pub loop_time_s: f64,
+    /// With the ideal sensor: the share of the 20 ms grid where the two controlled forces are
+    /// within one count.
+    pub ideal_force_grid_share: f64,
+}
+
+impl RunDifference {
+    /// Runs `a` and `b` as written, `ideal_a` and `ideal_b` with the ideal sensor.
+    fn between(a: &PlantRun, b: &PlantRun, ideal_a: &PlantRun, ideal_b: &PlantRun) -> Self {
+        let (a_metrics, b_metrics) = (&a.run.metrics, &b.run.metrics);
+        Self {
+            path_rms_mm: (a_metrics.path.rms_error_mm - b_metrics.path.rms_error_mm).abs(),
+            path_max_mm: (a_metrics.path.max_error_mm - b_metrics.path.max_error_mm).abs(),
+            loop_time_s: (a_metrics.sim_time_s - b_metrics.sim_time_s).abs(),
+            ideal_force_grid_share: force_grid_share(ideal_a, ideal_b),
+        }
+    }
+
+    /// Every band the two runs are apart by more than, with the difference in words.
+    pub fn failures(&self) -> Vec<(RunBand, String)> {
+        let mut failures = Vec::new();
+        if self.path_rms_mm > PATH_RMS_MM {
+            let text = format!("path RMS differs by {:.4} mm", self.path_rms_mm);
+            failures.push((RunBand::PathRms, text));
+        }
+        if self.path_max_mm > PATH_MAX_MM {
+            let text = format!("path max differs by {:.4} mm", self.path_max_mm);
+            failures.push((RunBand::PathMax, text));
+        }
+        if self.loop_time_s > LOOP_TIME_S {
+            let text = format!("loop time differs by {:.3} s", self.loop_time_s);
+            failures.push((RunBand::LoopTime, text));
+        }
+        if self.ideal_force_grid_share < FORCE_GRID_SHARE {
+            let text = format!(
+                "ideal sensor: force within one count on {:.2} % of the grid",
+                self.ideal_force_grid_share * 100.0
+            );
+            failures.push((RunBand::IdealForceGrid, text));
+        }
+        failures
+    }
 }
 
 /// Runs `scenario` on both plants (as written, over [`SEEDS`] seeds, and with the ideal
@@ -140,18 +263,22 @@ pub fn compare(scenario: &Scenario) -> Result<Equivalence, WorldError> {
         reference.run.metrics.force.rms_error_n,
         candidate.run.metrics.force.rms_error_n,
     );
+    let mut spread = (
+        SeedSpread::of(&reference.run.metrics),
+        SeedSpread::of(&candidate.run.metrics),
+    );
     for other in 1..SEEDS {
         let seed = seed.wrapping_add(other);
-        force_rms.0 += run_with(scenario, config(ArmPlant::Multibody, seed))?
+        let reference = run_with(scenario, config(ArmPlant::Multibody, seed))?
             .run
-            .metrics
-            .force
-            .rms_error_n;
-        force_rms.1 += run_with(scenario, config(ArmPlant::Chain, seed))?
+            .metrics;
+        let candidate = run_with(scenario, config(ArmPlant::Chain, seed))?
             .run
-            .metrics
-            .force
-            .rms_error_n;
+            .metrics;
+        force_rms.0 += reference.force.rms_error_n;
+        force_rms.1 += candidate.force.rms_error_n;
+        spread.0.include(&reference);
+        spread.1.include(&candidate);
     }
     // As `sensor = "ideal"` sets it: sampled at the faster of the physics and control rates.
     let period = scenario.controller.config().period_s;
@@ -161,6 +288,18 @@ pub fn compare(scenario: &Scenario) -> Result<Equivalence, WorldError> {
     };
     let ideal_reference = run_with(scenario, ideal(ArmPlant::Multibody))?;
     let ideal_candidate = run_with(scenario, ideal(ArmPlant::Chain))?;
+    let iterations = config(ArmPlant::Multibody, seed).solver_iterations;
+    let again_iterations = if iterations < WorldConfig::MAX_SOLVER_ITERATIONS {
+        iterations + 1
+    } else {
+        iterations - 1
+    };
+    let again = |config: WorldConfig| WorldConfig {
+        solver_iterations: again_iterations,
+        ..config
+    };
+    let reference_again = run_with(scenario, again(config(ArmPlant::Multibody, seed)))?;
+    let ideal_reference_again = run_with(scenario, again(ideal(ArmPlant::Multibody)))?;
     let reference_bands = band_rms(&reference.servo_error_t, period);
     let candidate_bands = band_rms(&candidate.servo_error_t, period);
     Ok(Equivalence {
@@ -170,9 +309,22 @@ pub fn compare(scenario: &Scenario) -> Result<Equivalence, WorldError> {
             ideal_reference.run.metrics.force.rms_error_n,
             ideal_candidate.run.metrics.force.rms_error_n,
         ),
-        ideal_force_grid_share: force_grid_share(&ideal_reference, &ideal_candidate),
         force_grid_share: force_grid_share(&reference, &candidate),
         spectrum_m: std::array::from_fn(|i| (reference_bands[i], candidate_bands[i])),
+        candidate_difference: RunDifference::between(
+            &reference,
+            &candidate,
+            &ideal_reference,
+            &ideal_candidate,
+        ),
+        reference_again: RunDifference::between(
+            &reference,
+            &reference_again,
+            &ideal_reference,
+            &ideal_reference_again,
+        ),
+        reference_again_iterations: again_iterations,
+        seed_spread: spread,
         reference,
         candidate,
     })
@@ -194,23 +346,22 @@ impl Equivalence {
         if force > FORCE_RMS_RELATIVE {
             failures.push(format!("mean force RMS differs by {:.1} %", force * 100.0));
         }
-        let path_rms = (c.path.rms_error_mm - r.path.rms_error_mm).abs();
-        if path_rms > PATH_RMS_MM {
-            failures.push(format!("path RMS differs by {path_rms:.4} mm"));
-        }
-        let path_max = (c.path.max_error_mm - r.path.max_error_mm).abs();
-        if path_max > PATH_MAX_MM {
-            failures.push(format!("path max differs by {path_max:.4} mm"));
-        }
-        let time = (c.sim_time_s - r.sim_time_s).abs();
-        if time > LOOP_TIME_S {
-            failures.push(format!("loop time differs by {time:.3} s"));
-        }
-        if self.ideal_force_grid_share < FORCE_GRID_SHARE {
-            failures.push(format!(
-                "ideal sensor: force within one count on {:.2} % of the grid",
-                self.ideal_force_grid_share * 100.0
-            ));
+        let reference_misses = self.reference_again.failures();
+        for (band, difference) in self.candidate_difference.failures() {
+            let mut own: Vec<String> = reference_misses
+                .iter()
+                .filter(|(missed, _)| *missed == band)
+                .map(|(_, own)| format!("at {} iterations {own}", self.reference_again_iterations))
+                .collect();
+            own.extend(self.seed_spread.0.wider_than(band));
+            if own.is_empty() {
+                failures.push(difference);
+            } else {
+                failures.push(format!(
+                    "{difference} (the reference's own: {})",
+                    own.join("; ")
+                ));
+            }
         }
         for (&(low, high), &(reference, candidate)) in
             SPECTRUM_BANDS_HZ.iter().zip(&self.spectrum_m)
@@ -239,7 +390,7 @@ impl Equivalence {
     /// The header of [`Self::table_row`]'s table (Markdown).
     pub fn table_header() -> String {
         format!(
-            "| scenario | outcome (multibody / chain) | force RMS, N (mean of {SEEDS} seeds) | path RMS, mm | path max, mm | loop time, s | ideal sensor: force within 1 count | as written: within 1 count | servo spectrum, worst band ratio | µs per step | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|"
+            "| scenario | outcome (multibody / chain) | force RMS, N (mean of {SEEDS} seeds) | path RMS, mm | path max, mm | loop time, s | ideal sensor: force within 1 count | as written: within 1 count | servo spectrum, worst band ratio | µs per step | path max over {SEEDS} seeds, mm | the reference against itself, one solver iteration more: Δ path RMS, Δ path max, Δ loop time, ideal sensor within 1 count | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         )
     }
 
@@ -249,7 +400,7 @@ impl Equivalence {
         let failures = self.failures();
         let (force_r, force_c) = self.mean_force_rms_n;
         format!(
-            "| {} | {} / {} | {:.4} → {:.4} ({:+.1} %) | {:.4} → {:.4} | {:.4} → {:.4} | {:.2} → {:.2} | {:.2} % | {:.1} % | {:.2} | {:.1} → {:.1} | {} |",
+            "| {} | {} / {} | {:.4} → {:.4} ({:+.1} %) | {:.4} → {:.4} | {:.4} → {:.4} | {:.2} → {:.2} | {:.2} % | {:.1} % | {:.2} | {:.1} → {:.1} | {:.4}–{:.4} → {:.4}–{:.4} | {:.4} mm, {:.4} mm, {:.2} s, {:.2} % ({} iterations) | {} |",
             self.scenario,
             outcome(&self.reference.run),
             outcome(&self.candidate.run),
@@ -262,11 +413,20 @@ impl Equivalence {
             c.path.max_error_mm,
             r.sim_time_s,
             c.sim_time_s,
-            self.ideal_force_grid_share * 100.0,
+            self.candidate_difference.ideal_force_grid_share * 100.0,
             self.force_grid_share * 100.0,
             self.worst_spectrum_ratio(),
             self.reference.wall_us_per_step(),
             self.candidate.wall_us_per_step(),
+            self.seed_spread.0.path_max_mm.0,
+            self.seed_spread.0.path_max_mm.1,
+            self.seed_spread.1.path_max_mm.0,
+            self.seed_spread.1.path_max_mm.1,
+            self.reference_again.path_rms_mm,
+            self.reference_again.path_max_mm,
+            self.reference_again.loop_time_s,
+            self.reference_again.ideal_force_grid_share * 100.0,
+            self.reference_again_iterations,
             if failures.is_empty() {
                 "within bands".to_owned()
             } else {
@@ -375,6 +535,57 @@ fn band_rms(series: &[Vector3<f64>], period_s: f64) -> [f64; SPECTRUM_BANDS_HZ.l
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each run-against-run band fails just past its width, and only that band.
+    #[test]
+    fn run_bands_fail_just_past_their_widths() {
+        let within = RunDifference {
+            path_rms_mm: PATH_RMS_MM,
+            path_max_mm: PATH_MAX_MM,
+            loop_time_s: LOOP_TIME_S,
+            ideal_force_grid_share: FORCE_GRID_SHARE,
+        };
+        assert!(within.failures().is_empty());
+        let past = |band: RunBand| {
+            let mut d = within;
+            match band {
+                RunBand::PathRms => d.path_rms_mm *= 1.01,
+                RunBand::PathMax => d.path_max_mm *= 1.01,
+                RunBand::LoopTime => d.loop_time_s *= 1.01,
+                RunBand::IdealForceGrid => d.ideal_force_grid_share -= 0.001,
+            }
+            d.failures().into_iter().map(|(b, _)| b).collect::<Vec<_>>()
+        };
+        for band in [
+            RunBand::PathRms,
+            RunBand::PathMax,
+            RunBand::LoopTime,
+            RunBand::IdealForceGrid,
+        ] {
+            assert_eq!(past(band), vec![band]);
+        }
+    }
+
+    /// A seed spread is wider than a band once its greatest and least differ by more than the
+    /// band; the ideal sensor's grid has no seeds.
+    #[test]
+    fn a_seed_spread_is_wider_than_a_band_past_its_width() {
+        let mut spread = SeedSpread {
+            path_rms_mm: (0.0050, 0.0050 + 0.9 * PATH_RMS_MM),
+            path_max_mm: (0.0200, 0.0200 + 0.9 * PATH_MAX_MM),
+            loop_time_s: (38.0, 38.0 + 0.9 * LOOP_TIME_S),
+        };
+        for band in [RunBand::PathRms, RunBand::PathMax, RunBand::LoopTime] {
+            assert_eq!(spread.wider_than(band), None, "{band:?}");
+        }
+        spread.path_max_mm.1 = 0.0951;
+        assert_eq!(
+            spread.wider_than(RunBand::PathMax).as_deref(),
+            Some("0.0200–0.0951 mm over 8 seeds")
+        );
+        assert_eq!(spread.wider_than(RunBand::PathRms), None);
+        assert_eq!(spread.wider_than(RunBand::IdealForceGrid), None);
+    }
 
     /// A sine of amplitude A in one band carries its RMS A/√2 there and nothing elsewhere
     /// (beyond the Hann window's leakage into the next bin).

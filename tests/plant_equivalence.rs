@@ -149,19 +149,15 @@ fn fig08_is_equivalent_on_both_plants() {
     );
 }
 
-/// Closed loop on fig07: every band holds but the mean force RMS error, which the chain
-/// plant puts about 8 % above the reference's over eight seeds: a known gap, open in issue
-/// #14. Open loop the two plants read alike (above), and the gap grows with the flexure's load
-/// on the arm (gone with the arm unloaded), whose deflection itself matches the reference's
-/// to 0.1 µm; on fig08's placement of the part it is 1 %. This test keeps every other band
-/// honest meanwhile.
+/// Closed loop on fig07, the straight wall: every band holds, the mean force RMS error over
+/// eight seeds included. (It stood 8 % apart until the controller took a reading at the set
+/// point's count for no error: the sign of a 10⁻¹⁵ N residue had been choosing its steps.)
 #[test]
-fn fig07_is_equivalent_on_both_plants_but_for_its_force_rms() {
+fn fig07_is_equivalent_on_both_plants() {
     let comparison = equivalence::compare(&scenario("fig07_fuzzy_vs_constant")).unwrap();
-    let failures: Vec<String> = comparison
-        .failures()
-        .into_iter()
-        .filter(|failure| !failure.starts_with("mean force RMS"))
-        .collect();
-    assert!(failures.is_empty(), "{}", comparison.table_row());
+    assert!(
+        comparison.failures().is_empty(),
+        "{}",
+        comparison.table_row()
+    );
 }
