@@ -65,6 +65,30 @@ fn run_replays_fig08_closes_the_loop_and_writes_every_output() {
     );
 }
 
+/// A reader that stops reading (`scorbot-sim run … | head -1`) ends the printing, not the run:
+/// no panic, the run's own exit code, every output written.
+#[test]
+fn a_closed_stdout_ends_the_printing_and_nothing_else() {
+    let dir = scratch("closed_stdout").join("out");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_scorbot-sim"))
+        .args(["run", "scenarios/fig07_fuzzy_vs_constant.toml", "--no-rrd"])
+        .arg("--out")
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    let err = stderr(&output);
+    assert_eq!(output.status.code(), Some(0), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for name in ["trace.csv", "metrics.json", "force.png", "path.png"] {
+        assert!(dir.join(name).is_file(), "{name}");
+    }
+}
+
 #[test]
 fn a_run_that_misses_its_goal_exits_with_1() {
     // Two simulated seconds are far too few to go round the pocket.

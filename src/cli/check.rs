@@ -2,6 +2,7 @@
 //! compares each with its committed baseline (`baselines/<scenario>.json`) within the bands
 //! of [`crate::report::baseline`]; `--update` rewrites the baselines instead.
 
+use super::stdout::outln;
 use std::path::{Path, PathBuf};
 
 use super::parallel;
@@ -66,35 +67,35 @@ pub fn check(request: &CheckRequest) -> CheckOutcome {
         );
         match verdict {
             Verdict::Matched { runs } => {
-                println!("{name:<26} ok ({runs} run(s) within their bands)");
+                outln!("{name:<26} ok ({runs} run(s) within their bands)");
             }
-            Verdict::Updated(path) => println!("{name:<26} baseline written: {}", path.display()),
+            Verdict::Updated(path) => outln!("{name:<26} baseline written: {}", path.display()),
             Verdict::Regressed {
                 regressions,
                 figure,
             } => {
-                println!("{name:<26} REGRESSED ({} finding(s))", regressions.len());
+                outln!("{name:<26} REGRESSED ({} finding(s))", regressions.len());
                 let (force, other): (Vec<_>, Vec<_>) = regressions
                     .iter()
                     .partition(|r| matches!(r, Regression::Force { .. }));
                 for regression in other.iter().chain(force.iter().take(FORCE_STRETCHES_SHOWN)) {
-                    println!("  {name}: {regression}");
+                    outln!("  {name}: {regression}");
                 }
                 if force.len() > FORCE_STRETCHES_SHOWN {
-                    println!(
+                    outln!(
                         "  {name}: … and {} more stretches of the force out of band",
                         force.len() - FORCE_STRETCHES_SHOWN
                     );
                 }
                 if let Some(figure) = figure {
-                    println!("  {name}: baseline and new force: {}", figure.display());
+                    outln!("  {name}: baseline and new force: {}", figure.display());
                 }
                 if outcome == CheckOutcome::Passed {
                     outcome = CheckOutcome::Regressed;
                 }
             }
             Verdict::BadInput(reason) => {
-                println!("{name:<26} bad input: {reason}");
+                outln!("{name:<26} bad input: {reason}");
                 outcome = CheckOutcome::BadInput;
             }
         }

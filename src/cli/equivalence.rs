@@ -2,6 +2,7 @@
 //! (`arm = "chain"` against `arm = "multibody"`), one Markdown table row per scenario, exit 1
 //! if any is outside the bands of [`crate::equivalence`].
 
+use super::stdout::outln;
 use std::path::PathBuf;
 
 use crate::equivalence::{self, Equivalence};
@@ -21,7 +22,7 @@ pub enum EquivalenceOutcome {
 /// Compares every scenario of `files` in turn (one at a time, so the per-step wall times
 /// are comparable) and prints the table; scenarios on the ideal plant are listed as skipped.
 pub fn equivalence(files: &[PathBuf]) -> EquivalenceOutcome {
-    println!("{}", Equivalence::table_header());
+    outln!("{}", Equivalence::table_header());
     let mut outcome = EquivalenceOutcome::Equivalent;
     for file in files {
         let scenario = match Scenario::load(file) {
@@ -33,7 +34,7 @@ pub fn equivalence(files: &[PathBuf]) -> EquivalenceOutcome {
             }
         };
         if scenario.spec.plant.kind != PlantKind::Rapier {
-            println!(
+            outln!(
                 "| {} | skipped: {} | | | | | | | | | |",
                 scenario.name(),
                 scenario.spec.plant.kind.description()
@@ -42,7 +43,7 @@ pub fn equivalence(files: &[PathBuf]) -> EquivalenceOutcome {
         }
         match equivalence::compare(&scenario) {
             Ok(comparison) => {
-                println!("{}", comparison.table_row());
+                outln!("{}", comparison.table_row());
                 if !comparison.failures().is_empty() && outcome == EquivalenceOutcome::Equivalent {
                     outcome = EquivalenceOutcome::Differs;
                 }

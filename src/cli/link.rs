@@ -1,6 +1,7 @@
 //! `scorbot-sim serve` and `scorbot-sim control`: the scenario's world and its controller in
 //! two processes, across a UDP link (see [`crate::link`]).
 
+use super::stdout::{out, outln};
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -251,7 +252,7 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
     let bound = endpoint
         .local_addr()
         .map_or_else(|_| args.listen.clone(), |a| a.to_string());
-    println!("serving {} on {bound}", scenario.name());
+    outln!("serving {} on {bound}", scenario.name());
     let served = served(&scenario);
     let record = link::serve(
         &served,
@@ -291,7 +292,7 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
         return bad_input(&error);
     }
     for session in &report.sessions {
-        println!(
+        outln!(
             "  run {}: {} periods, {} commands applied, {} held; {}",
             session.run_index,
             session.periods,
@@ -300,8 +301,8 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
             session.end
         );
     }
-    println!("  {}", record.end);
-    println!(
+    outln!("  {}", record.end);
+    outln!(
         "  outputs in {}: serve.json, robot_trace.csv",
         dir.display()
     );
@@ -453,9 +454,9 @@ fn print_control(
     dir: &Path,
 ) {
     for (run, link_run) in runs.iter().zip(link_runs) {
-        print!("{}", super::run::summary(scenario, run));
+        out!("{}", super::run::summary(scenario, run));
         let stats = &link_run.link;
-        println!(
+        outln!(
             "  link              {} sent ({} resent, {} lost and {} reordered by injection), {} received, {} accepted, {} dropped, {} superseded",
             stats.sent,
             stats.resent,
@@ -467,13 +468,13 @@ fn print_control(
             stats.superseded
         );
     }
-    println!("  outputs in {}:", dir.display());
+    outln!("  outputs in {}:", dir.display());
     for file in files {
         let name = file.file_name().map_or_else(
             || file.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
         );
-        println!("    {name}");
+        outln!("    {name}");
     }
 }
 

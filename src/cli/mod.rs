@@ -7,6 +7,7 @@ mod link;
 mod outputs;
 mod parallel;
 mod run;
+mod stdout;
 mod suite;
 mod sweep;
 

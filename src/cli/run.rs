@@ -1,6 +1,7 @@
 //! `scorbot-sim run`: one scenario on its plant, scored against the exact contour, its
 //! outputs written into a folder.
 
+use super::stdout::{out, outln};
 use std::path::Path;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -21,15 +22,15 @@ pub fn run(scenario: &Scenario, dir: &Path, viewer: &Viewer) -> Result<bool, Rep
     progress.finish_and_clear();
     let replayed = replayed?;
     for run in &replayed.runs {
-        print!("{}", summary(scenario, run));
+        out!("{}", summary(scenario, run));
     }
-    println!("  outputs in {}:", dir.display());
+    outln!("  outputs in {}:", dir.display());
     for file in &replayed.files {
         let name = file.file_name().map_or_else(
             || file.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
         );
-        println!("    {name}");
+        outln!("    {name}");
     }
     Ok(replayed.runs.iter().all(|r| r.metrics.completed))
 }

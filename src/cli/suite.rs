@@ -1,6 +1,7 @@
 //! `scorbot-sim suite`: every scenario of a folder, replayed in parallel over the available
 //! cores, each into its own output folder, then one table of results.
 
+use super::stdout::out;
 use std::path::{Path, PathBuf};
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -52,7 +53,7 @@ pub fn suite(
         bar.finish_and_clear();
         entry
     });
-    print!("{}", table(&files, &entries));
+    out!("{}", table(&files, &entries));
     Ok(outcome(&entries))
 }
 

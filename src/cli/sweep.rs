@@ -1,6 +1,7 @@
 //! `scorbot-sim sweep …`: plan a sweep, run one variant (what a cluster engine launches), run
 //! them all locally on every core, say where a sweep stands, and report it.
 
+use super::stdout::{out, outln};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -76,7 +77,7 @@ fn plan(path: &Path, out: &Path, exe: &Path) -> ExitCode {
     };
     match sweep::plan(&spec, path, out, exe) {
         Ok(variants) => {
-            println!(
+            outln!(
                 "sweep {}: {} variants planned into {}\n  run here:   scorbot-sim sweep run {}\n  on Slurm:   sbatch {}\n  on HQ:      hq job submit-file {}",
                 spec.name,
                 variants.len(),
@@ -113,7 +114,7 @@ fn run_one(dir: &Path, index: Option<usize>) -> ExitCode {
     };
     match sweep.run_one(index) {
         Ok((result, ran)) => {
-            println!(
+            outln!(
                 "variant {index}: {}{}",
                 if result.error.is_some() {
                     "could not run"
@@ -195,7 +196,7 @@ fn status(dir: &Path) -> ExitCode {
         Err(code) => return code,
     };
     let status = sweep.status();
-    println!(
+    outln!(
         "sweep {}: {} variants; done {} (passed {}), failed {}, missing {}",
         sweep.sweep.name,
         sweep.variants.len(),
@@ -205,15 +206,15 @@ fn status(dir: &Path) -> ExitCode {
         status.missing.len()
     );
     if !status.failed.is_empty() {
-        println!("  failed:  {}", array_syntax(&status.failed));
+        outln!("  failed:  {}", array_syntax(&status.failed));
     }
     if !status.missing.is_empty() {
-        println!("  missing: {}", array_syntax(&status.missing));
+        outln!("  missing: {}", array_syntax(&status.missing));
     }
     let mut again: Vec<usize> = status.failed.clone();
     again.extend(&status.missing);
     if !again.is_empty() {
-        println!(
+        outln!(
             "  resubmit: sbatch --array={} {}",
             array_syntax(&again),
             dir.join("slurm.sbatch").display()
@@ -235,9 +236,9 @@ fn report(dir: &Path, exe: &Path) -> ExitCode {
     let report = sweep::report::build(&sweep, &results, exe);
     match sweep::report::write(&sweep, &results, &report) {
         Ok(files) => {
-            print!("{}", sweep::report::table(&report));
+            out!("{}", sweep::report::table(&report));
             for file in files {
-                println!("  {}", file.display());
+                outln!("  {}", file.display());
             }
             ExitCode::SUCCESS
         }
