@@ -170,8 +170,8 @@ impl SeedSpread {
         self.loop_time_s = widen(self.loop_time_s, metrics.sim_time_s);
     }
 
-    /// The band `band` of this spread and the band's width, when the spread is wider than the
-    /// band, in words; `None` when it is not, or the band is not seeded.
+    /// This spread's range on `band`, in words, when it is wider than the band; `None` when it
+    /// is not, or when the band has no seeds (the ideal sensor's grid).
     fn wider_than(&self, band: RunBand) -> Option<String> {
         let (range, width, unit) = match band {
             RunBand::PathRms => (self.path_rms_mm, PATH_RMS_MM, "mm"),

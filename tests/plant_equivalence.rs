@@ -138,10 +138,9 @@ fn the_same_commands_read_and_deflect_alike_on_both_plants() {
     }
 }
 
-/// Closed loop on fig08, the paper's own run: every band of the comparison holds.
-#[test]
-fn fig08_is_equivalent_on_both_plants() {
-    let comparison = equivalence::compare(&scenario("fig08_path")).unwrap();
+/// Runs the closed-loop comparison of scenario `name` and asserts every band of it.
+fn assert_equivalent(name: &str) {
+    let comparison = equivalence::compare(&scenario(name)).unwrap();
     assert!(
         comparison.failures().is_empty(),
         "{}",
@@ -149,15 +148,16 @@ fn fig08_is_equivalent_on_both_plants() {
     );
 }
 
+/// Closed loop on fig08, the paper's own run: every band of the comparison holds.
+#[test]
+fn fig08_is_equivalent_on_both_plants() {
+    assert_equivalent("fig08_path");
+}
+
 /// Closed loop on fig07, the straight wall: every band holds, the mean force RMS error over
 /// eight seeds included. (It stood 8 % apart until the controller took a reading at the set
-/// point's count for no error: the sign of a 10⁻¹⁵ N residue had been choosing its steps.)
+/// point's count for no error: the sign of a 10⁻¹⁶ residue had been choosing its steps.)
 #[test]
 fn fig07_is_equivalent_on_both_plants() {
-    let comparison = equivalence::compare(&scenario("fig07_fuzzy_vs_constant")).unwrap();
-    assert!(
-        comparison.failures().is_empty(),
-        "{}",
-        comparison.table_row()
-    );
+    assert_equivalent("fig07_fuzzy_vs_constant");
 }

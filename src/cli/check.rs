@@ -2,10 +2,10 @@
 //! compares each with its committed baseline (`baselines/<scenario>.json`) within the bands
 //! of [`crate::report::baseline`]; `--update` rewrites the baselines instead.
 
-use super::stdout::outln;
 use std::path::{Path, PathBuf};
 
 use super::parallel;
+use super::stdout::outln;
 use crate::replay;
 use crate::report::baseline::{Baseline, Regression};
 use crate::report::figures;

@@ -2,9 +2,9 @@
 //! (`arm = "chain"` against `arm = "multibody"`), one Markdown table row per scenario, exit 1
 //! if any is outside the bands of [`crate::equivalence`].
 
-use super::stdout::outln;
 use std::path::PathBuf;
 
+use super::stdout::outln;
 use crate::equivalence::{self, Equivalence};
 use crate::scenario::{PlantKind, Scenario};
 

@@ -1,7 +1,6 @@
 //! `scorbot-sim serve` and `scorbot-sim control`: the scenario's world and its controller in
 //! two processes, across a UDP link (see [`crate::link`]).
 
-use super::stdout::{out, outln};
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -10,6 +9,7 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::outputs::{self, ReplayError, Viewer};
+use super::stdout::{out, outln};
 use super::{EXIT_RUN_FAILED, bad_input};
 use crate::link::{
     self, DEFAULT_WATCHDOG_MIN_S, DEFAULT_WATCHDOG_PERIODS, Endpoint, FaultConfig, LinkReport,

@@ -1,12 +1,12 @@
 //! `scorbot-sim run`: one scenario on its plant, scored against the exact contour, its
 //! outputs written into a folder.
 
-use super::stdout::{out, outln};
 use std::path::Path;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::outputs::{self, ReplayError, Viewer};
+use super::stdout::{out, outln};
 use crate::replay::LawRun;
 use crate::scenario::Scenario;
 

@@ -1,13 +1,13 @@
 //! `scorbot-sim suite`: every scenario of a folder, replayed in parallel over the available
 //! cores, each into its own output folder, then one table of results.
 
-use super::stdout::out;
 use std::path::{Path, PathBuf};
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use super::outputs::{self, Viewer};
 use super::parallel;
+use super::stdout::out;
 use crate::replay::{LawRun, SharedReplays};
 use crate::scenario::Scenario;
 

@@ -1,13 +1,13 @@
 //! `scorbot-sim sweep …`: plan a sweep, run one variant (what a cluster engine launches), run
 //! them all locally on every core, say where a sweep stands, and report it.
 
-use super::stdout::{out, outln};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::stdout::{out, outln};
 use super::{EXIT_BAD_INPUT, EXIT_RUN_FAILED, bad_input, parallel};
 use crate::sweep::{self, SweepDir, SweepSpec, array_syntax};
 
