@@ -29,7 +29,7 @@ use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rapier3d::prelude::*;
-use scorbot_sim::replay;
+use scorbot_sim::replay::{self, LawRun};
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::trace::{Recorder, RecordingTarget};
 use scorbot_sim::world::{
@@ -53,7 +53,7 @@ fn recorded_fig08(arm: ArmPlant, dir: &Path) -> u64 {
     let mut recorder = Recorder::new(&scenario, target).unwrap();
     let runs = replay::replay(&scenario, &mut recorder).unwrap();
     recorder.finish(&runs).unwrap();
-    runs.iter().map(|run| run.physics_steps).sum()
+    runs.iter().map(LawRun::physics_steps).sum()
 }
 
 fn closed_loop(c: &mut Criterion) {

@@ -34,8 +34,9 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
+use crate::controller::Controller;
 use crate::replay::{LawRun, law_run};
-use crate::report::Metrics;
+use crate::report::{Metrics, RunCost};
 use crate::runner;
 use crate::scenario::Scenario;
 use crate::sensor::SensorConfig;
@@ -87,7 +88,7 @@ pub struct PlantRun {
 impl PlantRun {
     /// Wall-clock time per physics step, µs (not deterministic).
     pub fn wall_us_per_step(&self) -> f64 {
-        self.run.wall_time_s * 1e6 / self.run.physics_steps.max(1) as f64
+        self.run.wall_time_s() * 1e6 / self.run.physics_steps().max(1) as f64
     }
 }
 
@@ -95,7 +96,8 @@ impl PlantRun {
 pub fn run_with(scenario: &Scenario, config: WorldConfig) -> Result<PlantRun, WorldError> {
     let mut world = World::new(config, &scenario.workpiece, scenario.tool_start_t())?;
     let mut controller = scenario.controller.clone();
-    let law = controller.step_law().name();
+    let law = controller.name().to_owned();
+    let compensation = controller.friction_compensation();
     let mut servo_error_t = Vec::new();
     let started = Instant::now();
     let record = runner::run(
@@ -106,7 +108,16 @@ pub fn run_with(scenario: &Scenario, config: WorldConfig) -> Result<PlantRun, Wo
     );
     let wall_time_s = started.elapsed().as_secs_f64();
     Ok(PlantRun {
-        run: law_run(scenario, law, record, world.physics_steps(), wall_time_s),
+        run: law_run(
+            scenario,
+            law,
+            compensation,
+            record,
+            Some(RunCost {
+                physics_steps: world.physics_steps(),
+                wall_time_s,
+            }),
+        ),
         servo_error_t,
     })
 }
@@ -281,7 +292,7 @@ pub fn compare(scenario: &Scenario) -> Result<Equivalence, WorldError> {
         spread.1.include(&candidate);
     }
     // As `sensor = "ideal"` sets it: sampled at the faster of the physics and control rates.
-    let period = scenario.controller.config().period_s;
+    let period = scenario.period_s();
     let ideal = |arm: ArmPlant| WorldConfig {
         sensor: SensorConfig::ideal(1.0 / scenario.physics_step_s.min(period)),
         ..config(arm, seed)

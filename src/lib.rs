@@ -2,10 +2,12 @@
 //! arm, after "Application of the force control on the working path tracking".
 //!
 //! SI units inside (m, N, s, rad). See the README for the architecture.
+//!
+//! The controller lives in its own crate, `scorbot-control` (nalgebra only, what a real
+//! arm's driver depends on), re-exported here as [`controller`]; everything else is the rig.
 #![warn(missing_docs)]
 
 pub mod cli;
-pub mod controller;
 pub mod equivalence;
 pub mod link;
 pub mod output;
@@ -18,6 +20,8 @@ pub mod scenario;
 pub mod sensor;
 pub mod sweep;
 pub mod trace;
-pub mod units;
 pub mod workpiece;
 pub mod world;
+
+pub use scorbot_control as controller;
+pub use scorbot_control::units;

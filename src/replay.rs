@@ -8,8 +8,9 @@ use std::time::Instant;
 
 use nalgebra::Isometry3;
 
+use crate::controller::{BoxedController, FrictionCompensation};
 use crate::plant::{SpringWallPlant, ToolPathWall};
-use crate::report::{self, FrictionSetting};
+use crate::report::{self, FrictionSetting, RunCost};
 use crate::runner::{self, RunRecord, TraceRow};
 use crate::scenario::{PlantKind, ReportSpec, Scenario};
 use crate::world::{World, WorldError};
@@ -17,12 +18,51 @@ use crate::world::{World, WorldError};
 /// What a replay returns per controller; defined with the report that judges and scores it.
 pub use crate::report::LawRun;
 
+/// Where a replay's controllers come from: fresh ones, before their first update, for every
+/// replay of a scenario. [`BuiltIn`] gives the scenario's own; a user's program passes its
+/// own source (any `Fn(&Scenario) -> Result<Vec<BoxedController>, String>`) to the CLI.
+pub trait ControllerSource: Sync {
+    /// The controllers to run on `scenario`, in order, or why there can be none (one line,
+    /// naming the scenario key or parameter to blame).
+    fn controllers(&self, scenario: &Scenario) -> Result<Vec<BoxedController>, String>;
+
+    /// Whether these are the scenario's own controllers, whose replays scenarios that
+    /// simulate the same thing may share.
+    fn is_built_in(&self) -> bool {
+        false
+    }
+}
+
+/// The scenario's own controllers: `[controller] law`, then with `report.compare_laws` the
+/// other step law.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BuiltIn;
+
+impl ControllerSource for BuiltIn {
+    fn controllers(&self, scenario: &Scenario) -> Result<Vec<BoxedController>, String> {
+        Ok(scenario.controllers())
+    }
+
+    fn is_built_in(&self) -> bool {
+        true
+    }
+}
+
+impl<F> ControllerSource for F
+where
+    F: Fn(&Scenario) -> Result<Vec<BoxedController>, String> + Sync,
+{
+    fn controllers(&self, scenario: &Scenario) -> Result<Vec<BoxedController>, String> {
+        self(scenario)
+    }
+}
+
 /// Sees a replay as it runs (a live viewer, a progress bar). Every method does nothing by
 /// default.
 pub trait Observer {
-    /// A controller's run starts: `law` is its step law's name, `index` its place in the
-    /// scenario's controllers.
-    fn start_run(&mut self, _index: usize, _law: &'static str) {}
+    /// A controller's run starts: `law` is its name, `index` its place in the run's
+    /// controllers.
+    fn start_run(&mut self, _index: usize, _law: &str) {}
     /// One control period: the recorded row and every robot link's simulated pose in the
     /// robot base frame, m (none on the ideal plant).
     fn period(&mut self, _row: &TraceRow, _links_b: &[(&str, Isometry3<f64>)]) {}
@@ -31,7 +71,8 @@ pub trait Observer {
 /// An observer that sees nothing.
 impl Observer for () {}
 
-/// The plant's friction and the controller's compensation, as the metrics report them.
+/// The plant's friction and the scenario's own controller's compensation, as the metrics
+/// report them.
 pub fn friction_setting(scenario: &Scenario) -> FrictionSetting {
     FrictionSetting {
         mu: scenario.spec.plant.friction,
@@ -39,31 +80,39 @@ pub fn friction_setting(scenario: &Scenario) -> FrictionSetting {
     }
 }
 
-/// Runs every controller of `scenario` on a fresh plant of its kind, in order.
+/// Runs the scenario's own controllers on a fresh plant of its kind each, in order.
 pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<LawRun>, WorldError> {
-    scenario
-        .controllers()
+    replay_with(scenario, scenario.controllers(), observer)
+}
+
+/// Runs `controllers` on `scenario`, each on a fresh plant of the scenario's kind, in order.
+pub fn replay_with(
+    scenario: &Scenario,
+    controllers: Vec<BoxedController>,
+    observer: &mut dyn Observer,
+) -> Result<Vec<LawRun>, WorldError> {
+    controllers
+        .into_iter()
         .enumerate()
-        .map(|(index, controller)| {
-            let law = controller.step_law().name();
-            observer.start_run(index, law);
-            let mut controller = controller.clone();
+        .map(|(index, mut controller)| {
+            let law = controller.name().to_owned();
+            observer.start_run(index, &law);
+            let compensation = controller.friction_compensation();
+            let controller = controller.as_mut();
             let started = Instant::now();
             let (record, physics_steps) = match scenario.spec.plant.kind {
                 PlantKind::Ideal => {
                     let mut plant = ideal_plant(scenario);
-                    let record = runner::run(
-                        &mut controller,
-                        &mut plant,
-                        scenario.max_duration_s,
-                        |row, _| observer.period(row, &[]),
-                    );
+                    let record =
+                        runner::run(controller, &mut plant, scenario.max_duration_s, |row, _| {
+                            observer.period(row, &[])
+                        });
                     (record, 0)
                 }
                 PlantKind::Rapier => {
                     let mut world = world(scenario)?;
                     let record = runner::run(
-                        &mut controller,
+                        controller,
                         &mut world,
                         scenario.max_duration_s,
                         |row, world| {
@@ -75,13 +124,11 @@ pub fn replay(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Vec<La
                     (record, steps)
                 }
             };
-            Ok(law_run(
-                scenario,
-                law,
-                record,
+            let cost = RunCost {
                 physics_steps,
-                started.elapsed().as_secs_f64(),
-            ))
+                wall_time_s: started.elapsed().as_secs_f64(),
+            };
+            Ok(law_run(scenario, law, compensation, record, Some(cost)))
         })
         .collect()
 }
@@ -107,29 +154,27 @@ pub fn world(scenario: &Scenario) -> Result<World, WorldError> {
 }
 
 /// One controller's run of `scenario` from its record: the path rebuilt and judged, the
-/// metrics against the exact contour. `physics_steps` and `wall_time_s` are reported as
-/// given.
+/// metrics against the exact contour, with the plant's friction and the controller's
+/// `compensation`. `cost` is reported as given (`None` for a run scored from a trace).
 pub fn law_run(
     scenario: &Scenario,
-    law: &'static str,
+    law: String,
+    compensation: FrictionCompensation,
     record: RunRecord,
-    physics_steps: u64,
-    wall_time_s: f64,
+    cost: Option<RunCost>,
 ) -> LawRun {
     let path = report::judge(&record, &scenario.filter, &scenario.compensation);
-    let metrics = report::compute(
-        &record,
-        &path,
-        &scenario.workpiece,
-        friction_setting(scenario),
-    );
+    let friction = FrictionSetting {
+        mu: scenario.spec.plant.friction,
+        compensation,
+    };
+    let metrics = report::compute(&record, &path, &scenario.workpiece, friction);
     LawRun {
         law,
         record,
         path,
         metrics,
-        physics_steps,
-        wall_time_s,
+        cost,
     }
 }
 

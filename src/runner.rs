@@ -1,13 +1,25 @@
 //! The run loop: the one place that does read → update → write, once per control period,
-//! until the controller finishes or stops, the hardware fails, or time runs out. It records
-//! every period for traces and metrics, and lets an observer (a live viewer) see each period
-//! and the hardware it ran on.
+//! until the controller finishes or stops, the hardware fails, the controller fails the rig
+//! (a command it cannot apply, a panic), or time runs out. It drives any [`Controller`], the
+//! paper's or a user's, records every period for traces and metrics, and lets an observer (a
+//! live viewer) see each period and the hardware it ran on.
+
+use std::panic::{self, AssertUnwindSafe};
 
 use nalgebra::{Point3, Vector2, Vector3};
 
 use crate::controller::{
-    FinishReason, FrictionEstimate, HardwareInterface, Phase, StopReason, TrackingController,
+    CartesianCommand, Controller, FinishReason, FrictionEstimate, HardwareInterface, Phase,
+    PhaseKind, StopReason,
 };
+
+/// The fastest the rig moves the tool centre, m/s: the SCORBOT-ER VII's maximum path speed
+/// (1000 mm/s, its user manual). A command asking for more ends the run.
+pub const MAX_TOOL_SPEED_M_S: f64 = 1.0;
+
+/// How far a command's duration may stray from the controller's period, as a fraction of
+/// the period (rounding in a user's own arithmetic, nothing more).
+pub const PERIOD_TOLERANCE: f64 = 1e-9;
 
 /// What a simulated plant knows and a real one does not: the ground truth the report scores
 /// the run against.
@@ -23,8 +35,8 @@ pub trait GroundTruth {
 pub struct TraceRow {
     /// Time stamp of the measurement, s.
     pub time_s: f64,
-    /// Controller phase after the update.
-    pub phase: Phase,
+    /// Controller phase after the update (how a run ended is [`RunRecord::end`]).
+    pub phase: PhaseKind,
     /// Measured tool-centre position, task frame, m.
     pub tool_centre_t: Point3<f64>,
     /// Measured force on the tool, task frame, N (the controller uses its in-plane part).
@@ -72,12 +84,36 @@ pub enum RunEnd {
     },
     /// The hardware reported an error.
     Hardware(String),
+    /// The controller failed the rig: a command the rig cannot apply (not finite, not one
+    /// period long, faster than [`MAX_TOOL_SPEED_M_S`]), a period or set point that is no
+    /// number a run can use, or a panic in `update`.
+    Controller(String),
+    /// The end as a trace recorded elsewhere states it (`scorbot-sim score`): whether the
+    /// run met its goal, and why not.
+    Recorded {
+        /// Whether the run met its goal.
+        completed: bool,
+        /// Why not, in words.
+        reason: Option<String>,
+    },
 }
 
 impl RunEnd {
+    /// The finish's name (`loop closed`, `travel done`) if the run finished.
+    pub fn finish_name(&self) -> Option<&'static str> {
+        match self {
+            Self::Finished(reason) => Some(reason.name()),
+            _ => None,
+        }
+    }
+
     /// Whether the run met its goal.
     pub fn completed(&self) -> bool {
-        matches!(self, Self::Finished(_))
+        match self {
+            Self::Finished(_) => true,
+            Self::Recorded { completed, .. } => *completed,
+            _ => false,
+        }
     }
 
     /// A one-line reason for anything but a finish, for reports.
@@ -87,6 +123,8 @@ impl RunEnd {
             Self::Stopped(reason) => Some(reason.to_string()),
             Self::TimeLimit { limit_s } => Some(format!("time limit of {limit_s} s reached")),
             Self::Hardware(message) => Some(format!("hardware: {message}")),
+            Self::Controller(message) => Some(format!("controller: {message}")),
+            Self::Recorded { reason, .. } => reason.clone(),
         }
     }
 }
@@ -100,12 +138,28 @@ pub struct RunRecord {
     pub end: RunEnd,
     /// The controller's force set point, N.
     pub setpoint_n: f64,
+    /// Whether the rows' ground truth (`true_force_t`, `probe_centre_t`) is known: always on a
+    /// simulated plant, never on a trace recorded without it (the metrics that need it are
+    /// then left out).
+    pub ground_truth: bool,
+}
+
+impl RunRecord {
+    /// A run that ended before its first period, for `reason`.
+    fn ended_before_start(setpoint_n: f64, end: RunEnd) -> Self {
+        Self {
+            rows: Vec::new(),
+            end,
+            setpoint_n,
+            ground_truth: true,
+        }
+    }
 }
 
 /// Drives `controller` on `hardware` until the run ends or simulated time reaches
 /// `max_duration_s`, handing every recorded period and the hardware to `observe`.
 pub fn run<H>(
-    controller: &mut TrackingController,
+    controller: &mut dyn Controller,
     hardware: &mut H,
     max_duration_s: f64,
     mut observe: impl FnMut(&TraceRow, &H),
@@ -114,7 +168,16 @@ where
     H: HardwareInterface + GroundTruth,
     H::Error: std::fmt::Display,
 {
-    let period = controller.config().period_s;
+    let period = controller.period_s();
+    let setpoint_n = controller.setpoint_n();
+    if !(period.is_finite() && period > 0.0) {
+        let reason = format!("its period {period} s is not a finite number > 0");
+        return RunRecord::ended_before_start(setpoint_n, RunEnd::Controller(reason));
+    }
+    if !(setpoint_n.is_finite() && setpoint_n > 0.0) {
+        let reason = format!("its set point {setpoint_n} N is not a finite number > 0");
+        return RunRecord::ended_before_start(setpoint_n, RunEnd::Controller(reason));
+    }
     // Grown as the run goes: a run that finishes early never holds its time limit's rows.
     let mut rows = Vec::new();
     let end = loop {
@@ -126,13 +189,28 @@ where
         };
         let true_force_t = hardware.true_contact_force_t();
         let probe_centre_t = hardware.true_probe_centre_t();
-        let step = controller.update(&measurement);
+        let step = match panic::catch_unwind(AssertUnwindSafe(|| controller.update(&measurement))) {
+            Ok(step) => step,
+            Err(payload) => {
+                break RunEnd::Controller(format!(
+                    "panicked at t = {:.3} s: {}",
+                    measurement.time_s,
+                    panic_message(payload.as_ref())
+                ));
+            }
+        };
+        if let Err(reason) = check_command(&step.command, period) {
+            break RunEnd::Controller(format!(
+                "its command at t = {:.3} s {reason}",
+                measurement.time_s
+            ));
+        }
         if let Err(error) = hardware.write(&step.command) {
             break RunEnd::Hardware(error.to_string());
         }
         let row = TraceRow {
             time_s: step.time_s,
-            phase: step.phase,
+            phase: step.phase.kind(),
             tool_centre_t: measurement.tool_centre_t,
             force_t: measurement.force_t(),
             normal_force_n: step.normal_force_n,
@@ -160,6 +238,45 @@ where
     RunRecord {
         rows,
         end,
-        setpoint_n: controller.config().setpoint_n,
+        setpoint_n,
+        ground_truth: true,
     }
+}
+
+/// Whether the rig can apply `command` in a period of `period_s`: its numbers finite, its
+/// duration the period, its speed within [`MAX_TOOL_SPEED_M_S`]. The error completes the
+/// sentence "its command at t = … s …".
+pub fn check_command(command: &CartesianCommand, period_s: f64) -> Result<(), String> {
+    let displacement = command.displacement_t;
+    if !(displacement.iter().all(|x| x.is_finite()) && command.duration_s.is_finite()) {
+        return Err(format!(
+            "is not finite: displacement [{}, {}, {}] m over {} s",
+            displacement.x, displacement.y, displacement.z, command.duration_s
+        ));
+    }
+    if (command.duration_s - period_s).abs() > PERIOD_TOLERANCE * period_s {
+        return Err(format!(
+            "spans {} s; every command must span the controller's period, {period_s} s",
+            command.duration_s
+        ));
+    }
+    let speed_m_s = displacement.norm() / command.duration_s;
+    if speed_m_s > MAX_TOOL_SPEED_M_S {
+        return Err(format!(
+            "moves the tool at {:.1} mm/s, faster than the rig's limit of {:.0} mm/s",
+            speed_m_s * 1e3,
+            MAX_TOOL_SPEED_M_S * 1e3
+        ));
+    }
+    Ok(())
+}
+
+/// The message a panic carried, on one line, or a stand-in when it carried none in words.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".to_owned())
+        .replace('\n', " ")
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::Output;
 
 use nalgebra::{Point3, Vector2, Vector3};
-use scorbot_sim::controller::Phase;
+use scorbot_sim::controller::PhaseKind;
 use scorbot_sim::report::baseline::resample_kgf;
 use scorbot_sim::runner::TraceRow;
 
@@ -94,7 +94,7 @@ fn an_updated_baseline_passes_and_a_missing_one_is_bad_input() {
 fn row(time_s: f64, force_n: f64) -> TraceRow {
     TraceRow {
         time_s,
-        phase: Phase::Tracking,
+        phase: PhaseKind::Tracking,
         tool_centre_t: Point3::origin(),
         force_t: Vector3::new(0.0, force_n, 0.0),
         normal_force_n: force_n,

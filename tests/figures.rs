@@ -53,7 +53,7 @@ fn scenario() -> Scenario {
 fn replayed(scenario: &Scenario) -> Vec<LawRun> {
     let runs = replay(scenario, &mut ()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(
-        runs.iter().map(|r| r.law).collect::<Vec<_>>(),
+        runs.iter().map(|r| r.law.as_str()).collect::<Vec<_>>(),
         ["fuzzy", "constant"]
     );
     runs

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use nalgebra::Vector2;
-use scorbot_sim::controller::Phase;
+use scorbot_sim::controller::PhaseKind;
 use scorbot_sim::replay::{LawRun, replay};
 use scorbot_sim::scenario::{FrictionCompensationSpec, PlantKind, Scenario, SensorKind};
 
@@ -45,7 +45,7 @@ fn a_probe_dragged_along_a_wall_feels_mu_against_its_sliding() {
             .record
             .rows
             .iter()
-            .filter(|r| r.phase == Phase::Tracking)
+            .filter(|r| r.phase == PhaseKind::Tracking)
             .collect();
         let (mut normal, mut tangential, mut worst_angle) = (0.0, 0.0, 0.0f64);
         let mut count = 0;
@@ -95,7 +95,7 @@ fn the_estimated_compensation_removes_the_friction_bias_on_a_straight_wall() {
         "uncompensated path RMS {} mm, expected about {bias} mm",
         path.rms_error_mm
     );
-    let true_mean = none.metrics.true_force.normal_mean_n;
+    let true_mean = none.metrics.true_force.as_ref().unwrap().normal_mean_n;
     let held = none.metrics.force.mean_n;
     assert!(
         (true_mean - held * phi.cos()).abs() < 0.01,
@@ -116,7 +116,12 @@ fn the_estimated_compensation_removes_the_friction_bias_on_a_straight_wall() {
         "compensated path max {} mm",
         path.max_error_mm
     );
-    let true_rms = estimated.metrics.true_force.normal_rms_error_n;
+    let true_rms = estimated
+        .metrics
+        .true_force
+        .as_ref()
+        .unwrap()
+        .normal_rms_error_n;
     assert!(
         true_rms <= 0.02 * setpoint,
         "true normal force RMS error {true_rms} N"
@@ -186,7 +191,7 @@ fn the_start_of_the_slide_turns_the_normal_before_the_estimate_is_sure() {
         let rows = &run.record.rows;
         let first = rows
             .iter()
-            .find(|r| r.phase == Phase::Tracking)
+            .find(|r| r.phase == PhaseKind::Tracking)
             .expect("contact");
         let steered = rows
             .iter()
@@ -201,7 +206,7 @@ fn the_start_of_the_slide_turns_the_normal_before_the_estimate_is_sure() {
         // the sliding estimate could be sure shows the reading itself.
         let onset = rows
             .iter()
-            .rfind(|r| r.friction.samples < 20 && r.phase == Phase::Tracking)
+            .rfind(|r| r.friction.samples < 20 && r.phase == PhaseKind::Tracking)
             .expect("tracked");
         assert!(
             (onset.friction.steering_mu - mu).abs() <= 0.02,
@@ -210,7 +215,7 @@ fn the_start_of_the_slide_turns_the_normal_before_the_estimate_is_sure() {
         );
         let wall_normal = Vector2::new(0.0, 1.0);
         let mut checked = 0;
-        for row in rows.iter().filter(|r| r.phase == Phase::Tracking) {
+        for row in rows.iter().filter(|r| r.phase == PhaseKind::Tracking) {
             let slid_mm = (row.tool_centre_t.x - first.tool_centre_t.x).abs() * 1e3;
             if slid_mm < 2.0 {
                 continue;

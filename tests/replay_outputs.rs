@@ -83,16 +83,16 @@ fn metrics_json_has_every_documented_field_and_trace_csv_every_period() {
     let mut reader = csv::Reader::from_path(dir.join("trace.csv")).unwrap();
     assert_eq!(
         reader.headers().unwrap().iter().collect::<Vec<_>>(),
-        COLUMNS
+        COLUMNS.map(|c| c.name)
     );
     let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
     assert_eq!(rows.len() as u64, periods);
     let number = |row: &csv::StringRecord, column: &str| -> f64 {
-        let index = COLUMNS.iter().position(|c| *c == column).unwrap();
+        let index = COLUMNS.iter().position(|c| c.name == column).unwrap();
         row[index].parse().unwrap()
     };
     let text = |row: &csv::StringRecord, column: &str| -> String {
-        row[COLUMNS.iter().position(|c| *c == column).unwrap()].to_owned()
+        row[COLUMNS.iter().position(|c| c.name == column).unwrap()].to_owned()
     };
     let mut kept = 0;
     let mut judged = 0;
@@ -104,7 +104,7 @@ fn metrics_json_has_every_documented_field_and_trace_csv_every_period() {
         assert!((fx.hypot(fy) - number(row, "force_n")).abs() < 1e-12);
         let setpoint = number(row, "setpoint_n");
         // e = F_set − F_n, and exactly 0 where F_n is at the set point to a part per billion.
-        let difference = setpoint - number(row, "force_n");
+        let difference = setpoint - number(row, "normal_force_n");
         if difference.abs() <= SETPOINT_MATCH_FRACTION * setpoint {
             assert_eq!(number(row, "error_n"), 0.0);
         } else {
@@ -117,7 +117,7 @@ fn metrics_json_has_every_documented_field_and_trace_csv_every_period() {
         }
         if verdict == "kept" {
             kept += 1;
-            assert!(!text(row, "compensated_x_mm").is_empty());
+            assert!(!text(row, "compensated_x_m").is_empty());
         }
     }
     assert_eq!(judged, m["path"]["samples"].as_u64().unwrap());
@@ -148,7 +148,9 @@ fn fig07_runs_both_laws_and_reports_each() {
     let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
     for law in ["fuzzy", "constant"] {
         assert!(
-            trace.lines().any(|l| l.starts_with(&format!("{law},"))),
+            trace
+                .lines()
+                .any(|l| l.starts_with(&format!("fig07_fuzzy_vs_constant,{law},"))),
             "trace.csv has {law} rows"
         );
     }

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use nalgebra::{Point2, Point3, Vector3};
-use scorbot_sim::controller::{CartesianCommand, HardwareInterface, Phase};
+use scorbot_sim::controller::{CartesianCommand, HardwareInterface, PhaseKind};
 use scorbot_sim::robot::IkError;
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::sensor::SensorConfig;
@@ -120,7 +120,7 @@ fn paper_fig8_closes_the_loop_with_the_force_in_its_band() {
         &mut world,
         scenario.max_duration_s,
         |row, world| {
-            if row.phase == Phase::Tracking {
+            if row.phase == PhaseKind::Tracking {
                 pushes.push((world.probe_centre_t().xy(), world.contact_force_t().xy()));
             }
         },
@@ -207,7 +207,7 @@ fn the_probe_sits_f_over_k_from_the_encoder_position() {
         let (x, y) = (row.tool_centre_t.x, row.tool_centre_t.y);
         let straight = (y < 0.005 && (0.025..0.095).contains(&x))
             || (x > 0.115 && (0.010..0.030).contains(&y));
-        if row.phase == Phase::Tracking && straight {
+        if row.phase == PhaseKind::Tracking && straight {
             let normal = row.force_t.xy().normalize();
             let expected = row.tool_centre_t + row.force_t / k;
             offsets.push((world.probe_centre_t() - expected).xy().dot(&normal));

@@ -16,7 +16,8 @@ use crate::link::{
     LinkRun, PROTOCOL_VERSION, Pacing, RigFactory, ServeOptions, ServeReport, ServedRig,
     ServedScenario, SessionRequest, Watchdog,
 };
-use crate::replay::{self, LawRun};
+use crate::replay::{self, ControllerSource, LawRun};
+use crate::report::RunCost;
 use crate::robot::ArmModel;
 use crate::runner::{self, RunEnd};
 use crate::scenario::{PlantKind, Scenario};
@@ -178,8 +179,8 @@ fn served(scenario: &Scenario) -> ServedScenario {
     ServedScenario {
         name: scenario.name().to_owned(),
         crc: link::scenario_crc(scenario),
-        runs: scenario.controllers().count() as u32,
-        period_s: scenario.controller.config().period_s,
+        runs: scenario.controllers().len() as u32,
+        period_s: scenario.period_s(),
     }
 }
 
@@ -314,9 +315,12 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
 }
 
 /// Runs `control`.
-pub fn control(args: &ControlArgs) -> ExitCode {
+pub fn control(args: &ControlArgs, source: &dyn ControllerSource) -> ExitCode {
     let setup = || -> Result<_, String> {
         let scenario = load(&args.scenario, args.seed)?;
+        let controllers = source
+            .controllers(&scenario)
+            .map_err(|e| format!("{}: {e}", scenario.path.display()))?;
         let peer = address("--connect", &args.connect)?;
         let watchdog = watchdog(args.watchdog_periods, args.watchdog_min_ms)?;
         let timeout = positive(
@@ -337,13 +341,14 @@ pub fn control(args: &ControlArgs) -> ExitCode {
             Endpoint::new(socket, faults, 1.0).map_err(|e| format!("--connect {peer}: {e}"))?;
         Ok((
             scenario,
+            controllers,
             peer,
             watchdog,
             Duration::from_secs_f64(timeout),
             endpoint,
         ))
     };
-    let (scenario, peer, watchdog, timeout, mut endpoint) = match setup() {
+    let (scenario, controllers, peer, watchdog, timeout, mut endpoint) = match setup() {
         Ok(setup) => setup,
         Err(message) => return bad_input(&message),
     };
@@ -367,24 +372,25 @@ pub fn control(args: &ControlArgs) -> ExitCode {
         PlantKind::Ideal => None,
     };
     let mut link_runs = Vec::new();
+    let run_count = controllers.len();
     let replayed = outputs::runs_into(&scenario, &dir, &viewer, &progress, |observer, _| {
         let mut runs = Vec::new();
-        for (index, controller) in scenario.controllers().enumerate() {
-            let law = controller.step_law().name();
-            observer.start_run(index, law);
+        for (index, mut controller) in controllers.into_iter().enumerate() {
+            let law = controller.name().to_owned();
+            observer.start_run(index, &law);
             let request = SessionRequest {
                 session: session_number(index),
                 scenario: scenario.name().to_owned(),
                 scenario_crc: link::scenario_crc(&scenario),
                 run_index: index as u32,
-                period_s: controller.config().period_s,
+                period_s: controller.period_s(),
             };
             let mut arm = link::connect(&mut endpoint, peer, &request, watchdog, timeout)
                 .map_err(|e| ReplayError::Link(format!("--connect {peer}: {e}")))?;
-            let mut controller = controller.clone();
+            let compensation = controller.friction_compensation();
             let started = Instant::now();
             let record = runner::run(
-                &mut controller,
+                controller.as_mut(),
                 &mut arm,
                 scenario.max_duration_s,
                 |row, arm| {
@@ -396,10 +402,13 @@ pub fn control(args: &ControlArgs) -> ExitCode {
             arm.finish(record.end.completed(), &bye_reason(&record.end));
             let run = replay::law_run(
                 &scenario,
-                law,
+                law.clone(),
+                compensation,
                 record,
-                physics_steps,
-                started.elapsed().as_secs_f64(),
+                Some(RunCost {
+                    physics_steps,
+                    wall_time_s: started.elapsed().as_secs_f64(),
+                }),
             );
             link_runs.push(LinkRun {
                 controller: law,
@@ -437,7 +446,7 @@ pub fn control(args: &ControlArgs) -> ExitCode {
     }
     replayed.files.push(link_path);
     print_control(&scenario, &replayed.runs, &link_runs, &replayed.files, &dir);
-    let completed = replayed.runs.len() == scenario.controllers().count()
+    let completed = replayed.runs.len() == run_count
         && replayed.runs.iter().all(|r: &LawRun| r.metrics.completed);
     if completed {
         ExitCode::SUCCESS

@@ -7,6 +7,7 @@ mod link;
 mod outputs;
 mod parallel;
 mod run;
+mod score;
 mod stdout;
 mod suite;
 mod sweep;
@@ -17,6 +18,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use crate::controller::{FuzzySets, FuzzyStepLaw, StepLaw, TrackingConfig};
+use crate::replay::{BuiltIn, ControllerSource};
 use crate::scenario::Scenario;
 use curve::CurveFormat;
 use outputs::Viewer;
@@ -30,6 +32,7 @@ Examples:
   scorbot-sim suite
   scorbot-sim check
   scorbot-sim check --update scenarios/fig08_path.toml
+  scorbot-sim score runs/fig08_path/trace.csv --scenario scenarios/fig08_path.toml
   rerun runs/fig08_path/recording.rrd
   scorbot-sim controller-curve --format json > curve.json
   scorbot-sim controller-curve --scenario scenarios/fig08_path.toml
@@ -65,6 +68,10 @@ enum Command {
         #[command(flatten)]
         viewer: ViewerArgs,
     },
+    /// Score a trace recorded anywhere (run's own trace.csv, the robot side of a link, the
+    /// real arm, another simulator) against a scenario's exact geometry: write what `run`
+    /// writes and print its metrics.
+    Score(score::ScoreArgs),
     /// Run every scenario of a folder in parallel, each into <out>/<scenario name>/, and print
     /// one table of results.
     Suite {
@@ -132,7 +139,7 @@ enum Command {
 /// Where `run` sends its recording.
 #[derive(Debug, clap::Args)]
 #[group(multiple = false)]
-struct ViewerArgs {
+pub struct ViewerArgs {
     /// Spawn the rerun viewer and stream the run to it live (instead of recording.rrd).
     #[arg(long)]
     spawn: bool,
@@ -161,8 +168,20 @@ const EXIT_RUN_FAILED: u8 = 1;
 /// Exit code for bad input.
 const EXIT_BAD_INPUT: u8 = 2;
 
-/// Parses the arguments, runs the command and returns the process exit code.
+/// Parses the arguments, runs the command with the scenarios' own controllers and returns
+/// the process exit code.
 pub fn main() -> ExitCode {
+    main_with(&BuiltIn)
+}
+
+/// [`main`] with the controllers `source` makes in place of the scenarios' own, for `run`,
+/// `suite`, `control` and `sweep run|run-one`: a user's program that implements
+/// [`Controller`](crate::controller::Controller) for its own law gets the whole command line,
+/// outputs and cluster sweeps included, by calling this from its `main`. `check`,
+/// `equivalence`, `serve` and `controller-curve` keep the scenarios' own controllers (the
+/// committed baselines, the plants' comparison and the robot side are theirs).
+pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
+    report_panics_on_one_line();
     let cli = Cli::parse();
     match cli.command {
         Command::Run {
@@ -179,7 +198,18 @@ pub fn main() -> ExitCode {
                 scenario.spec.seed = seed;
             }
             let dir = out.unwrap_or_else(|| Path::new("runs").join(scenario.name()));
-            match run::run(&scenario, &dir, &viewer.viewer()) {
+            match run::run(&scenario, source, &dir, &viewer.viewer()) {
+                Ok(true) => ExitCode::SUCCESS,
+                Ok(false) => ExitCode::from(EXIT_RUN_FAILED),
+                Err(error) => bad_input(&error),
+            }
+        }
+        Command::Score(args) => {
+            let scenario = match Scenario::load(&args.scenario) {
+                Ok(scenario) => scenario,
+                Err(error) => return bad_input(&error),
+            };
+            match score::score(&args, &scenario) {
                 Ok(true) => ExitCode::SUCCESS,
                 Ok(false) => ExitCode::from(EXIT_RUN_FAILED),
                 Err(error) => bad_input(&error),
@@ -193,7 +223,7 @@ pub fn main() -> ExitCode {
         } => {
             let jobs = jobs.unwrap_or_else(available_cores);
             let viewer = if no_rrd { Viewer::None } else { Viewer::File };
-            match suite::suite(&dir, &out, &viewer, jobs) {
+            match suite::suite(&dir, &out, &viewer, jobs, source) {
                 Ok(SuiteOutcome::AllCompleted) => ExitCode::SUCCESS,
                 Ok(SuiteOutcome::SomeFailed) => ExitCode::from(EXIT_RUN_FAILED),
                 Ok(SuiteOutcome::SomeBadInput) => ExitCode::from(EXIT_BAD_INPUT),
@@ -236,8 +266,8 @@ pub fn main() -> ExitCode {
             }
         }
         Command::Serve(args) => link::serve(&args),
-        Command::Control(args) => link::control(&args),
-        Command::Sweep { command } => sweep::sweep(command, available_cores()),
+        Command::Control(args) => link::control(&args, source),
+        Command::Sweep { command } => sweep::sweep(command, available_cores(), source),
         Command::ControllerCurve { scenario, format } => {
             let (law, setpoint_n) = match scenario {
                 Some(path) => match Scenario::load(&path) {
@@ -276,6 +306,19 @@ fn scenarios_or_all(scenarios: Vec<PathBuf>) -> Result<Vec<PathBuf>, ExitCode> {
 
 fn available_cores() -> usize {
     std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+}
+
+/// Has every panic print one line, `scorbot-sim: panic at FILE:LINE: MESSAGE`, instead of
+/// the default two and a backtrace hint: the runner turns a controller's panic into the end
+/// of its run, and its reason is what the user needs to read.
+fn report_panics_on_one_line() {
+    std::panic::set_hook(Box::new(|info| {
+        let message = crate::runner::panic_message(info.payload());
+        let place = info
+            .location()
+            .map_or_else(String::new, |l| format!(" at {}:{}", l.file(), l.line()));
+        eprintln!("scorbot-sim: panic{place}: {message}");
+    }));
 }
 
 fn bad_input(error: &dyn std::fmt::Display) -> ExitCode {

@@ -9,7 +9,7 @@ use nalgebra::Isometry3;
 use thiserror::Error;
 
 use crate::output::{self, OutputError};
-use crate::replay::{self, LawRun, Observer, SharedReplays};
+use crate::replay::{self, ControllerSource, LawRun, Observer, SharedReplays};
 use crate::report::RunReport;
 use crate::report::figures::{self, FigureError};
 use crate::runner::TraceRow;
@@ -52,6 +52,15 @@ pub enum ReplayError {
     /// The link to the robot side could not be opened (one line, naming the flag).
     #[error("{0}")]
     Link(String),
+    /// The controllers could not be made for the scenario (a user's controller refusing its
+    /// parameters).
+    #[error("{}: {message}", scenario.display())]
+    Controller {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Why, in one line.
+        message: String,
+    },
     /// The recording could not be opened or written.
     #[error("{}: {}{source}", scenario.display(), if matches!(**source, RecordingError::Urdf(_)) { "plant.urdf: " } else { "" })]
     Recording {
@@ -84,11 +93,12 @@ pub struct Replayed {
     pub files: Vec<PathBuf>,
 }
 
-/// Replays `scenario` into `dir` (created if needed), showing progress on `progress`.
-/// Without a recording the runs may come from `shared`, replayed once for every scenario
-/// that simulates the same thing.
+/// Replays `scenario` with the controllers `source` makes into `dir` (created if needed),
+/// showing progress on `progress`. Without a recording the built-in controllers' runs may
+/// come from `shared`, replayed once for every scenario that simulates the same thing.
 pub fn replay_into(
     scenario: &Scenario,
+    source: &dyn ControllerSource,
     dir: &Path,
     viewer: &Viewer,
     progress: &ProgressBar,
@@ -98,6 +108,7 @@ pub fn replay_into(
         scenario: scenario.path.clone(),
         source,
     };
+    let shared = shared.filter(|_| source.is_built_in());
     runs_into(
         scenario,
         dir,
@@ -108,7 +119,17 @@ pub fn replay_into(
                 progress.set_message("replaying (shared with scenarios that simulate the same)");
                 Ok(Vec::clone(&*shared.replay(scenario).map_err(world_error)?))
             }
-            _ => replay::replay(scenario, observer).map_err(|source| world_error(Arc::new(source))),
+            _ => {
+                let controllers =
+                    source
+                        .controllers(scenario)
+                        .map_err(|message| ReplayError::Controller {
+                            scenario: scenario.path.clone(),
+                            message,
+                        })?;
+                replay::replay_with(scenario, controllers, observer)
+                    .map_err(|source| world_error(Arc::new(source)))
+            }
         },
     )
 }
@@ -143,14 +164,14 @@ pub fn runs_into(
     let mut observer = Observers {
         recorder,
         progress,
-        law: "",
+        law: String::new(),
         periods: 0,
     };
     let recording = observer.recorder.is_some();
     let runs = produce(&mut observer, recording)?;
     let mut files = Vec::new();
     let trace = dir.join("trace.csv");
-    trace_csv::write(&trace, &runs)?;
+    trace_csv::write(&trace, scenario, &runs)?;
     files.push(trace);
     if let Some(report) = RunReport::new(scenario, &runs) {
         let metrics = dir.join("metrics.json");
@@ -171,7 +192,7 @@ pub fn runs_into(
 struct Observers<'a> {
     recorder: Option<Recorder>,
     progress: &'a ProgressBar,
-    law: &'static str,
+    law: String,
     periods: u64,
 }
 
@@ -179,8 +200,8 @@ struct Observers<'a> {
 const PROGRESS_EVERY: u64 = 25;
 
 impl Observer for Observers<'_> {
-    fn start_run(&mut self, index: usize, law: &'static str) {
-        self.law = law;
+    fn start_run(&mut self, index: usize, law: &str) {
+        self.law = law.to_owned();
         self.periods = 0;
         if let Some(recorder) = &mut self.recorder {
             recorder.start_run(index, law);

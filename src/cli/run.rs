@@ -5,22 +5,33 @@ use std::path::Path;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::outputs::{self, ReplayError, Viewer};
+use super::outputs::{self, ReplayError, Replayed, Viewer};
 use super::stdout::{out, outln};
-use crate::replay::LawRun;
+use crate::replay::{ControllerSource, LawRun};
 use crate::scenario::Scenario;
 
-/// Runs `scenario` into `dir`, prints each run's summary and the files written, and returns
-/// whether every run met its goal.
-pub fn run(scenario: &Scenario, dir: &Path, viewer: &Viewer) -> Result<bool, ReplayError> {
+/// Runs `scenario` with the controllers `source` makes into `dir`, prints each run's summary
+/// and the files written, and returns whether every run met its goal.
+pub fn run(
+    scenario: &Scenario,
+    source: &dyn ControllerSource,
+    dir: &Path,
+    viewer: &Viewer,
+) -> Result<bool, ReplayError> {
     let progress = ProgressBar::new_spinner().with_style(
         ProgressStyle::with_template("{spinner} {prefix} {msg} [{elapsed}]")
             .unwrap_or_else(|_| ProgressStyle::default_spinner()),
     );
     progress.set_prefix(scenario.name().to_owned());
-    let replayed = outputs::replay_into(scenario, dir, viewer, &progress, None);
+    let replayed = outputs::replay_into(scenario, source, dir, viewer, &progress, None);
     progress.finish_and_clear();
     let replayed = replayed?;
+    print_replayed(scenario, dir, &replayed);
+    Ok(replayed.runs.iter().all(|r| r.metrics.completed))
+}
+
+/// Prints each run's summary and the files written into `dir`.
+pub(super) fn print_replayed(scenario: &Scenario, dir: &Path, replayed: &Replayed) {
     for run in &replayed.runs {
         out!("{}", summary(scenario, run));
     }
@@ -32,7 +43,6 @@ pub fn run(scenario: &Scenario, dir: &Path, viewer: &Viewer) -> Result<bool, Rep
         );
         outln!("    {name}");
     }
-    Ok(replayed.runs.iter().all(|r| r.metrics.completed))
 }
 
 /// A short, human-readable summary of a run.
@@ -49,13 +59,18 @@ pub(super) fn summary(scenario: &Scenario, run: &LawRun) -> String {
         None => "completed".to_owned(),
         Some(reason) => format!("NOT completed: {reason}"),
     };
+    let cost = match run.cost {
+        Some(cost) => format!(
+            ", {} physics steps, {:.2} s wall, {:.0}x real time",
+            cost.physics_steps,
+            cost.wall_time_s,
+            run.real_time_factor().unwrap_or_default()
+        ),
+        None => ", scored from a trace".to_owned(),
+    };
     text += &format!(
-        "  outcome           {outcome} at t = {:.2} s ({} periods, {} physics steps, {:.2} s wall, {:.0}x real time)\n",
-        m.sim_time_s,
-        m.control_periods,
-        run.physics_steps,
-        run.wall_time_s,
-        run.real_time_factor()
+        "  outcome           {outcome} at t = {:.2} s ({} periods{cost})\n",
+        m.sim_time_s, m.control_periods,
     );
     if let Some(fc) = &m.first_contact {
         text += &format!(

@@ -8,7 +8,7 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use super::outputs::{self, Viewer};
 use super::parallel;
 use super::stdout::out;
-use crate::replay::{LawRun, SharedReplays};
+use crate::replay::{ControllerSource, LawRun, SharedReplays};
 use crate::scenario::Scenario;
 
 /// How one scenario of the suite ended.
@@ -37,6 +37,7 @@ pub fn suite(
     out: &Path,
     viewer: &Viewer,
     jobs: usize,
+    source: &dyn ControllerSource,
 ) -> Result<SuiteOutcome, std::io::Error> {
     let files = scenario_files(dir)?;
     let progress = MultiProgress::new();
@@ -49,7 +50,7 @@ pub fn suite(
             file.file_stem()
                 .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
         );
-        let entry = replay_one(file, out, viewer, &bar, &shared);
+        let entry = replay_one(file, source, out, viewer, &bar, &shared);
         bar.finish_and_clear();
         entry
     });
@@ -70,6 +71,7 @@ pub fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, std::io::Error> {
 
 fn replay_one(
     file: &Path,
+    source: &dyn ControllerSource,
     out: &Path,
     viewer: &Viewer,
     bar: &ProgressBar,
@@ -81,6 +83,7 @@ fn replay_one(
     };
     match outputs::replay_into(
         &scenario,
+        source,
         &out.join(scenario.name()),
         viewer,
         bar,
@@ -140,7 +143,7 @@ fn table(files: &[PathBuf], entries: &[Entry]) -> String {
                         m.path.rms_error_mm,
                         m.path.max_error_mm,
                         m.path.max_error_away_from_sharp_corners_mm,
-                        run.wall_time_s
+                        run.wall_time_s()
                     );
                 }
             }

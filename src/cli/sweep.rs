@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::stdout::{out, outln};
 use super::{EXIT_BAD_INPUT, EXIT_RUN_FAILED, bad_input, parallel};
+use crate::replay::ControllerSource;
 use crate::sweep::{self, SweepDir, SweepSpec, array_syntax};
 
 /// The environment variables cluster engines pass an array task's index in, in the order
@@ -58,13 +59,17 @@ pub enum SweepCommand {
     },
 }
 
-/// Runs a `sweep` subcommand.
-pub fn sweep(command: SweepCommand, jobs_default: usize) -> ExitCode {
+/// Runs a `sweep` subcommand, its variants with the controllers `source` makes.
+pub fn sweep(
+    command: SweepCommand,
+    jobs_default: usize,
+    source: &dyn ControllerSource,
+) -> ExitCode {
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("scorbot-sim"));
     match command {
         SweepCommand::Plan { sweep, out } => plan(&sweep, &out, &exe),
-        SweepCommand::RunOne { dir, index } => run_one(&dir, index),
-        SweepCommand::Run { dir, jobs } => run(&dir, jobs.unwrap_or(jobs_default)),
+        SweepCommand::RunOne { dir, index } => run_one(&dir, index, source),
+        SweepCommand::Run { dir, jobs } => run(&dir, jobs.unwrap_or(jobs_default), source),
         SweepCommand::Status { dir } => status(&dir),
         SweepCommand::Report { dir } => report(&dir, &exe),
     }
@@ -96,7 +101,7 @@ fn open(dir: &Path) -> Result<SweepDir, ExitCode> {
     SweepDir::open(dir).map_err(|error| bad_input(&error))
 }
 
-fn run_one(dir: &Path, index: Option<usize>) -> ExitCode {
+fn run_one(dir: &Path, index: Option<usize>, source: &dyn ControllerSource) -> ExitCode {
     let index = match index.map(Ok).or_else(index_from_environment) {
         Some(Ok(index)) => index,
         Some(Err(message)) => return bad_input(&message),
@@ -112,7 +117,7 @@ fn run_one(dir: &Path, index: Option<usize>) -> ExitCode {
         Ok(sweep) => sweep,
         Err(error) => return bad_input(&error),
     };
-    match sweep.run_one(index) {
+    match sweep.run_one(index, source) {
         Ok((result, ran)) => {
             outln!(
                 "variant {index}: {}{}",
@@ -148,7 +153,7 @@ fn index_from_environment() -> Option<Result<usize, String>> {
     })
 }
 
-fn run(dir: &Path, jobs: usize) -> ExitCode {
+fn run(dir: &Path, jobs: usize, source: &dyn ControllerSource) -> ExitCode {
     let sweep = match open(dir) {
         Ok(sweep) => sweep,
         Err(code) => return code,
@@ -165,7 +170,7 @@ fn run(dir: &Path, jobs: usize) -> ExitCode {
     progress.set_position(already as u64);
     let (passed, failed) = (AtomicUsize::new(0), AtomicUsize::new(0));
     let errors = parallel::map(&todo, jobs, |&index| {
-        let outcome = sweep.run_one(index);
+        let outcome = sweep.run_one(index, source);
         match &outcome {
             Ok((result, _)) if result.pass => {
                 passed.fetch_add(1, Ordering::Relaxed);

@@ -87,8 +87,8 @@ fn write_robot_trace(out: &mut dyn Write, record: &ServeRecord) -> std::io::Resu
 /// One run as `link.json` reports it.
 #[derive(Debug, Clone, Serialize)]
 pub struct LinkRun {
-    /// The step law.
-    pub controller: &'static str,
+    /// The controller's name.
+    pub controller: String,
     /// How the run ended, one line (`completed`, or the stop reason).
     pub end: String,
     /// Control periods run.

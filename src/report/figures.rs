@@ -461,7 +461,7 @@ fn force_points(rows: &[TraceRow]) -> impl Iterator<Item = (f64, f64)> + '_ {
 
 /// Fig. 7: |F| against time for every run, with the set point.
 fn force_figure(area: &Area, runs: &[LawRun], setpoint: SetPoint) -> Result<(), Plot> {
-    let laws: Vec<&str> = runs.iter().map(|r| r.law).collect();
+    let laws: Vec<&str> = runs.iter().map(|r| r.law.as_str()).collect();
     let title = match laws.as_slice() {
         [law] => format!("Contact force against time, {law} law"),
         _ => format!("Contact force against time: {}", laws.join(" vs ")),

@@ -16,7 +16,7 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::path::{JudgedPath, PathSample, first_contact, loop_start};
-use crate::controller::{FrictionCompensation, Phase, RejectReason};
+use crate::controller::{FrictionCompensation, PhaseKind, RejectReason};
 use crate::runner::{RunRecord, TraceRow};
 use crate::workpiece::{SegmentKind, Workpiece};
 
@@ -48,10 +48,11 @@ pub struct Metrics {
     /// The wall's friction and the controller's estimate of it.
     pub friction: FrictionStats,
     /// The controller's wall normal against the exact one at the true contact, away from
-    /// sharp corners.
-    pub normal: NormalStats,
-    /// The force the part felt (the plant's ground truth), not the sensor's reading.
-    pub true_force: TrueForceStats,
+    /// sharp corners (`None` without the ground truth: a trace recorded without it).
+    pub normal: Option<NormalStats>,
+    /// The force the part felt (the plant's ground truth), not the sensor's reading (`None`
+    /// without the ground truth).
+    pub true_force: Option<TrueForceStats>,
 }
 
 /// The wall's friction and its estimate.
@@ -245,8 +246,8 @@ pub fn compute(
 
     let mut contact_loss = ContactLoss::default();
     for pair in loop_rows.windows(2) {
-        if let Phase::Recovering { .. } = pair[1].phase {
-            if !matches!(pair[0].phase, Phase::Recovering { .. }) {
+        if pair[1].phase == PhaseKind::Recovering {
+            if pair[0].phase != PhaseKind::Recovering {
                 contact_loss.count += 1;
             }
             contact_loss.total_s += pair[1].time_s - pair[0].time_s;
@@ -383,8 +384,8 @@ pub fn compute(
         path: stats,
         features,
         friction: friction_stats(loop_rows, friction),
-        normal,
-        true_force,
+        normal: record.ground_truth.then_some(normal),
+        true_force: record.ground_truth.then_some(true_force),
     }
 }
 
@@ -395,7 +396,7 @@ fn friction_stats(rows: &[TraceRow], setting: FrictionSetting) -> FrictionStats 
     let mut travelled = 0.0;
     let mut settled_at = None;
     for pair in rows.windows(2) {
-        if pair[1].phase == Phase::Tracking {
+        if pair[1].phase == PhaseKind::Tracking {
             travelled += (pair[1].tool_centre_t - pair[0].tool_centre_t).xy().norm();
         }
         let within = (pair[1].friction.mu - setting.mu).abs() <= MU_SETTLED_BAND;

@@ -7,7 +7,7 @@ mod metrics;
 pub mod path;
 mod run_report;
 
-pub use law_run::LawRun;
+pub use law_run::{LawRun, RunCost};
 pub use metrics::{
     ContactLoss, FeatureStats, FirstContact, ForceStats, FrictionSetting, FrictionStats, Metrics,
     NormalStats, PathStats, TrueForceStats, compute,

@@ -5,7 +5,7 @@
 use nalgebra::Point2;
 
 use crate::controller::{
-    ContactSample, FilterReport, NormalSource, Phase, RadiusCompensation, RejectionFilter,
+    ContactSample, FilterReport, NormalSource, PhaseKind, RadiusCompensation, RejectionFilter,
     SETTLED_FRACTION, Verdict, normal_under_friction,
 };
 use crate::runner::{RunRecord, TraceRow};
@@ -23,7 +23,7 @@ pub fn loop_start(rows: &[TraceRow], setpoint_n: f64) -> Option<usize> {
 
 /// Index of the first period in contact (phase `tracking`), if any.
 pub fn first_contact(rows: &[TraceRow]) -> Option<usize> {
-    rows.iter().position(|r| r.phase == Phase::Tracking)
+    rows.iter().position(|r| r.phase == PhaseKind::Tracking)
 }
 
 /// One in-contact period of the loop as the path rebuilding sees it.
@@ -67,7 +67,7 @@ pub fn judge(
     let identified_mu = rows.last().map_or(0.0, |r| r.friction.mu);
     let start = loop_start(rows, record.setpoint_n).unwrap_or(rows.len());
     let indices: Vec<usize> = (start..rows.len())
-        .filter(|&i| rows[i].phase == Phase::Tracking)
+        .filter(|&i| rows[i].phase == PhaseKind::Tracking)
         .collect();
     let contact: Vec<ContactSample> = indices
         .iter()

@@ -29,14 +29,18 @@ pub struct RunReport<'a> {
 /// One controller's run.
 #[derive(Debug, Clone, Serialize)]
 pub struct LawEntry<'a> {
-    /// The step law: `fuzzy` or `constant`.
-    pub controller: &'static str,
-    /// Wall-clock time of the run, s (the only figure that differs between identical runs).
-    pub wall_time_s: f64,
+    /// The controller's name: the paper's step law (`fuzzy` or `constant`), or a user's.
+    pub controller: &'a str,
+    /// Wall-clock time of the run, s (the only figure that differs between identical runs;
+    /// left out for a run scored from a trace, as are the next two).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wall_time_s: Option<f64>,
     /// Physics steps taken (0 on the ideal plant).
-    pub physics_steps: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physics_steps: Option<u64>,
     /// Simulated time over wall-clock time.
-    pub real_time_factor: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub real_time_factor: Option<f64>,
     /// From the start to the first period whose force is within 5 % of the set point, s.
     pub time_to_stable_contact_s: Option<f64>,
     /// Overshoot of the first contact's peak above the set point, N.
@@ -50,9 +54,9 @@ impl<'a> LawEntry<'a> {
     fn new(run: &'a LawRun) -> Self {
         let first = run.metrics.first_contact.as_ref();
         Self {
-            controller: run.law,
-            wall_time_s: run.wall_time_s,
-            physics_steps: run.physics_steps,
+            controller: &run.law,
+            wall_time_s: run.cost.map(|c| c.wall_time_s),
+            physics_steps: run.cost.map(|c| c.physics_steps),
             real_time_factor: run.real_time_factor(),
             time_to_stable_contact_s: first.and_then(|f| f.settled_s),
             overshoot_n: first.map(|f| f.overshoot_n),

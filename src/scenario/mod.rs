@@ -17,7 +17,8 @@ use nalgebra::{Point2, Point3};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    NormalSource, RadiusCompensation, RejectionFilter, RejectionFilterConfig, TrackingController,
+    BoxedController, NormalSource, RadiusCompensation, RejectionFilter, RejectionFilterConfig,
+    TrackingController,
 };
 use crate::robot::UrdfSource;
 use crate::sensor::SensorConfig;
@@ -420,9 +421,22 @@ impl Scenario {
         })
     }
 
-    /// Every controller the scenario runs: the configured one, then the compared one.
-    pub fn controllers(&self) -> impl Iterator<Item = &TrackingController> {
-        std::iter::once(&self.controller).chain(&self.compared_controller)
+    /// Every controller the scenario runs, fresh: the configured one, then the compared one.
+    pub fn controllers(&self) -> Vec<BoxedController> {
+        std::iter::once(&self.controller)
+            .chain(&self.compared_controller)
+            .map(|controller| Box::new(controller.clone()) as BoxedController)
+            .collect()
+    }
+
+    /// The scenario's control period, s (`controller.rate_hz`).
+    pub fn period_s(&self) -> f64 {
+        self.controller.config().period_s
+    }
+
+    /// The scenario's contact-force set point, N (`controller.setpoint_kgf`).
+    pub fn setpoint_n(&self) -> f64 {
+        self.controller.config().setpoint_n
     }
 
     /// The scenario's name.
@@ -443,7 +457,7 @@ impl Scenario {
     /// plant.
     pub fn world_config_on(&self, arm: ArmPlant) -> WorldConfig {
         let plant = &self.spec.plant;
-        let period = self.controller.config().period_s;
+        let period = self.period_s();
         WorldConfig {
             urdf: self.urdf.clone(),
             arm,

@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 use super::plan::{MANIFEST, SWEEP, Variant};
 use super::spec::{PassCriterion, SweepSpec};
 use crate::output::{self, OutputError};
-use crate::replay::{LawRun, replay};
+use crate::replay::{ControllerSource, LawRun, replay_with};
+use crate::runner::RunEnd;
 use crate::scenario::{Scenario, ScenarioError};
 
 /// The figures of one variant's run that a sweep reports.
@@ -63,9 +64,15 @@ impl VariantMetrics {
             path_away_max_mm: m.path.max_error_away_from_sharp_corners_mm,
             path_max_mm: m.path.max_error_mm,
             contact_losses: m.contact_loss.count,
-            true_normal_rms_n: m.true_force.normal_rms_error_n,
-            normal_angle_rms_deg: m.normal.angle_error_rms_deg,
-            wall_time_s: run.wall_time_s,
+            true_normal_rms_n: m
+                .true_force
+                .as_ref()
+                .map_or(f64::NAN, |t| t.normal_rms_error_n),
+            normal_angle_rms_deg: m
+                .normal
+                .as_ref()
+                .map_or(f64::NAN, |n| n.angle_error_rms_deg),
+            wall_time_s: run.wall_time_s(),
         }
     }
 }
@@ -85,8 +92,24 @@ pub struct VariantResult {
     pub failures: Vec<String>,
     /// Its figures (absent when the run could not be made at all).
     pub metrics: Option<VariantMetrics>,
-    /// Why the run could not be made (a plant error), if it could not.
+    /// Why the run could not be made (a plant error, a controller that could not be made or
+    /// failed the rig), if it could not.
     pub error: Option<String>,
+}
+
+impl VariantResult {
+    /// A variant whose run could not be made, for `error`.
+    fn could_not_run(index: usize, error: String) -> Self {
+        Self {
+            index,
+            completed: false,
+            stop_reason: None,
+            pass: false,
+            failures: vec!["the run could not be made".to_owned()],
+            metrics: None,
+            error: Some(error),
+        }
+    }
 }
 
 /// Why `run-one` could not do its work.
@@ -191,9 +214,15 @@ impl SweepDir {
             .collect()
     }
 
-    /// Runs variant `index` from its scenario file unless it is done; returns its result and
-    /// whether it ran now.
-    pub fn run_one(&self, index: usize) -> Result<(VariantResult, bool), OutcomeError> {
+    /// Runs variant `index` from its scenario file with the controllers `source` makes, unless
+    /// it is done; returns its result and whether it ran now. A controller that cannot be
+    /// made, or that fails the rig (a panic, a command the rig cannot apply), counts as a run
+    /// that could not be made.
+    pub fn run_one(
+        &self,
+        index: usize,
+        source: &dyn ControllerSource,
+    ) -> Result<(VariantResult, bool), OutcomeError> {
         if index >= self.sweep.count {
             return Err(OutcomeError::NoSuchIndex {
                 dir: self.dir.clone(),
@@ -205,17 +234,19 @@ impl SweepDir {
             return Ok((done, false));
         }
         let scenario = Scenario::load(&self.dir.join(scenario_file(index)))?;
-        let result = match replay(&scenario, &mut ()) {
-            Ok(runs) => judge(index, &runs[0], &self.sweep.pass),
-            Err(error) => VariantResult {
-                index,
-                completed: false,
-                stop_reason: None,
-                pass: false,
-                failures: vec!["the run could not be made".to_owned()],
-                metrics: None,
-                error: Some(error.to_string()),
-            },
+        let runs = source
+            .controllers(&scenario)
+            .and_then(|controllers| {
+                replay_with(&scenario, controllers, &mut ()).map_err(|error| error.to_string())
+            })
+            .and_then(|runs| {
+                runs.into_iter()
+                    .next()
+                    .ok_or_else(|| "the controller source made no controller".to_owned())
+            });
+        let result = match runs {
+            Ok(run) => judge(index, &run, &self.sweep.pass),
+            Err(error) => VariantResult::could_not_run(index, error),
         };
         let text = serde_json::to_string_pretty(&result).unwrap_or_default();
         output::write_atomically(&self.result_path(index), |out| {
@@ -328,14 +359,18 @@ fn judge(index: usize, run: &LawRun, pass: &PassCriterion) -> VariantResult {
             failures.push(format!("{what} {value:.4} {unit} > {max} {unit}"));
         }
     }
+    let error = match &run.record.end {
+        RunEnd::Controller(_) => run.metrics.stop_reason.clone(),
+        _ => None,
+    };
     VariantResult {
         index,
         completed: run.metrics.completed,
         stop_reason: run.metrics.stop_reason.clone(),
-        pass: failures.is_empty(),
+        pass: failures.is_empty() && error.is_none(),
         failures,
         metrics: Some(metrics),
-        error: None,
+        error,
     }
 }
 

@@ -1,110 +1,333 @@
-//! `trace.csv`: one row per control period of every run of a scenario, for spreadsheets and
-//! scripts. Forces in N, positions and steps in mm (the paper's unit, named in each column).
+//! `trace.csv`: one row per control period of every run of a scenario, for spreadsheets,
+//! scripts and `scorbot-sim score`, which reads it back (see [`super::read`]).
+//!
+//! Every number is in SI units (named in its column) and written in the shortest form that
+//! reads back to the same `f64`, so a trace scores to exactly the figures of the run that
+//! wrote it. Positions and forces are in the task (workpiece) frame T.
 
 use std::io::Write;
 use std::path::Path;
 
-use crate::controller::Verdict;
+use crate::controller::{PhaseKind, Verdict};
 use crate::output::{self, OutputError};
 use crate::replay::LawRun;
+use crate::scenario::Scenario;
 
-/// The columns, in order.
-pub const COLUMNS: [&str; 27] = [
-    "law",
-    "time_s",
-    "phase",
-    "force_x_n",
-    "force_y_n",
-    "force_z_n",
-    "force_n",
-    "setpoint_n",
-    "error_n",
-    "step_mm",
-    "feed_mm_s",
-    "tool_x_mm",
-    "tool_y_mm",
-    "tool_z_mm",
-    "compensated_x_mm",
-    "compensated_y_mm",
-    "path_sample",
-    "normal_force_n",
-    "normal_x",
-    "normal_y",
-    "mu_estimate",
-    "mu_std_error",
-    "mu_steering",
-    "true_force_x_n",
-    "true_force_y_n",
-    "probe_x_mm",
-    "probe_y_mm",
-];
-
-/// Writes every period of `runs` to `path` (atomically). Forces and positions are in the
-/// workpiece (task) frame; `force_n` is the controlled in-plane magnitude; `step_mm` is the
-/// normal step law's output (positive toward the wall); `compensated_*` is the rebuilt wall
-/// point of in-contact periods of the loop, and `path_sample` the rejection filter's verdict
-/// on it (`kept`, `rejected:<reason>`, or empty outside the loop's contact);
-/// `normal_force_n` is the controlled force F·n̂ along the wall normal `normal_x/y` the
-/// controller used (`force_n` without friction compensation), `mu_estimate` its friction
-/// estimate, `mu_std_error` that estimate's standard error (empty before two sliding
-/// samples) and `mu_steering` the μ that turned the normal (μ̂ once sure, the reading off
-/// the first slide's start before, 0 before either); `true_force_*` and `probe_*` are the ground truth of the plant: the force the
-/// wall exerted on the probe and where the probe's centre was.
-pub fn write(path: &Path, runs: &[LawRun]) -> Result<(), OutputError> {
-    output::write_atomically(path, |out| write_rows(out, runs))
+/// One column of the trace: its name, what it holds, and whether `score` needs it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Column {
+    /// The header, with its unit as the suffix (`_m`, `_n`, `_s`, `_m_s`).
+    pub name: &'static str,
+    /// What it holds, with its unit and frame.
+    pub meaning: &'static str,
+    /// What `score` does with it.
+    pub role: Role,
 }
 
-fn write_rows(out: &mut dyn Write, runs: &[LawRun]) -> std::io::Result<()> {
+/// What `score` does with a column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// It must be there.
+    Required,
+    /// It may be left out (or left empty on a row); the column's meaning says what stands in.
+    Optional,
+    /// Ground truth only a simulator has; without it the metrics that need it are left out.
+    GroundTruth,
+    /// Written by the rig from the rest; `score` recomputes it and ignores what is there.
+    Derived,
+}
+
+impl Role {
+    /// The role in words, for the docs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Required => "required",
+            Self::Optional => "optional",
+            Self::GroundTruth => "ground truth (optional)",
+            Self::Derived => "written by the rig (ignored)",
+        }
+    }
+}
+
+const fn column(name: &'static str, role: Role, meaning: &'static str) -> Column {
+    Column {
+        name,
+        meaning,
+        role,
+    }
+}
+
+/// The columns, in the order `run` writes them. A trace made elsewhere may hold them in any
+/// order, and leave out every one that is not [`Role::Required`].
+pub const COLUMNS: [Column; 33] = [
+    column(
+        "scenario",
+        Role::Optional,
+        "the scenario's name; `score` refuses a trace of another scenario",
+    ),
+    column(
+        "law",
+        Role::Optional,
+        "the controller's name; consecutive rows of one name are one run (default: one run named `trace`)",
+    ),
+    column(
+        "time_s",
+        Role::Required,
+        "time stamp of the measurement, s; increasing within a run",
+    ),
+    column(
+        "phase",
+        Role::Optional,
+        "the controller's phase after the update: approach, tracking, recovering, finished or stopped; the path is rebuilt from the tracking rows (default: the paper's rule on the in-plane |F|, tracking from the scenario's contact_threshold_n until it falls below contact_lost_n, the last row finished or stopped as `end` says)",
+    ),
+    column(
+        "end",
+        Role::Optional,
+        "on a run's last row, how it ended: `loop closed`, `travel done` or `completed`, `stopped: <reason>` (the controller's safety stop), `not completed: <reason>` (any other end); empty elsewhere (default: completed if the last phase is finished)",
+    ),
+    column(
+        "setpoint_n",
+        Role::Optional,
+        "the contact-force set point, N (default: the scenario's)",
+    ),
+    column(
+        "tool_x_m",
+        Role::Required,
+        "measured tool-centre position, x, m, T",
+    ),
+    column(
+        "tool_y_m",
+        Role::Required,
+        "measured tool-centre position, y, m, T",
+    ),
+    column(
+        "tool_z_m",
+        Role::Optional,
+        "measured tool-centre position, z, m, T (default: the scenario's tool-centre height)",
+    ),
+    column(
+        "force_x_n",
+        Role::Required,
+        "measured force on the tool, x, N, T",
+    ),
+    column(
+        "force_y_n",
+        Role::Required,
+        "measured force on the tool, y, N, T",
+    ),
+    column(
+        "force_z_n",
+        Role::Optional,
+        "measured force on the tool, z, N, T (default 0)",
+    ),
+    column(
+        "normal_force_n",
+        Role::Optional,
+        "the controlled force F·n̂ along the wall normal the controller used, N (default: the in-plane |F|)",
+    ),
+    column(
+        "normal_x",
+        Role::Optional,
+        "the wall normal the controller used, x (unit, from the wall into the pocket, T; zero before contact; default: the force's direction)",
+    ),
+    column(
+        "normal_y",
+        Role::Optional,
+        "the wall normal the controller used, y (as normal_x)",
+    ),
+    column(
+        "error_n",
+        Role::Optional,
+        "force error e = F_set − F_n, N (default: setpoint_n − normal_force_n)",
+    ),
+    column(
+        "step_m",
+        Role::Optional,
+        "the normal step of the period, m, positive toward the wall (default 0)",
+    ),
+    column(
+        "feed_m_s",
+        Role::Optional,
+        "the tangential feed of the period, m/s (default 0)",
+    ),
+    column(
+        "mu_estimate",
+        Role::Optional,
+        "the controller's friction estimate μ̂ (default 0)",
+    ),
+    column(
+        "mu_std_error",
+        Role::Optional,
+        "μ̂'s standard error; empty before two sliding samples (default empty)",
+    ),
+    column(
+        "mu_samples",
+        Role::Optional,
+        "sliding samples behind μ̂ (default 0)",
+    ),
+    column(
+        "mu_steering",
+        Role::Optional,
+        "the μ that turned the normal: μ̂ once sure, the reading off the first slide's start before, 0 before either (default 0)",
+    ),
+    column(
+        "compensated_x_m",
+        Role::Derived,
+        "the rebuilt wall point of a tracking row of the loop, x, m, T",
+    ),
+    column(
+        "compensated_y_m",
+        Role::Derived,
+        "the rebuilt wall point of a tracking row of the loop, y, m, T",
+    ),
+    column(
+        "path_sample",
+        Role::Derived,
+        "the rejection filter's verdict on that point: kept, rejected:<reason>, or empty outside the loop's contact",
+    ),
+    column(
+        "true_force_x_n",
+        Role::GroundTruth,
+        "the force the wall exerted on the probe, x, N, T",
+    ),
+    column(
+        "true_force_y_n",
+        Role::GroundTruth,
+        "the force the wall exerted on the probe, y, N, T",
+    ),
+    column(
+        "true_force_z_n",
+        Role::GroundTruth,
+        "the force the wall exerted on the probe, z, N, T",
+    ),
+    column(
+        "probe_x_m",
+        Role::GroundTruth,
+        "where the probe's centre really was, x, m, T",
+    ),
+    column(
+        "probe_y_m",
+        Role::GroundTruth,
+        "where the probe's centre really was, y, m, T",
+    ),
+    column(
+        "probe_z_m",
+        Role::GroundTruth,
+        "where the probe's centre really was, z, m, T",
+    ),
+    column(
+        "force_n",
+        Role::Derived,
+        "the in-plane magnitude |F| of the measured force, N",
+    ),
+    column(
+        "path_error_m",
+        Role::Derived,
+        "the kept rebuilt point's distance to the exact wall, m (empty where no point was kept)",
+    ),
+];
+
+/// The `end` cell of a run's last row: `loop closed` or `travel done` (`completed` where the
+/// trace it was read from did not say which), `stopped: <reason>` after the controller's
+/// safety stop, `not completed: <reason>` for any other end (the time limit, the hardware, a
+/// controller the rig stopped).
+pub fn end_cell(run: &LawRun) -> String {
+    let stopped = run
+        .record
+        .rows
+        .last()
+        .is_some_and(|row| row.phase == PhaseKind::Stopped);
+    match (&run.metrics.stop_reason, stopped) {
+        (None, _) => run
+            .record
+            .end
+            .finish_name()
+            .unwrap_or("completed")
+            .to_owned(),
+        (Some(reason), true) => format!("{STOPPED}{reason}"),
+        (Some(reason), false) => format!("{NOT_COMPLETED}{reason}"),
+    }
+}
+
+/// How the `end` cell of a run the controller stopped begins.
+pub const STOPPED: &str = "stopped: ";
+
+/// How the `end` cell of a run that missed its goal otherwise begins.
+pub const NOT_COMPLETED: &str = "not completed: ";
+
+/// Writes every period of `runs` of `scenario` to `path` (atomically).
+pub fn write(path: &Path, scenario: &Scenario, runs: &[LawRun]) -> Result<(), OutputError> {
+    output::write_atomically(path, |out| write_rows(out, scenario, runs))
+}
+
+fn write_rows(out: &mut dyn Write, scenario: &Scenario, runs: &[LawRun]) -> std::io::Result<()> {
+    let contour = scenario.workpiece.contour();
     let mut writer = ::csv::Writer::from_writer(out);
-    writer.write_record(COLUMNS)?;
+    writer.write_record(COLUMNS.iter().map(|c| c.name))?;
     for run in runs {
         let mut samples = run.path.samples.iter().peekable();
+        let truth = run.record.ground_truth;
+        let last = run.record.rows.len().saturating_sub(1);
         for (index, row) in run.record.rows.iter().enumerate() {
             let sample = samples.next_if(|s| s.row == index);
-            let (compensated_x, compensated_y) = sample
-                .and_then(|s| s.compensated_t)
-                .map_or((String::new(), String::new()), |p| (mm(p.x), mm(p.y)));
+            let compensated = sample.and_then(|s| s.compensated_t);
             let verdict = sample.map_or(String::new(), |s| match s.verdict {
                 Verdict::Kept => "kept".to_owned(),
                 Verdict::Rejected(reason) => format!("rejected:{}", reason.name()),
             });
-            writer.write_record([
-                run.law.to_owned(),
+            let kept = sample.and_then(|s| s.kept_point());
+            let path_error = kept.map(|p| contour.closest_point(p).distance);
+            let end = if index == last {
+                end_cell(run)
+            } else {
+                String::new()
+            };
+            let truth_cell = |value: f64| {
+                if truth {
+                    value.to_string()
+                } else {
+                    String::new()
+                }
+            };
+            let record: [String; COLUMNS.len()] = [
+                scenario.name().to_owned(),
+                run.law.clone(),
                 row.time_s.to_string(),
                 row.phase.name().to_owned(),
+                end,
+                run.record.setpoint_n.to_string(),
+                row.tool_centre_t.x.to_string(),
+                row.tool_centre_t.y.to_string(),
+                row.tool_centre_t.z.to_string(),
                 row.force_t.x.to_string(),
                 row.force_t.y.to_string(),
                 row.force_t.z.to_string(),
-                row.contact_force_n().to_string(),
-                run.record.setpoint_n.to_string(),
-                row.error_n.to_string(),
-                mm(row.normal_step_m),
-                mm(row.feed_m_s),
-                mm(row.tool_centre_t.x),
-                mm(row.tool_centre_t.y),
-                mm(row.tool_centre_t.z),
-                compensated_x,
-                compensated_y,
-                verdict,
                 row.normal_force_n.to_string(),
                 row.wall_normal_t.x.to_string(),
                 row.wall_normal_t.y.to_string(),
+                row.error_n.to_string(),
+                row.normal_step_m.to_string(),
+                row.feed_m_s.to_string(),
                 row.friction.mu.to_string(),
                 row.friction
                     .std_error
                     .map_or(String::new(), |e| e.to_string()),
+                row.friction.samples.to_string(),
                 row.friction.steering_mu.to_string(),
-                row.true_force_t.x.to_string(),
-                row.true_force_t.y.to_string(),
-                mm(row.probe_centre_t.x),
-                mm(row.probe_centre_t.y),
-            ])?;
+                compensated.map_or(String::new(), |p| p.x.to_string()),
+                compensated.map_or(String::new(), |p| p.y.to_string()),
+                verdict,
+                truth_cell(row.true_force_t.x),
+                truth_cell(row.true_force_t.y),
+                truth_cell(row.true_force_t.z),
+                truth_cell(row.probe_centre_t.x),
+                truth_cell(row.probe_centre_t.y),
+                truth_cell(row.probe_centre_t.z),
+                row.force_t.xy().norm().to_string(),
+                path_error.map_or(String::new(), |e| e.to_string()),
+            ];
+            writer.write_record(&record)?;
         }
     }
     writer.flush()
-}
-
-/// Metres as a millimetre string, shortest exact decimal of the scaled value.
-fn mm(metres: f64) -> String {
-    (metres * 1e3).to_string()
 }

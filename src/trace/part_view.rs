@@ -15,7 +15,7 @@
 use nalgebra::Point2;
 use rerun::{Color, LineStrips2D, Points2D, RecordingStream, RecordingStreamResult};
 
-use crate::controller::{ContactSample, NormalSource, Phase, RadiusCompensation};
+use crate::controller::{ContactSample, NormalSource, PhaseKind, RadiusCompensation};
 use crate::report::PathSample;
 use crate::runner::TraceRow;
 
@@ -86,7 +86,7 @@ impl PartView {
         row: &TraceRow,
         log_now: bool,
     ) -> RecordingStreamResult<()> {
-        if row.phase == Phase::Tracking {
+        if row.phase == PhaseKind::Tracking {
             let sample = ContactSample {
                 tool_centre_t: row.tool_centre_t.xy(),
                 force_t: row.force_t.xy(),

@@ -56,7 +56,7 @@ use rerun::{
 };
 
 use super::part_view::{PART_ROOT, PartView};
-use crate::controller::{Phase, SETTLED_FRACTION};
+use crate::controller::{PhaseKind, SETTLED_FRACTION};
 use crate::output;
 use crate::replay::{LawRun, Observer};
 use crate::report::PathSample;
@@ -406,7 +406,7 @@ impl Recorder {
             file,
             base_from_task: scenario.workpiece.base_from_workpiece(),
             tool_centre_height_m: scenario.tool_centre_height_m,
-            setpoint_n: scenario.controller.config().setpoint_n,
+            setpoint_n: scenario.setpoint_n(),
             fixed_mounts: fixed_mounts.collect(),
             run: None,
             setpoint: Track::new(EntityPath::from("plots/setpoint")),
@@ -626,8 +626,8 @@ impl Recorder {
     ) -> RecordingStreamResult<()> {
         let t = row.time_s;
         run.force.push(t, row.contact_force_n());
-        run.settled |=
-            row.phase == Phase::Tracking && row.error_n.abs() <= SETTLED_FRACTION * self.setpoint_n;
+        run.settled |= row.phase == PhaseKind::Tracking
+            && row.error_n.abs() <= SETTLED_FRACTION * self.setpoint_n;
         if run.settled {
             run.error.push(t, row.error_n);
         }
@@ -751,7 +751,7 @@ impl Recorder {
                 EntityPath::new(vec![
                     "world".into(),
                     "paths".into(),
-                    run.law.into(),
+                    run.law.as_str().into(),
                     leaf.into(),
                 ])
             };

@@ -25,10 +25,10 @@
 
 use nalgebra::Vector2;
 
+use super::direction::TravelDirection;
 use super::error::{ConfigError, check};
 use super::feed::first_order;
-use super::sliding_onset::SlidingOnset;
-use super::tracking::TravelDirection;
+use super::sliding_onset::{MU_MAX, SlidingOnset};
 
 /// How the tracking law finds the wall normal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -198,10 +198,6 @@ const SLIDE_SMOOTHING_S: f64 = 0.1;
 /// wall (cosine of 90° + 60°, from the force): friction up to μ = 1.5 leans the force 56°
 /// against the motion, while a tool pressing into the wall moves against the force.
 const SLIDE_MAX_COS_TO_FORCE: f64 = -0.866;
-
-/// The largest μ the steering believes: the scenario's range, beyond any real pair of
-/// materials.
-pub(crate) const MU_MAX: f64 = 1.5;
 
 /// μ̂ steers the normal only once its standard error is this small; before, the onset
 /// reading does, or none (the paper's law). The first samples of a slide include the break

@@ -1,7 +1,7 @@
 //! The tracking law's phases and safety stops, driven by scripted measurements.
 
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
-use scorbot_sim::controller::{
+use scorbot_control::{
     ConstantStep, FuzzySets, FuzzyStepLaw, Measurement, Phase, StepLaw, StopReason, TrackingConfig,
     TrackingController, Wrench,
 };
@@ -23,7 +23,7 @@ fn reading(time_s: f64, x: f64, y: f64, force: Vector3<f64>) -> Measurement {
     }
 }
 
-fn assert_zero_command(step: &scorbot_sim::controller::ControlStep) {
+fn assert_zero_command(step: &scorbot_control::ControlStep) {
     assert_eq!(step.command.displacement_t, Vector3::zeros());
     assert!(step.command.duration_s.is_finite());
 }

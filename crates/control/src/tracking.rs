@@ -3,36 +3,18 @@
 
 use nalgebra::{Point2, Vector2, Vector3};
 
+use super::controller::{ControlStep, Controller};
+use super::direction::TravelDirection;
 use super::error::{ConfigError, check};
 use super::feed::{Feed, FeedConfig, first_order};
 use super::friction::{
-    self, FrictionCompensation, FrictionConfig, FrictionEstimate, FrictionIdentification,
-    SlideDetector,
+    self, FrictionCompensation, FrictionConfig, FrictionIdentification, SlideDetector,
 };
 use super::interface::{CartesianCommand, HardwareInterface, Measurement};
+use super::phase::{FinishReason, Phase, StopReason};
 use super::sliding_onset::OnsetInput;
 use super::step_law::StepLaw;
-use crate::units::STANDARD_GRAVITY;
-
-/// Which way the tool travels around the pocket, seen from +z of the task frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TravelDirection {
-    /// Counter-clockwise: the wall is on the tool's right.
-    CounterClockwise,
-    /// Clockwise: the wall is on the tool's left.
-    Clockwise,
-}
-
-impl TravelDirection {
-    /// The travel tangent for a wall normal `n` (unit, pointing from the wall into the
-    /// pocket): `n` turned by −90° counter-clockwise, +90° clockwise.
-    pub fn tangent(self, n: Vector2<f64>) -> Vector2<f64> {
-        match self {
-            Self::CounterClockwise => Vector2::new(n.y, -n.x),
-            Self::Clockwise => Vector2::new(-n.y, n.x),
-        }
-    }
-}
+use super::units::STANDARD_GRAVITY;
 
 /// When the contour counts as traced.
 ///
@@ -220,134 +202,6 @@ impl TrackingConfig {
         }
         Ok(())
     }
-}
-
-/// Why the run ended well.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum FinishReason {
-    /// Back at the first contact point after going round.
-    LoopClosed,
-    /// The configured path length was travelled.
-    TravelDone,
-}
-
-/// Why the controller stopped the arm. A stop is latched: every later command is zero.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum StopReason {
-    /// The in-plane force exceeded the limit.
-    OverForce {
-        /// The force read, N.
-        force_n: f64,
-    },
-    /// The reading held a NaN or an infinity.
-    NonFiniteInput,
-    /// The time stamp did not increase.
-    TimeNotIncreasing {
-        /// The time stamp read, s.
-        time_s: f64,
-    },
-    /// The tool centre was reported implausibly far from its start.
-    OutOfWorkspace {
-        /// Distance from the start, m.
-        distance_m: f64,
-    },
-    /// No wall within the approach distance.
-    NoContactFound {
-        /// Distance searched, m.
-        distance_m: f64,
-    },
-    /// Contact lost for longer than allowed.
-    ContactLost {
-        /// How long it has been lost, s.
-        duration_s: f64,
-    },
-}
-
-impl std::fmt::Display for StopReason {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::OverForce { force_n } => write!(f, "over-force: {force_n:.3} N"),
-            Self::NonFiniteInput => write!(f, "non-finite value in the reading"),
-            Self::TimeNotIncreasing { time_s } => {
-                write!(f, "time stamp {time_s} s did not increase")
-            }
-            Self::OutOfWorkspace { distance_m } => {
-                write!(f, "tool reported {:.1} mm from its start", distance_m * 1e3)
-            }
-            Self::NoContactFound { distance_m } => {
-                write!(f, "no wall found within {:.1} mm", distance_m * 1e3)
-            }
-            Self::ContactLost { duration_s } => {
-                write!(f, "contact lost for {duration_s:.3} s")
-            }
-        }
-    }
-}
-
-/// What the controller is doing.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Phase {
-    /// Moving along the search direction with large steps until contact.
-    Approach,
-    /// In contact: pressing with the set force and feeding along the wall.
-    Tracking,
-    /// Contact lost: moving back toward the last known wall, feed stopped.
-    Recovering {
-        /// When contact was lost, s.
-        since_s: f64,
-    },
-    /// Done; commands are zero.
-    Finished(FinishReason),
-    /// Safety stop; commands are zero.
-    Stopped(StopReason),
-}
-
-impl Phase {
-    /// Short name for traces: approach, tracking, recovering, finished, stopped.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Approach => "approach",
-            Self::Tracking => "tracking",
-            Self::Recovering { .. } => "recovering",
-            Self::Finished(_) => "finished",
-            Self::Stopped(_) => "stopped",
-        }
-    }
-
-    /// Whether the run is over (finished or stopped).
-    pub fn is_terminal(&self) -> bool {
-        matches!(self, Self::Finished(_) | Self::Stopped(_))
-    }
-}
-
-/// Everything one update decided, for the hardware (the command) and for traces.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControlStep {
-    /// Time stamp of the measurement this step answers, s.
-    pub time_s: f64,
-    /// Phase after this update.
-    pub phase: Phase,
-    /// In-plane magnitude of the measured force, N.
-    pub force_n: f64,
-    /// The controlled force: the measured force's component along the wall normal in use,
-    /// N (|F| itself without friction compensation).
-    pub normal_force_n: f64,
-    /// Force error e = F_set − F_n, N; exactly 0 within [`SETPOINT_MATCH_FRACTION`] of the
-    /// set point.
-    pub error_n: f64,
-    /// Signed normal step of this period, m; positive is toward the wall.
-    pub normal_step_m: f64,
-    /// Tangential feed speed of this period, m/s.
-    pub feed_m_s: f64,
-    /// Latest wall normal estimate (unit, from the wall into the pocket, task plane), or zero
-    /// before the first contact.
-    pub wall_normal_t: Vector2<f64>,
-    /// Path length travelled in contact so far, m.
-    pub travelled_m: f64,
-    /// The friction estimate (μ̂ = 0 unless the compensation is `estimated`).
-    pub friction: FrictionEstimate,
-    /// The command sent for the next period.
-    pub command: CartesianCommand,
 }
 
 /// The compliant contour-tracking controller.
@@ -698,5 +552,29 @@ impl TrackingController {
             friction: self.friction.estimate(),
             command: CartesianCommand::hold(self.config.period_s),
         }
+    }
+}
+
+/// The paper's controller on the open interface: named after its step law (`fuzzy`,
+/// `constant`).
+impl Controller for TrackingController {
+    fn name(&self) -> &str {
+        self.step_law.name()
+    }
+
+    fn period_s(&self) -> f64 {
+        self.config.period_s
+    }
+
+    fn setpoint_n(&self) -> f64 {
+        self.config.setpoint_n
+    }
+
+    fn friction_compensation(&self) -> FrictionCompensation {
+        self.config.friction.compensation
+    }
+
+    fn update(&mut self, measurement: &Measurement) -> ControlStep {
+        TrackingController::update(self, measurement)
     }
 }

@@ -16,7 +16,7 @@
 
 use super::fuzzy::{FuzzySets, FuzzyStepLaw};
 use super::membership::Trapezoid;
-use crate::units::STANDARD_GRAVITY;
+use super::units::STANDARD_GRAVITY;
 
 /// Where a controller runs: the force set point, the stiffness of the compliance in the loop
 /// and the control rate.

@@ -1,7 +1,7 @@
 //! Properties of the fuzzy step law that must hold for every input, checked with proptest.
 
 use proptest::prelude::*;
-use scorbot_sim::controller::{FuzzySets, FuzzyStepLaw, Trapezoid};
+use scorbot_control::{FuzzySets, FuzzyStepLaw, Trapezoid};
 
 fn default_law() -> FuzzyStepLaw {
     FuzzyStepLaw::new(FuzzySets::default()).unwrap()

@@ -5,8 +5,8 @@ use std::collections::VecDeque;
 
 use nalgebra::{Point2, Vector2};
 
+use super::direction::TravelDirection;
 use super::error::{ConfigError, check};
-use super::tracking::TravelDirection;
 
 /// One recorded sample of a tracking run, in the task plane.
 #[derive(Debug, Clone, Copy, PartialEq)]

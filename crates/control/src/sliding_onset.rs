@@ -16,8 +16,11 @@
 
 use nalgebra::Vector2;
 
-use super::friction::MU_MAX;
-use super::tracking::TravelDirection;
+use super::direction::TravelDirection;
+
+/// The largest μ the steering believes: the scenario's range, beyond any real pair of
+/// materials.
+pub(crate) const MU_MAX: f64 = 1.5;
 
 /// How long the force must hold its direction, within [`ONSET_STEADY_SPREAD_RAD`], for the
 /// onset to read μ, s. Friction builds over the flexure's slip, about 0.1 s on the paper's

@@ -1,0 +1,58 @@
+//! scorbot-control: the code that would run on the real arm. The open controller interface
+//! and the paper's self-tuning fuzzy compliant controller, after "Application of the force
+//! control on the working path tracking".
+//!
+//! It sees the arm only through [`HardwareInterface`] (read → update → write) and depends on
+//! nothing but nalgebra and thiserror: no simulator, no viewer, no files, no sockets, no
+//! clocks, no randomness, which the compiler enforces. The same [`TrackingController`] drives
+//! the simulator's rapier world and could drive a SCORBOT driver unchanged.
+//!
+//! - [`Controller`] and [`ControlStep`]: the open interface the rig drives every controller
+//!   through, the paper's or a user's; [`Phase`], [`FinishReason`] and [`StopReason`] say
+//!   what a controller is doing and why its run ended.
+//! - [`FuzzyStepLaw`]: Table 1 of the paper with exact centre-of-gravity defuzzification;
+//!   [`ConstantStep`] is the paper's constant-step baseline; both behind [`StepLaw`].
+//! - [`TrackingController`]: approach, tracking, recovery, loop closure and safety stops.
+//! - [`ContactSample`] and [`RejectionFilter`]: radius compensation of the recorded tool path
+//!   into the workpiece path, and the filter that drops improper samples first.
+//!
+//! SI units throughout (m, N, s, rad); [`units`] holds the one constant the paper's kgf needs.
+#![warn(missing_docs)]
+
+mod compensation;
+mod controller;
+mod direction;
+mod error;
+mod feed;
+mod friction;
+mod fuzzy;
+mod interface;
+mod membership;
+mod operating_point;
+mod phase;
+mod sliding_onset;
+mod step_law;
+mod tracking;
+pub mod units;
+
+pub use compensation::{
+    ContactSample, FilterReport, NormalSource, RadiusCompensation, RejectReason, RejectionFilter,
+    RejectionFilterConfig, Verdict,
+};
+pub use controller::{BoxedController, ControlStep, Controller};
+pub use direction::TravelDirection;
+pub use error::ConfigError;
+pub use feed::FeedConfig;
+pub use friction::{
+    FrictionCompensation, FrictionConfig, FrictionEstimate, FrictionEstimator,
+    normal_under_friction,
+};
+pub use fuzzy::{ErrorTerm, FuzzySets, FuzzyStepLaw, RULES, StepTerm};
+pub use interface::{CartesianCommand, HardwareInterface, Measurement, Wrench};
+pub use membership::Trapezoid;
+pub use operating_point::{GainRange, OperatingPoint};
+pub use phase::{FinishReason, Phase, PhaseKind, StopReason};
+pub use step_law::{ConstantStep, StepLaw};
+pub use tracking::{
+    LoopClosure, SETPOINT_MATCH_FRACTION, SETTLED_FRACTION, TrackingConfig, TrackingController,
+};

@@ -1,0 +1,592 @@
+//! The open controller interface end to end: a user's controller written outside the crates
+//! (`examples/pi_controller.rs`) closes Fig. 8 on the rapier world through the same runner
+//! and outputs; a deliberately faulty one (`examples/faulty_controller.rs`) ends each run with
+//! a one-line reason, exit 1 and its outputs written; `score` gives every scenario's own
+//! trace back its metrics exactly, and refuses a bad trace in one line naming the line and
+//! the column.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use nalgebra::Vector3;
+use scorbot_sim::controller::CartesianCommand;
+use scorbot_sim::runner::{MAX_TOOL_SPEED_M_S, check_command};
+use scorbot_sim::trace::csv::COLUMNS;
+use serde_json::Value;
+
+mod common;
+use common::{file_names, scorbot, scratch};
+
+/// The root of the repository.
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The example program `name`, built by `cargo test` beside the crate's binary.
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_BIN_EXE_scorbot-sim"))
+        .parent()
+        .unwrap()
+        .join("examples")
+        .join(name)
+}
+
+fn text(output: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+fn metrics(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap()
+}
+
+/// What describes the simulation's cost rather than the run: the only keys a scored trace
+/// leaves out.
+const COST_KEYS: [&str; 3] = ["wall_time_s", "physics_steps", "real_time_factor"];
+
+fn without_cost(value: &Value) -> Value {
+    match value {
+        Value::Object(map) => Value::Object(
+            map.iter()
+                .filter(|(key, _)| !COST_KEYS.contains(&key.as_str()))
+                .map(|(key, value)| (key.clone(), without_cost(value)))
+                .collect(),
+        ),
+        Value::Array(items) => Value::Array(items.iter().map(without_cost).collect()),
+        other => other.clone(),
+    }
+}
+
+fn score(trace: &Path, scenario: &Path, out: &Path) -> Output {
+    scorbot(&[
+        "score",
+        trace.to_str().unwrap(),
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-rrd",
+    ])
+}
+
+#[test]
+fn score_gives_every_scenario_its_own_metrics_exactly() {
+    let dir = scratch("every_scenario");
+    let mut scenarios: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios"))
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .collect();
+    scenarios.sort();
+    assert!(scenarios.len() >= 10, "{scenarios:?}");
+    for scenario in &scenarios {
+        let name = scenario.file_stem().unwrap().to_str().unwrap();
+        let ran = dir.join(name).join("run");
+        let scored = dir.join(name).join("score");
+        let run = scorbot(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--out",
+            ran.to_str().unwrap(),
+            "--no-rrd",
+        ]);
+        let again = score(&ran.join("trace.csv"), scenario, &scored);
+        assert_eq!(
+            again.status.code(),
+            run.status.code(),
+            "{name}: {}",
+            text(&again)
+        );
+        let (ran_metrics, scored_metrics) = (metrics(&ran), metrics(&scored));
+        assert_eq!(
+            without_cost(&ran_metrics),
+            scored_metrics,
+            "{name}: the scored metrics are the run's"
+        );
+        for key in COST_KEYS {
+            assert!(ran_metrics.get(key).is_some(), "{name}: run reports {key}");
+            assert!(
+                scored_metrics.get(key).is_none(),
+                "{name}: a trace says no {key}"
+            );
+        }
+        // Every number read back is the one written: the trace is rewritten byte for byte.
+        assert_eq!(
+            std::fs::read(ran.join("trace.csv")).unwrap(),
+            std::fs::read(scored.join("trace.csv")).unwrap(),
+            "{name}: trace.csv round-trips"
+        );
+        assert_eq!(
+            file_names(&ran),
+            file_names(&scored),
+            "{name}: the same figures"
+        );
+    }
+}
+
+/// `trace` with only the columns named in `keep`, in that order.
+fn project(trace: &str, keep: &[&str]) -> String {
+    let mut reader = csv::Reader::from_reader(trace.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let index: Vec<usize> = keep
+        .iter()
+        .map(|k| header.iter().position(|h| h == *k).unwrap())
+        .collect();
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    writer.write_record(keep).unwrap();
+    for record in reader.records() {
+        let record = record.unwrap();
+        writer
+            .write_record(index.iter().map(|&i| &record[i]))
+            .unwrap();
+    }
+    String::from_utf8(writer.into_inner().unwrap()).unwrap()
+}
+
+#[test]
+fn a_trace_of_only_the_required_columns_scores_without_the_ground_truth() {
+    // What a real arm's driver can record: time, phase, tool centre, force. On Fig. 8 (no
+    // friction compensation) the controlled force is |F| and the normal is the force's
+    // direction, which are the defaults, so every figure but the ground truth's is the run's.
+    let dir = scratch("required_only");
+    let scenario = root().join("scenarios/fig08_path.toml");
+    let ran = dir.join("run");
+    let run = scorbot(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        ran.to_str().unwrap(),
+        "--no-rrd",
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    let full = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
+    let minimal = dir.join("minimal.csv");
+    std::fs::write(
+        &minimal,
+        project(
+            &full,
+            &[
+                "time_s",
+                "phase",
+                "tool_x_m",
+                "tool_y_m",
+                "force_x_n",
+                "force_y_n",
+                "end",
+            ],
+        ),
+    )
+    .unwrap();
+    let scored = dir.join("score");
+    let output = score(&minimal, &scenario, &scored);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    let (expected, got) = (without_cost(&metrics(&ran)), metrics(&scored));
+    for (key, value) in expected.as_object().unwrap() {
+        match key.as_str() {
+            // The one run of a trace without a `law` column is named `trace`.
+            "controller" => assert_eq!(got[key], "trace"),
+            "normal" | "true_force" => assert_eq!(got[key], Value::Null, "{key}"),
+            "controllers" => assert_eq!(got[key].as_array().unwrap().len(), 1),
+            _ => assert_eq!(&got[key], value, "{key}"),
+        }
+    }
+}
+
+/// Runs fig08's trace through `edit` and scores the result; returns the outcome and the
+/// output folder.
+fn score_edited(name: &str, edit: impl FnOnce(String) -> String) -> (Output, PathBuf) {
+    let dir = scratch(name);
+    let scenario = root().join("scenarios/fig08_path.toml");
+    let ran = dir.join("run");
+    let run = scorbot(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        ran.to_str().unwrap(),
+        "--no-rrd",
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    let trace = dir.join("edited.csv");
+    std::fs::write(
+        &trace,
+        edit(std::fs::read_to_string(ran.join("trace.csv")).unwrap()),
+    )
+    .unwrap();
+    let out = dir.join("score");
+    (score(&trace, &scenario, &out), out)
+}
+
+/// Asserts a bad trace was refused: exit 2, one line on stderr holding every one of `words`,
+/// no panic, nothing written.
+fn assert_refused(output: &Output, out: &Path, words: &[&str]) {
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{}", text(output));
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    assert!(!stderr.contains("panic"), "{stderr}");
+    for word in words {
+        assert!(stderr.contains(word), "`{word}` in: {stderr}");
+    }
+    assert!(!out.exists(), "nothing written for a refused trace");
+}
+
+#[test]
+fn a_bad_trace_is_one_line_naming_the_line_and_the_column() {
+    let (output, out) = score_edited("missing_column", |t| t.replacen("force_x_n,", "x,", 1));
+    assert_refused(&output, &out, &["edited.csv", "column x"]);
+
+    let (output, out) = score_edited("missing_required", |t| {
+        project(
+            &t,
+            &["time_s", "phase", "tool_x_m", "tool_y_m", "force_y_n"],
+        )
+    });
+    assert_refused(&output, &out, &["edited.csv", "no column force_x_n"]);
+
+    let (output, out) = score_edited("wrong_unit", |t| t.replacen("tool_x_m,", "tool_x_mm,", 1));
+    assert_refused(&output, &out, &["column tool_x_mm", "takes tool_x_m"]);
+
+    let (output, out) = score_edited("time_back", |t| {
+        let mut lines: Vec<String> = t.lines().map(str::to_owned).collect();
+        // The file's lines 11 and 12 (the header is line 1): line 12 goes back in time.
+        lines.swap(10, 11);
+        lines.join("\n") + "\n"
+    });
+    assert_refused(
+        &output,
+        &out,
+        &["line 12", "column time_s", "does not increase"],
+    );
+
+    let (output, out) = score_edited("not_a_number", |t| {
+        let mut lines: Vec<String> = t.lines().map(str::to_owned).collect();
+        let mut cells: Vec<&str> = lines[5].split(',').collect();
+        assert_eq!(cells[1], "fuzzy", "an approach row, no quoted cell");
+        cells[6] = "x1";
+        lines[5] = cells.join(",");
+        lines.join("\n") + "\n"
+    });
+    assert_refused(
+        &output,
+        &out,
+        &["line 6", "column tool_x_m", "not a number"],
+    );
+
+    let (output, out) = score_edited("ragged", |t| t + "1,2,3\n");
+    assert_refused(&output, &out, &["fields where the header has 33"]);
+
+    let (output, out) = score_edited("empty", |_| String::new());
+    assert_refused(&output, &out, &["empty"]);
+
+    let (output, out) = score_edited("header_only", |t| {
+        t.lines().next().unwrap().to_owned() + "\n"
+    });
+    assert_refused(&output, &out, &["no rows"]);
+}
+
+#[test]
+fn a_trace_of_another_scenario_is_refused() {
+    let fig07 = root().join("scenarios/fig07_fuzzy_vs_constant.toml");
+    let dir = scratch("another_scenario");
+    let ran = dir.join("run");
+    let run = scorbot(&[
+        "run",
+        root().join("scenarios/fig08_path.toml").to_str().unwrap(),
+        "--out",
+        ran.to_str().unwrap(),
+        "--no-rrd",
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    // By its name.
+    let out = dir.join("by_name");
+    let output = score(&ran.join("trace.csv"), &fig07, &out);
+    assert_refused(&output, &out, &["column scenario", "fig08_path", "fig07"]);
+    // By its geometry, when the trace does not say: Fig. 8's tool goes where Fig. 7's part
+    // is solid.
+    let full = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
+    let anonymous = dir.join("anonymous.csv");
+    std::fs::write(
+        &anonymous,
+        project(
+            &full,
+            &[
+                "time_s",
+                "phase",
+                "tool_x_m",
+                "tool_y_m",
+                "force_x_n",
+                "force_y_n",
+            ],
+        ),
+    )
+    .unwrap();
+    let out = dir.join("by_geometry");
+    let output = score(&anonymous, &fig07, &out);
+    assert_refused(&output, &out, &["outside the wall", "another scenario"]);
+}
+
+#[test]
+fn score_refuses_to_overwrite_the_trace_it_scores() {
+    let dir = scratch("overwrite");
+    let scenario = root().join("scenarios/fig08_path.toml");
+    let run = scorbot(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--no-rrd",
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    let before = std::fs::read(dir.join("trace.csv")).unwrap();
+    let output = score(&dir.join("trace.csv"), &scenario, &dir);
+    assert_eq!(output.status.code(), Some(2), "{}", text(&output));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("would overwrite"));
+    assert_eq!(std::fs::read(dir.join("trace.csv")).unwrap(), before);
+}
+
+#[test]
+fn a_users_pi_controller_closes_fig08_on_the_rapier_world() {
+    let dir = scratch("pi");
+    let scenario = root().join("scenarios/fig08_path.toml");
+    let output = Command::new(example("pi_controller"))
+        .args([
+            "run",
+            scenario.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    // The same outputs as `run`, the recording included.
+    for file in [
+        "trace.csv",
+        "metrics.json",
+        "path.png",
+        "force.png",
+        "recording.rrd",
+    ] {
+        assert!(dir.join(file).is_file(), "{file}");
+    }
+    let m = metrics(&dir);
+    assert_eq!(m["controller"], "pi");
+    assert_eq!(m["completed"], true, "{m}");
+    // Closing the loop means coming back to where the contact first settled: the whole
+    // perimeter of Fig. 8's part (its tool-centre path is about 370 mm) at 10 mm/s.
+    let sim_time_s = m["sim_time_s"].as_f64().unwrap();
+    assert!((37.0..60.0).contains(&sim_time_s), "{sim_time_s} s");
+    // A PI force loop holds the set point within a count or two of the sensor (0.098 N),
+    // and the rig's radius compensation rebuilds its path as well as the paper's law's.
+    assert!(m["force"]["rms_error_n"].as_f64().unwrap() < 0.1, "{m}");
+    assert_eq!(m["contact_loss"]["count"], 0);
+    assert!(
+        m["path"]["max_error_away_from_sharp_corners_mm"]
+            .as_f64()
+            .unwrap()
+            < 0.05,
+        "{m}"
+    );
+    // Scored by the same code as the paper's controller: its trace scores to its metrics.
+    let scored = dir.join("scored");
+    let output = score(&dir.join("trace.csv"), &scenario, &scored);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    assert_eq!(without_cost(&m), metrics(&scored));
+}
+
+/// Runs the faulty controller with `fault` on a copy of Fig. 8 limited to `max_duration_s`.
+fn faulty(fault: &str, max_duration_s: f64) -> (Output, PathBuf) {
+    let dir = scratch(&format!("faulty_{fault}"));
+    let scenario = dir.join("fig08_short.toml");
+    std::fs::write(
+        &scenario,
+        std::fs::read_to_string(root().join("scenarios/fig08_path.toml"))
+            .unwrap()
+            .replace(
+                "max_duration_s = 300.0",
+                &format!("max_duration_s = {max_duration_s:?}"),
+            ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let output = Command::new(example("faulty_controller"))
+        .args([
+            "run",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("FAULT", fault)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    (output, out)
+}
+
+#[test]
+fn a_faulty_controller_ends_its_run_with_a_reason_and_its_outputs() {
+    for (fault, max_duration_s, reason) in [
+        (
+            "nan",
+            300.0,
+            "controller: its command at t = 0.500 s is not finite",
+        ),
+        (
+            "fast",
+            300.0,
+            "controller: its command at t = 0.500 s moves the tool at 2000.0 mm/s, faster than the rig's limit of 1000 mm/s",
+        ),
+        (
+            "panic",
+            300.0,
+            "controller: panicked at t = 0.500 s: the faulty controller panics, as asked",
+        ),
+        ("never", 2.0, "time limit of 2 s reached"),
+    ] {
+        let (output, out) = faulty(fault, max_duration_s);
+        assert_eq!(output.status.code(), Some(1), "{fault}: {}", text(&output));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.lines().count() <= 1, "{fault}: {stderr}");
+        let m = metrics(&out);
+        assert_eq!(m["completed"], false, "{fault}");
+        let stop_reason = m["stop_reason"].as_str().unwrap();
+        assert!(stop_reason.starts_with(reason), "{fault}: {stop_reason}");
+        // Nothing lost: every period up to the fault is in the trace, its end stated.
+        for file in [
+            "trace.csv",
+            "metrics.json",
+            "path.png",
+            "force.png",
+            "recording.rrd",
+        ] {
+            assert!(out.join(file).is_file(), "{fault}: {file}");
+        }
+        let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+        let last_time_s: f64 = trace
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .nth(2)
+            .unwrap()
+            .parse()
+            .unwrap();
+        // The fault comes at the first period from 0.5 s; a run that never finishes is cut
+        // at its time limit.
+        let (from, to) = if fault == "never" {
+            (1.98, 2.0)
+        } else {
+            (0.48, 0.5)
+        };
+        assert!(
+            (from..to).contains(&last_time_s),
+            "{fault}: last row at {last_time_s} s"
+        );
+        assert!(
+            trace
+                .lines()
+                .last()
+                .unwrap()
+                .contains(&format!("not completed: {stop_reason}")),
+            "{fault}"
+        );
+    }
+}
+
+#[test]
+fn the_rig_refuses_commands_it_cannot_apply() {
+    let period = 0.01;
+    let at = |speed_m_s: f64| CartesianCommand {
+        displacement_t: Vector3::new(0.6, 0.8, 0.0) * speed_m_s * period,
+        duration_s: period,
+    };
+    assert_eq!(
+        check_command(&at(MAX_TOOL_SPEED_M_S * 0.999), period),
+        Ok(())
+    );
+    assert!(check_command(&at(MAX_TOOL_SPEED_M_S * 1.001), period).is_err());
+    assert!(check_command(&CartesianCommand::hold(period), period).is_ok());
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut command = CartesianCommand::hold(period);
+        command.displacement_t.z = bad;
+        assert!(check_command(&command, period).is_err(), "{bad}");
+        assert!(
+            check_command(&CartesianCommand::hold(bad), period).is_err(),
+            "{bad}"
+        );
+    }
+    for duration in [0.0, -period, period * 2.0, period * (1.0 + 1e-6)] {
+        let error = check_command(&CartesianCommand::hold(duration), period).unwrap_err();
+        assert!(
+            error.contains("must span the controller's period"),
+            "{error}"
+        );
+    }
+    assert!(check_command(&CartesianCommand::hold(period * (1.0 + 1e-12)), period).is_ok());
+}
+
+#[test]
+fn the_trace_format_page_lists_every_column_as_the_code_reads_it() {
+    let page = std::fs::read_to_string(root().join("docs/trace-format.md")).unwrap();
+    let documented: Vec<(String, String, String)> = page
+        .lines()
+        .filter_map(|line| {
+            let cells: Vec<&str> = line.strip_prefix("| `")?.splitn(3, " | ").collect();
+            let [name, role, meaning] = cells[..] else {
+                return None;
+            };
+            Some((
+                name.trim_end_matches('`').to_owned(),
+                role.to_owned(),
+                meaning.trim_end_matches(" |").to_owned(),
+            ))
+        })
+        .collect();
+    let code: Vec<(String, String, String)> = COLUMNS
+        .iter()
+        .map(|c| {
+            (
+                c.name.to_owned(),
+                c.role.name().to_owned(),
+                c.meaning.to_owned(),
+            )
+        })
+        .collect();
+    assert_eq!(documented, code);
+}
+
+#[test]
+fn a_trace_without_phases_scores_as_the_paper_law_ran() {
+    // What a driver that never sees the controller's phase records: the rig infers it with
+    // the paper's contact rule, which is the paper's law's own phase, row for row.
+    for name in [
+        "fig07_fuzzy_vs_constant",
+        "fig08_path",
+        "user_contour_example",
+    ] {
+        let dir = scratch(&format!("no_phase_{name}"));
+        let scenario = root().join(format!("scenarios/{name}.toml"));
+        let ran = dir.join("run");
+        let run = scorbot(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--out",
+            ran.to_str().unwrap(),
+            "--no-rrd",
+        ]);
+        assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+        let full = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
+        let kept: Vec<&str> = COLUMNS
+            .iter()
+            .map(|c| c.name)
+            .filter(|&c| c != "phase")
+            .collect();
+        let phaseless = dir.join("phaseless.csv");
+        std::fs::write(&phaseless, project(&full, &kept)).unwrap();
+        let scored = dir.join("score");
+        let output = score(&phaseless, &scenario, &scored);
+        assert_eq!(output.status.code(), Some(0), "{name}: {}", text(&output));
+        assert_eq!(without_cost(&metrics(&ran)), metrics(&scored), "{name}");
+    }
+}
