@@ -11,7 +11,7 @@ use std::process::{Command, Output};
 use nalgebra::Vector3;
 use scorbot_sim::controller::CartesianCommand;
 use scorbot_sim::runner::{MAX_TOOL_SPEED_M_S, check_command};
-use scorbot_sim::trace::csv::COLUMNS;
+use scorbot_sim::trace::csv::{COLUMNS, LINK_COLUMNS};
 use serde_json::Value;
 
 mod common;
@@ -545,6 +545,7 @@ fn the_trace_format_page_lists_every_column_as_the_code_reads_it() {
         .collect();
     let code: Vec<(String, String, String)> = COLUMNS
         .iter()
+        .chain(&LINK_COLUMNS)
         .map(|c| {
             (
                 c.name.to_owned(),
@@ -588,5 +589,52 @@ fn a_trace_without_phases_scores_as_the_paper_law_ran() {
         let output = score(&phaseless, &scenario, &scored);
         assert_eq!(output.status.code(), Some(0), "{name}: {}", text(&output));
         assert_eq!(without_cost(&metrics(&ran)), metrics(&scored), "{name}");
+    }
+}
+
+#[test]
+fn a_sweep_counts_a_panicking_controller_as_could_not_run_and_carries_on() {
+    let dir = scratch("sweep_panic");
+    let base = std::fs::read_to_string(root().join("scenarios/fig08_path.toml"))
+        .unwrap()
+        .replace("kind = \"rapier\"", "kind = \"ideal\"");
+    std::fs::write(dir.join("base.toml"), base).unwrap();
+    std::fs::write(
+        dir.join("sweep.toml"),
+        "name = \"panics\"\nbase = \"base.toml\"\ncount = 3\nseed = 1\n\
+         [[perturbation]]\nkey = \"plant.stiffness_n_per_mm\"\nscale = { uniform = [0.9, 1.1] }\n",
+    )
+    .unwrap();
+    let faulty = |args: &[&str]| {
+        Command::new(example("faulty_controller"))
+            .args(args)
+            .env("FAULT", "panic")
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let plan = faulty(&["sweep", "plan", "sweep.toml", "--out", "planned"]);
+    assert_eq!(plan.status.code(), Some(0), "{}", text(&plan));
+    // The job files launch the user's program, so a cluster sweep runs the user's law.
+    let sbatch = std::fs::read_to_string(dir.join("planned/slurm.sbatch")).unwrap();
+    assert!(sbatch.contains("faulty_controller"), "{sbatch}");
+    let run = faulty(&["sweep", "run", "planned", "--jobs", "2"]);
+    assert_eq!(run.status.code(), Some(1), "{}", text(&run));
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        stdout.contains("done 0 (passed 0), failed 3, missing 0"),
+        "{stdout}"
+    );
+    for index in 0..3 {
+        let result: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("planned/results/{index}.json"))).unwrap(),
+        )
+        .unwrap();
+        let error = result["error"].as_str().unwrap_or_default();
+        assert!(
+            error.contains("panicked at t = 0.500 s: the faulty controller panics"),
+            "{result}"
+        );
+        assert_eq!(result["pass"], false);
     }
 }

@@ -192,6 +192,32 @@ fn lockstep_over_loopback_reproduces_run_bit_for_bit() {
             link["runs"].as_array().unwrap().len(),
             report["sessions"].as_array().unwrap().len()
         );
+        // The robot side's own trace scores to the numbers `run` printed: it measured the
+        // same states, and the rig infers the law's phases from the force as the law does.
+        let scored = dir.join("scored");
+        let score = scorbot(&[
+            "score",
+            dir.join("serve").join("robot_trace.csv").to_str().unwrap(),
+            "--scenario",
+            scenario,
+            "--out",
+            scored.to_str().unwrap(),
+            "--no-rrd",
+        ]);
+        assert_eq!(score.status.code(), Some(0), "{score:?}");
+        let named_by_index = |mut metrics: Value| {
+            let runs = metrics["controllers"].as_array_mut().unwrap();
+            for (index, run) in runs.iter_mut().enumerate() {
+                run["controller"] = Value::from(format!("run{index}"));
+            }
+            metrics["controller"] = Value::from("run0");
+            metrics
+        };
+        assert_eq!(
+            named_by_index(comparable_metrics(&local.join("metrics.json"))),
+            comparable_metrics(&scored.join("metrics.json")),
+            "{name}: the robot side's trace scores as the run"
+        );
     }
 }
 
@@ -249,7 +275,7 @@ fn killing_the_controller_stops_the_robot_side_within_its_watchdog() {
         "{session}"
     );
     let motion = |r: &std::collections::HashMap<String, String>| {
-        f64::hypot(r["dx_mm"].parse().unwrap(), r["dy_mm"].parse().unwrap())
+        f64::hypot(r["dx_m"].parse().unwrap(), r["dy_m"].parse().unwrap())
     };
     let mut previous = motion(&rows[last_applied]);
     let mut travel = 0.0;
@@ -499,7 +525,7 @@ fn bad_datagrams_at_serve_are_counted_and_never_applied() {
     let applied: Vec<f64> = rows
         .iter()
         .filter(|r| r["applied"] == "true")
-        .map(|r| r["dx_mm"].parse::<f64>().unwrap() * 1e-3)
+        .map(|r| r["dx_m"].parse::<f64>().unwrap())
         .collect();
     assert_eq!(applied.len(), sent_valid.len(), "{rows:?}");
     for (a, v) in applied.iter().zip(&sent_valid) {

@@ -19,8 +19,9 @@ use crate::link::{
 use crate::replay::{self, ControllerSource, LawRun};
 use crate::report::RunCost;
 use crate::robot::ArmModel;
-use crate::runner::{self, RunEnd};
+use crate::runner;
 use crate::scenario::{PlantKind, Scenario};
+use crate::trace::csv::end_text;
 use crate::world::WorldError;
 
 /// Fault injection on what this side sends.
@@ -399,7 +400,8 @@ pub fn control(args: &ControlArgs, source: &dyn ControllerSource) -> ExitCode {
                 },
             );
             let physics_steps = arm.physics_steps();
-            arm.finish(record.end.completed(), &bye_reason(&record.end));
+            let last_phase = record.rows.last().map(|row| row.phase);
+            arm.finish(record.end.completed(), &end_text(&record.end, last_phase));
             let run = replay::law_run(
                 &scenario,
                 law.clone(),
@@ -484,14 +486,6 @@ fn print_control(
             |n| n.to_string_lossy().into_owned(),
         );
         outln!("    {name}");
-    }
-}
-
-/// What the controller side tells the robot side at the end of a run.
-fn bye_reason(end: &RunEnd) -> String {
-    match end {
-        RunEnd::Finished(reason) => format!("finished: {reason:?}"),
-        other => other.stop_reason().unwrap_or_default(),
     }
 }
 

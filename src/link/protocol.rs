@@ -192,7 +192,8 @@ pub struct Bye {
     pub session: u64,
     /// Whether the run met its goal (otherwise the robot side serves no further run).
     pub completed: bool,
-    /// How the run ended, one line (`finished: …`, a stop reason).
+    /// How the run ended, one line: the `end` cell of the trace (`loop closed`, `stopped: …`,
+    /// `not completed: …`).
     pub reason: String,
 }
 

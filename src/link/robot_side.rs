@@ -22,7 +22,7 @@
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
-use nalgebra::Vector3;
+use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
 use super::endpoint::{Endpoint, Incoming};
@@ -109,6 +109,12 @@ pub struct RobotRow {
     /// Whether the paced schedule slipped this period because the robot side itself was
     /// late (so the controller still had half a period to answer).
     pub slipped: bool,
+    /// The tool centre the state reported, task frame T, m.
+    pub tool_centre_t: Point3<f64>,
+    /// The force the state reported, turned into the task frame T, N.
+    pub force_t: Vector3<f64>,
+    /// The simulation's ground truth at the state.
+    pub truth: SimTruth,
 }
 
 /// How a session ended.
@@ -459,13 +465,14 @@ where
                 missed_periods: missed,
             }
         };
+        let truth = truth(rig);
         let state = Message::State(Box::new(State::from_measurement(
             session.welcome.session,
             session.seq,
             &measurement,
             rig.joint_angles_rad(),
             status,
-            Some(truth(rig)),
+            Some(truth),
         )));
         if let Err(end) = session.send(&state, false) {
             break end;
@@ -527,6 +534,9 @@ where
             displacement_t: applied.displacement_t,
             missed_periods: missed,
             slipped,
+            tool_centre_t: measurement.tool_centre_t,
+            force_t: measurement.force_t(),
+            truth,
         });
         if expired {
             // Hold: no more motion, and say so.

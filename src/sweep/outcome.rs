@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::plan::{MANIFEST, SWEEP, Variant};
+use super::plan::{MANIFEST, SWEEP, Variant, scenario_file};
 use super::spec::{PassCriterion, SweepSpec};
 use crate::output::{self, OutputError};
 use crate::replay::{ControllerSource, LawRun, replay_with};
@@ -273,11 +273,6 @@ impl SweepDir {
         }
         status
     }
-}
-
-/// Variant `index`'s scenario file, relative to the sweep folder.
-pub fn scenario_file(index: usize) -> PathBuf {
-    PathBuf::from("scenarios").join(format!("{index}.toml"))
 }
 
 /// Where a sweep stands.

@@ -122,7 +122,7 @@ pub fn variants(
                 })?;
                 values.insert(p.key.clone(), value);
             }
-            let scenario_file = super::outcome::scenario_file(index);
+            let scenario_file = scenario_file(index);
             let file = dir.join(&scenario_file);
             set_text(&mut doc, "name", format!("{}_{index}", sweep.name));
             set_integer(&mut doc, "seed", seed);
@@ -185,6 +185,11 @@ pub fn plan(
 pub const MANIFEST: &str = "manifest.jsonl";
 /// The planned sweep's file name in a sweep folder.
 pub const SWEEP: &str = "sweep.json";
+
+/// Variant `index`'s scenario file, relative to the sweep folder.
+pub fn scenario_file(index: usize) -> PathBuf {
+    PathBuf::from("scenarios").join(format!("{index}.toml"))
+}
 
 /// An `sbatch --array` script running `run-one` for every variant (Slurm sets
 /// `SLURM_ARRAY_TASK_ID`); `--requeue` lets Slurm restart a task lost with its node, which

@@ -11,6 +11,7 @@ use std::path::Path;
 use crate::controller::{PhaseKind, Verdict};
 use crate::output::{self, OutputError};
 use crate::replay::LawRun;
+use crate::runner::RunEnd;
 use crate::scenario::Scenario;
 
 /// One column of the trace: its name, what it holds, and whether `score` needs it.
@@ -227,25 +228,66 @@ pub const COLUMNS: [Column; 33] = [
     ),
 ];
 
+/// The columns the robot side of the link (`serve`) writes into `robot_trace.csv` besides
+/// the trace's own (scenario, law, time, end, the measured tool centre and force, the ground
+/// truth): what it did each period. `score` reads a robot trace and ignores these.
+pub const LINK_COLUMNS: [Column; 8] = [
+    column(
+        "run",
+        Role::Derived,
+        "the run's index among the scenario's controllers",
+    ),
+    column(
+        "period",
+        Role::Derived,
+        "the period, the sequence number of its state",
+    ),
+    column(
+        "applied",
+        Role::Derived,
+        "whether a command was applied (`false`: the arm held)",
+    ),
+    column(
+        "answered",
+        Role::Derived,
+        "the state the applied command answered (empty when the arm held)",
+    ),
+    column(
+        "missed_periods",
+        Role::Derived,
+        "periods in a row without a valid command, this one included",
+    ),
+    column(
+        "slipped",
+        Role::Derived,
+        "whether the paced schedule slipped this period because the robot side ran late",
+    ),
+    column(
+        "dx_m",
+        Role::Derived,
+        "the displacement applied over the period, x, m, T",
+    ),
+    column(
+        "dy_m",
+        Role::Derived,
+        "the displacement applied over the period, y, m, T",
+    ),
+];
+
 /// The `end` cell of a run's last row: `loop closed` or `travel done` (`completed` where the
 /// trace it was read from did not say which), `stopped: <reason>` after the controller's
 /// safety stop, `not completed: <reason>` for any other end (the time limit, the hardware, a
 /// controller the rig stopped).
 pub fn end_cell(run: &LawRun) -> String {
-    let stopped = run
-        .record
-        .rows
-        .last()
-        .is_some_and(|row| row.phase == PhaseKind::Stopped);
-    match (&run.metrics.stop_reason, stopped) {
-        (None, _) => run
-            .record
-            .end
-            .finish_name()
-            .unwrap_or("completed")
-            .to_owned(),
-        (Some(reason), true) => format!("{STOPPED}{reason}"),
-        (Some(reason), false) => format!("{NOT_COMPLETED}{reason}"),
+    end_text(&run.record.end, run.record.rows.last().map(|row| row.phase))
+}
+
+/// The `end` cell of a run that ended with `end`, its last row in phase `last_phase`.
+pub fn end_text(end: &RunEnd, last_phase: Option<PhaseKind>) -> String {
+    match end.stop_reason() {
+        None => end.finish_name().unwrap_or("completed").to_owned(),
+        Some(reason) if last_phase == Some(PhaseKind::Stopped) => format!("{STOPPED}{reason}"),
+        Some(reason) => format!("{NOT_COMPLETED}{reason}"),
     }
 }
 

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Point3, Vector2, Vector3};
 use thiserror::Error;
 
-use super::csv::{COLUMNS, NOT_COMPLETED, Role, STOPPED};
+use super::csv::{COLUMNS, Column, LINK_COLUMNS, NOT_COMPLETED, Role, STOPPED};
 use crate::controller::{FinishReason, FrictionEstimate, PhaseKind};
 use crate::runner::{RunEnd, RunRecord, TraceRow};
 use crate::scenario::Scenario;
@@ -216,7 +216,7 @@ impl<'a> Reader<'a> {
     fn header(&self, names: &::csv::StringRecord) -> Result<Header, TraceError> {
         let mut index = HashMap::new();
         for (position, name) in names.iter().enumerate() {
-            let Some(column) = COLUMNS.iter().find(|c| c.name == name) else {
+            let Some(column) = known_columns().find(|c| c.name == name) else {
                 return Err(self.file_error(unknown_column_message(name)));
             };
             if index.insert(column.name, position).is_some() {
@@ -539,6 +539,11 @@ fn parse_end(cell: &str) -> Option<(RunEnd, Option<PhaseKind>)> {
     }
 }
 
+/// Every column a trace may hold: the trace's own, then the link's robot side's.
+fn known_columns() -> impl Iterator<Item = &'static Column> {
+    COLUMNS.iter().chain(&LINK_COLUMNS)
+}
+
 /// The required columns' names.
 fn required_columns() -> Vec<&'static str> {
     COLUMNS
@@ -558,14 +563,17 @@ fn unknown_column_message(name: &str) -> String {
             .to_owned()
     };
     let wanted = stem(name);
-    match COLUMNS.iter().find(|c| stem(c.name) == wanted) {
+    match known_columns().find(|c| stem(c.name) == wanted) {
         Some(known) => format!(
             "column {name}: this format takes {} (SI units: m, N, s); convert the column",
             known.name
         ),
         None => format!(
             "column {name} is not a trace column (the columns: {})",
-            COLUMNS.map(|c| c.name).join(", ")
+            known_columns()
+                .map(|c| c.name)
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }
