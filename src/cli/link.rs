@@ -255,6 +255,10 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
         .local_addr()
         .map_or_else(|_| args.listen.clone(), |a| a.to_string());
     outln!("serving {} on {bound}", scenario.name());
+    outln!(
+        "  waiting up to {} s for each run's controller to say hello (--hello-timeout-s)",
+        hello_timeout.as_secs_f64()
+    );
     let served = served(&scenario);
     let record = link::serve(
         &served,

@@ -42,7 +42,9 @@ Examples:
   scorbot-sim sweep run runs/sweep && scorbot-sim sweep report runs/sweep
 
 Exit codes: 0 success, 1 the run ended in a safety stop or did not meet its goal,
-2 bad input (the message names the file and the key or line).";
+2 bad input (the message names the file and the key or line), 3 nothing found to do
+(no scenario where it looked, no finished sweep variant to report); docs/exit-codes.md
+lists each command's.";
 
 /// Force-controlled contour tracking with a simulated SCORBOT-ER VII.
 #[derive(Debug, Parser)]
@@ -167,6 +169,9 @@ impl ViewerArgs {
 const EXIT_RUN_FAILED: u8 = 1;
 /// Exit code for bad input.
 const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code for a command that found nothing to do where it looked: no scenario in a
+/// folder, no finished variant to report. Nothing is not success.
+const EXIT_NOTHING_FOUND: u8 = 3;
 
 /// Parses the arguments, runs the command with the scenarios' own controllers and returns
 /// the process exit code.
@@ -227,6 +232,7 @@ pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
                 Ok(SuiteOutcome::AllCompleted) => ExitCode::SUCCESS,
                 Ok(SuiteOutcome::SomeFailed) => ExitCode::from(EXIT_RUN_FAILED),
                 Ok(SuiteOutcome::SomeBadInput) => ExitCode::from(EXIT_BAD_INPUT),
+                Ok(SuiteOutcome::NoScenarios) => nothing_found(&dir),
                 Err(error) => bad_input(&format!("{}: cannot list: {error}", dir.display())),
             }
         }
@@ -295,13 +301,29 @@ pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
     }
 }
 
-/// `scenarios`, or every `scenarios/*.toml` when none is given.
+/// `scenarios`, or every `scenarios/*.toml` when none is given (and none there is nothing
+/// found).
 fn scenarios_or_all(scenarios: Vec<PathBuf>) -> Result<Vec<PathBuf>, ExitCode> {
     if !scenarios.is_empty() {
         return Ok(scenarios);
     }
-    suite::scenario_files(Path::new("scenarios"))
-        .map_err(|error| bad_input(&format!("scenarios: cannot list: {error}")))
+    let dir = Path::new("scenarios");
+    match suite::scenario_files(dir) {
+        Ok(files) if files.is_empty() => Err(nothing_found(dir)),
+        Ok(files) => Ok(files),
+        Err(error) => Err(bad_input(&format!("scenarios: cannot list: {error}"))),
+    }
+}
+
+/// Says that `dir` holds no scenario file, and returns the exit code for it.
+fn nothing_found(dir: &Path) -> ExitCode {
+    let place = std::path::absolute(dir).unwrap_or_else(|_| dir.to_owned());
+    eprintln!(
+        "scorbot-sim: {}: no scenario files (*.toml) in {}",
+        dir.display(),
+        place.display()
+    );
+    ExitCode::from(EXIT_NOTHING_FOUND)
 }
 
 fn available_cores() -> usize {

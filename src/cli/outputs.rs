@@ -151,16 +151,35 @@ pub fn runs_into(
         scenario: scenario.path.clone(),
         source: Box::new(source),
     };
+    let file = || RecordingTarget::File(recording_path.clone());
+    let instead = |why: &str| {
+        warn(&format!(
+            "{why}: writing {} instead",
+            recording_path.display()
+        ));
+        file()
+    };
     let target = match viewer {
-        Viewer::File => Some(RecordingTarget::File(recording_path.clone())),
-        Viewer::Spawn => Some(RecordingTarget::Spawn),
+        Viewer::File => Some(file()),
+        Viewer::Spawn => Some(match no_display() {
+            Some(why) => instead(why),
+            None => RecordingTarget::Spawn,
+        }),
         Viewer::Connect(url) => Some(RecordingTarget::Connect(url.clone())),
         Viewer::None => None,
     };
-    let recorder = target
-        .map(|target| Recorder::new(scenario, target))
-        .transpose()
-        .map_err(recording_error)?;
+    let writes_file = matches!(target, Some(RecordingTarget::File(_)));
+    let (recorder, writes_file) = match target.map(|target| Recorder::new(scenario, target)) {
+        None => (None, false),
+        Some(Ok(recorder)) => (Some(recorder), writes_file),
+        // A viewer that cannot be reached is no reason to lose the run: record to the file.
+        Some(Err(error)) if !writes_file => {
+            let target = instead(&format!("the viewer could not be reached ({error})"));
+            let recorder = Recorder::new(scenario, target).map_err(recording_error)?;
+            (Some(recorder), true)
+        }
+        Some(Err(error)) => return Err(recording_error(error)),
+    };
     let mut observer = Observers {
         recorder,
         progress,
@@ -180,12 +199,35 @@ pub fn runs_into(
     }
     files.extend(figures::draw(scenario, &runs, dir)?);
     if let Some(recorder) = observer.recorder {
-        recorder.finish(&runs).map_err(recording_error)?;
-        if *viewer == Viewer::File {
-            files.push(recording_path);
+        match recorder.finish(&runs) {
+            Ok(()) if writes_file => files.push(recording_path),
+            Ok(()) => {}
+            // The viewer went away mid-run: every other output is written; say so and end.
+            Err(error) if !writes_file => warn(&format!(
+                "the viewer did not take the whole recording ({error}); the other outputs are written"
+            )),
+            Err(error) => return Err(recording_error(error)),
         }
     }
     Ok(Replayed { runs, files })
+}
+
+/// Why a viewer cannot open a window here, if it cannot: on Linux and the BSDs, neither an X
+/// nor a Wayland display is set (a viewer started then exits at once, and a stream to it
+/// would wait for it).
+fn no_display() -> Option<&'static str> {
+    let set = |name: &str| std::env::var_os(name).is_some_and(|v| !v.is_empty());
+    let unix_desktop = cfg!(all(unix, not(target_os = "macos")));
+    (unix_desktop
+        && !["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
+            .into_iter()
+            .any(set))
+    .then_some("no display to open the viewer on (DISPLAY and WAYLAND_DISPLAY are not set)")
+}
+
+/// One warning line on stderr.
+fn warn(message: &str) {
+    eprintln!("scorbot-sim: warning: {message}");
 }
 
 /// The recorder (if any) and the progress line, seeing the replay together.

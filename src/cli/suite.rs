@@ -28,6 +28,8 @@ pub enum SuiteOutcome {
     SomeFailed,
     /// Some scenario was bad input.
     SomeBadInput,
+    /// The folder holds no scenario.
+    NoScenarios,
 }
 
 /// Runs every `*.toml` in `dir` (sorted by name) into `out/<scenario name>/` with `jobs`
@@ -40,6 +42,9 @@ pub fn suite(
     source: &dyn ControllerSource,
 ) -> Result<SuiteOutcome, std::io::Error> {
     let files = scenario_files(dir)?;
+    if files.is_empty() {
+        return Ok(SuiteOutcome::NoScenarios);
+    }
     let progress = MultiProgress::new();
     let style = ProgressStyle::with_template("{spinner} {prefix:24} {msg} [{elapsed}]")
         .unwrap_or_else(|_| ProgressStyle::default_spinner());

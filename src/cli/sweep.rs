@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::stdout::{out, outln};
-use super::{EXIT_BAD_INPUT, EXIT_RUN_FAILED, bad_input, parallel};
+use super::{EXIT_BAD_INPUT, EXIT_NOTHING_FOUND, EXIT_RUN_FAILED, bad_input, parallel};
 use crate::replay::ControllerSource;
 use crate::sweep::{self, SweepDir, SweepSpec, array_syntax};
 
@@ -244,6 +244,9 @@ fn report(dir: &Path, exe: &Path) -> ExitCode {
             out!("{}", sweep::report::table(&report));
             for file in files {
                 outln!("  {}", file.display());
+            }
+            if report.empty {
+                return ExitCode::from(EXIT_NOTHING_FOUND);
             }
             ExitCode::SUCCESS
         }

@@ -363,13 +363,35 @@ fn titled<'b>(area: &Area<'b>, title: &str) -> Result<Area<'b>, Plot> {
         .titled(title, font(TITLE_PX))?)
 }
 
-/// A chart on `area` with the figures' margins and label areas over `x` × `y`.
+/// A chart on `area` with the figures' margins and label areas over `x` × `y`, each made
+/// [`drawable`] first: every figure goes through here, so none can hand plotters an axis it
+/// cannot tick.
 fn chart<'a, 'b>(area: &'a Area<'b>, x: Range<f64>, y: Range<f64>) -> Result<Chart<'a, 'b>, Plot> {
     Ok(ChartBuilder::on(area)
         .margin(MARGIN_PX)
         .x_label_area_size(X_LABEL_AREA_PX)
         .y_label_area_size(Y_LABEL_AREA_PX)
-        .build_cartesian_2d(x, y)?)
+        .build_cartesian_2d(drawable(x), drawable(y))?)
+}
+
+/// `range` as an axis can show it: an axis with a non-finite end (drawn from no data) is
+/// 0..1, and one of no width (a single value, or identical ones) is widened around its
+/// value by a tenth of it (±0.5 around 0). Plotters ticks an infinite axis forever, and an
+/// empty one not at all.
+pub fn drawable(range: Range<f64>) -> Range<f64> {
+    if !(range.start.is_finite() && range.end.is_finite()) {
+        return 0.0..1.0;
+    }
+    if range.end > range.start {
+        return range;
+    }
+    let centre = (range.start + range.end) / 2.0;
+    let half = if centre == 0.0 {
+        0.5
+    } else {
+        centre.abs() * 0.1
+    };
+    (centre - half)..(centre + half)
 }
 
 /// The grid, ticks and axis descriptions of `chart`.
@@ -815,12 +837,27 @@ pub fn panels(path: &Path, title: &str, panels: &[Panel]) -> Result<(), FigureEr
     write_png(path, &rgb)
 }
 
+/// An empty panel that says it has no data to show (the axes of `x_desc` over nothing).
+fn no_data(area: &Area, x_desc: &str) -> Result<(), Plot> {
+    let mut chart = chart(area, 0.0..1.0, 0.0..1.0)?;
+    axes(&mut chart, x_desc, "")?;
+    chart.draw_series(std::iter::once(Text::new(
+        "no data",
+        (0.42, 0.5),
+        font(AXIS_DESC_PX),
+    )))?;
+    Ok(())
+}
+
 fn draw_panel(area: &Area, panel: &Panel) -> Result<(), Plot> {
     let finite = |v: &f64| v.is_finite();
     let area = area.titled(&panel.title, font(LEGEND_PX))?;
     match &panel.kind {
         PanelKind::Histogram(values) => {
             let values: Vec<f64> = values.iter().copied().filter(finite).collect();
+            if values.is_empty() {
+                return no_data(&area, &panel.x_desc);
+            }
             let low = values.iter().copied().fold(f64::INFINITY, f64::min);
             let high = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let (low, high) = if low.is_finite() && high > low {
@@ -848,7 +885,9 @@ fn draw_panel(area: &Area, panel: &Panel) -> Result<(), Plot> {
                 .copied()
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
-            let [x, y] = bounds(points.iter().copied()).unwrap_or([0.0..1.0, 0.0..1.0]);
+            let Some([x, y]) = bounds(points.iter().copied()) else {
+                return no_data(&area, &panel.x_desc);
+            };
             let x = padded(x.start, x.end, 0.05, 1e-9);
             let y = padded(y.start, y.end, 0.05, 1e-9);
             let mut chart = chart(&area, x, y)?;

@@ -190,6 +190,16 @@ impl SweepDir {
         if let Some((i, v)) = variants.iter().enumerate().find(|(i, v)| v.index != *i) {
             return Err(bad(i + 1, format!("holds index {}, expected {i}", v.index)));
         }
+        if variants.len() != planned.sweep.count {
+            return Err(bad(
+                variants.len() + 1,
+                format!(
+                    "the manifest ends after {} variants; the sweep planned {} (plan it again)",
+                    variants.len(),
+                    planned.sweep.count
+                ),
+            ));
+        }
         Ok(Self {
             variants,
             ..planned
@@ -249,9 +259,12 @@ impl SweepDir {
             Err(error) => VariantResult::could_not_run(index, error),
         };
         let text = serde_json::to_string_pretty(&result).unwrap_or_default();
-        output::write_atomically(&self.result_path(index), |out| {
-            out.write_all(text.as_bytes())
-        })?;
+        // The results folder is made again if a user deleted it to start the sweep over.
+        let path = self.result_path(index);
+        if let Some(folder) = path.parent() {
+            output::create_dir(folder)?;
+        }
+        output::write_atomically(&path, |out| out.write_all(text.as_bytes()))?;
         Ok((result, true))
     }
 

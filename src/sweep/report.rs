@@ -58,14 +58,18 @@ pub struct SweepReport {
     pub failed: usize,
     /// Variants that passed.
     pub passed: usize,
+    /// Whether no variant has figures yet (none has run, or none could): the percentiles,
+    /// sensitivities and figures are then of no data, and `sweep report` exits 3.
+    pub empty: bool,
     /// passed / done.
     pub pass_rate: f64,
     /// Wilson 95 % interval of the pass rate.
     pub pass_rate_ci95: [f64; 2],
     /// Percentiles of each figure.
     pub figures: BTreeMap<&'static str, Percentiles>,
-    /// Spearman's ρ of each figure (outer key) with each perturbation (inner key).
-    pub sensitivity: BTreeMap<&'static str, BTreeMap<String, f64>>,
+    /// Spearman's ρ of each figure (outer key) with each perturbation (inner key); `None`
+    /// (JSON `null`) where it is undefined: fewer than three variants, or either side constant.
+    pub sensitivity: BTreeMap<&'static str, BTreeMap<String, Option<f64>>>,
     /// The ten worst variants: those that failed first, then the largest path error.
     pub worst: Vec<Worst>,
 }
@@ -168,6 +172,7 @@ pub fn build(sweep: &SweepDir, results: &[VariantResult], exe: &Path) -> SweepRe
         done,
         failed,
         passed,
+        empty: with_metrics.is_empty(),
         pass_rate: if done > 0 {
             passed as f64 / done as f64
         } else {
@@ -258,9 +263,16 @@ pub fn write(
     Ok(vec![json, markdown, histogram_file, sensitivity_file])
 }
 
-/// The report as a README-style table.
+/// The report as a README-style table; its first line says so when there is nothing to
+/// report yet.
 pub fn table(report: &SweepReport) -> String {
     let mut out = String::new();
+    if report.empty {
+        out.push_str(&format!(
+            "sweep {}: no variant has figures yet ({} of {} variants done, {} could not run): nothing to report\n\n",
+            report.name, report.done, report.variants, report.failed
+        ));
+    }
     out.push_str(&format!(
         "sweep {}: {} of {} variants done ({} could not run); passed {} = {:.1} % (95 % CI {:.1}–{:.1} %)\n\n",
         report.name,
@@ -273,10 +285,20 @@ pub fn table(report: &SweepReport) -> String {
         100.0 * report.pass_rate_ci95[1],
     ));
     out.push_str("| figure | p50 | p95 | p99 | max |\n|---|---|---|---|---|\n");
+    let cell = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.4}")
+        } else {
+            "no data".to_owned()
+        }
+    };
     for (name, p) in &report.figures {
         out.push_str(&format!(
-            "| {name} | {:.4} | {:.4} | {:.4} | {:.4} |\n",
-            p.p50, p.p95, p.p99, p.max
+            "| {name} | {} | {} | {} | {} |\n",
+            cell(p.p50),
+            cell(p.p95),
+            cell(p.p99),
+            cell(p.max)
         ));
     }
     if let Some(first) = report.sensitivity.values().next() {
@@ -290,7 +312,10 @@ pub fn table(report: &SweepReport) -> String {
         for (name, rhos) in &report.sensitivity {
             out.push_str(&format!("| {name} |"));
             for rho in rhos.values() {
-                out.push_str(&format!(" {rho:+.2} |"));
+                match rho {
+                    Some(rho) => out.push_str(&format!(" {rho:+.2} |")),
+                    None => out.push_str(" undefined |"),
+                }
             }
             out.push('\n');
         }
@@ -348,8 +373,9 @@ pub fn wilson(k: usize, n: usize) -> [f64; 2] {
 }
 
 /// Spearman's rank correlation of `x` and `y` (pairs with a non-finite value left out; ties
-/// get their mean rank); 0 when either is constant or fewer than three pairs remain.
-pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
+/// get their mean rank); `None`, undefined, when either is constant or fewer than three pairs
+/// remain.
+pub fn spearman(x: &[f64], y: &[f64]) -> Option<f64> {
     let pairs: Vec<(f64, f64)> = x
         .iter()
         .zip(y)
@@ -357,7 +383,7 @@ pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
         .map(|(a, b)| (*a, *b))
         .collect();
     if pairs.len() < 3 {
-        return 0.0;
+        return None;
     }
     let rx = ranks(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
     let ry = ranks(&pairs.iter().map(|p| p.1).collect::<Vec<_>>());
@@ -368,11 +394,7 @@ pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
         sxx += (a - mean) * (a - mean);
         syy += (b - mean) * (b - mean);
     }
-    if sxx == 0.0 || syy == 0.0 {
-        0.0
-    } else {
-        sxy / (sxx * syy).sqrt()
-    }
+    (sxx > 0.0 && syy > 0.0).then(|| sxy / (sxx * syy).sqrt())
 }
 
 /// Ranks 1 … n, ties sharing their mean rank.
@@ -414,12 +436,15 @@ mod tests {
     #[test]
     fn spearman_sees_monotone_relations_and_ties() {
         let x = [1.0, 2.0, 3.0, 4.0, 5.0];
-        assert!((spearman(&x, &[1.0, 4.0, 9.0, 16.0, 25.0]) - 1.0).abs() < 1e-12);
-        assert!((spearman(&x, &[5.0, 4.0, 3.0, 2.0, 1.0]) + 1.0).abs() < 1e-12);
+        let rho = |y: &[f64]| spearman(&x, y).unwrap();
+        assert!((rho(&[1.0, 4.0, 9.0, 16.0, 25.0]) - 1.0).abs() < 1e-12);
+        assert!((rho(&[5.0, 4.0, 3.0, 2.0, 1.0]) + 1.0).abs() < 1e-12);
         // Ranks with a tie: x 1..5, y = [1, 2, 2, 4, 5] → ρ = 0.9747.
-        let rho = spearman(&x, &[1.0, 2.0, 2.0, 4.0, 5.0]);
-        assert!((rho - 0.974_679).abs() < 1e-5, "{rho}");
-        assert_eq!(spearman(&x, &[3.0; 5]), 0.0);
+        let tied = rho(&[1.0, 2.0, 2.0, 4.0, 5.0]);
+        assert!((tied - 0.974_679).abs() < 1e-5, "{tied}");
+        // Undefined, and said so: a constant side, too few pairs.
+        assert_eq!(spearman(&x, &[3.0; 5]), None);
+        assert_eq!(spearman(&x[..2], &[1.0, 2.0]), None);
     }
 
     #[test]

@@ -95,7 +95,7 @@ const OUTLINE_STEP_M: f64 = 0.5e-3;
 const RIB_SPACING_M: f64 = 0.01;
 
 /// How long `finish` waits for a viewer to take the data.
-const VIEWER_FLUSH_TIMEOUT: Duration = Duration::from_secs(60);
+const VIEWER_FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// The entity of the first run's tool-centre path.
 const TOOL_CENTRE_PATH: &str = "world/paths/tool_centre";
