@@ -1,7 +1,7 @@
 //! scorbot-sim: a physics testbed for force-controlled contour tracking with a SCORBOT-ER VII
 //! arm, after "Application of the force control on the working path tracking".
 //!
-//! SI units inside (m, N, s, rad). See the README for the architecture.
+//! SI units inside (m, N, s, rad). See docs/architecture.md for the architecture.
 //!
 //! The controller lives in its own crate, `scorbot-control` (nalgebra only, what a real
 //! arm's driver depends on), re-exported here as [`controller`]; everything else is the rig.

@@ -444,12 +444,13 @@ fn a_urdf_whose_probe_is_not_a_sphere() {
     );
 }
 
-/// The README's key table shows every range: each key's leaf name and its `[min, max]` on
-/// one line.
+/// The scenario key table (docs/scenarios.md) shows every range: each key's leaf name and
+/// its `[min, max]` on one line.
 #[test]
-fn the_readme_documents_every_range() {
+fn the_docs_document_every_range() {
     let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/scenarios.md"))
+            .unwrap();
     for range in scorbot_sim::scenario::RANGES {
         let leaf = range.key.rsplit('.').next().unwrap().trim_end_matches("[]");
         let range_text = range.describe();
@@ -457,7 +458,7 @@ fn the_readme_documents_every_range() {
             readme
                 .lines()
                 .any(|line| line.contains(leaf) && line.contains(&range_text)),
-            "README: no line shows {} {range_text}",
+            "docs/scenarios.md: no line shows {} {range_text}",
             range.key
         );
     }

@@ -1,5 +1,5 @@
 //! The rerun recording: a replay written to an `.rrd` file that the rerun CLI accepts, with
-//! every entity the README names, and no file at all when the recording is not finished.
+//! every entity docs/outputs.md names, and no file at all when the recording is not finished.
 //!
 //! Needs the `rerun` CLI (`pip install rerun-sdk==0.36.3`, done by
 //! `scripts/install-test-tools`); the test fails without it.

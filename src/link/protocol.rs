@@ -12,8 +12,8 @@
 //! version is recognised as such and refused rather than misread. postcard writes struct
 //! fields in order, `f64` as 8 bytes little-endian, integers as LEB128 varints, enums as a
 //! varint variant index, `Option` as a 0/1 byte then the value, fixed arrays element by
-//! element and strings as a varint length then UTF-8. The README's "Controller across a
-//! link" section gives every message's layout.
+//! element and strings as a varint length then UTF-8. docs/link.md ("The protocol")
+//! gives every message's layout.
 //!
 //! Units are SI (m, N, N·m, s, rad); frames as in [`crate::controller`]: T the task
 //! (workpiece) frame, S the sensor frame.

@@ -1,7 +1,7 @@
 //! The documented range of every numeric scenario key: what a real rig could have, in the
 //! key's own unit. A value outside its range is bad input naming the key, checked before
-//! anything is built, allocated or run; the README's key table shows the same ranges (a test
-//! holds the two together).
+//! anything is built, allocated or run; the key table of docs/scenarios.md shows the same
+//! ranges (a test holds the two together).
 
 use super::{FuzzySetsSpec, ScenarioSpec};
 use crate::workpiece::SegmentSpec;
@@ -19,7 +19,7 @@ pub struct KeyRange {
 }
 
 impl KeyRange {
-    /// The range as the README writes it: `[min, max]`.
+    /// The range as docs/scenarios.md writes it: `[min, max]`.
     pub fn describe(&self) -> String {
         format!("[{}, {}]", self.min, self.max)
     }

@@ -9,7 +9,7 @@
 //!
 //! The world frame is the robot base frame (z up, m); task-frame data (the tool centre, the
 //! force, the contour) go through [`Workpiece::base_from_workpiece`](crate::workpiece::Workpiece::base_from_workpiece).
-//! Entity paths (the tests and the README rely on them):
+//! Entity paths (the tests and docs/outputs.md rely on them):
 //!
 //! | entity | what | logged |
 //! |---|---|---|
