@@ -166,6 +166,35 @@ fn a_value_in_the_wrong_unit() {
 }
 
 #[test]
+fn a_bound_another_key_sets_names_the_value_it_needs_and_those_keys() {
+    // The user wrote only the rate: at 10 Hz and 10 mm/s one period's travel is 1 mm, and the
+    // closing distance (0.9 mm here) must exceed it.
+    let text = format!(
+        "{MINIMAL}[controller]\nrate_hz = 10.0\n[controller.loop_closure]\nclose_distance_mm = 0.9\n"
+    );
+    let err = assert_rejected(
+        "close_distance_per_period",
+        &text,
+        "controller.loop_closure.close_distance_mm",
+    );
+    assert!(
+        err.contains("0.9 must be above 1 (one period's travel"),
+        "{err}"
+    );
+    assert!(
+        err.contains("set by controller.feed.max_speed_mm_s and controller.rate_hz"),
+        "{err}"
+    );
+    // The safety limit against the set point: the set point's value, in newtons, and its key.
+    let text = format!("{MINIMAL}[controller]\nsetpoint_kgf = 1.0\nmax_force_n = 5.0\n");
+    let err = assert_rejected("limit_against_setpoint", &text, "controller.max_force_n");
+    assert!(
+        err.contains("5 must be above 9.80665 (the set point, set by controller.setpoint_kgf)"),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_negative_or_zero_radius() {
     for (name, value) in [("negative", "-5.0"), ("zero", "0.0")] {
         let text = format!("{MINIMAL}[tool]\nradius_mm = {value}\n");

@@ -15,7 +15,7 @@ use scorbot_sim::trace::csv::{COLUMNS, LINK_COLUMNS};
 use serde_json::Value;
 
 mod common;
-use common::{file_names, scorbot, scratch};
+use common::{file_names, ideal_fig08_sweep, scorbot, scratch};
 
 /// The root of the repository.
 fn root() -> &'static Path {
@@ -60,6 +60,23 @@ fn without_cost(value: &Value) -> Value {
     }
 }
 
+/// Runs `scenario` into `out` without a recording; returns what it printed and its code.
+fn run_to(scenario: &Path, out: &Path) -> Output {
+    scorbot(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-rrd",
+    ])
+}
+
+/// [`run_to`], which must complete.
+fn run_completed(scenario: &Path, out: &Path) {
+    let run = run_to(scenario, out);
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+}
+
 fn score(trace: &Path, scenario: &Path, out: &Path) -> Output {
     scorbot(&[
         "score",
@@ -85,13 +102,7 @@ fn score_gives_every_scenario_its_own_metrics_exactly() {
         let name = scenario.file_stem().unwrap().to_str().unwrap();
         let ran = dir.join(name).join("run");
         let scored = dir.join(name).join("score");
-        let run = scorbot(&[
-            "run",
-            scenario.to_str().unwrap(),
-            "--out",
-            ran.to_str().unwrap(),
-            "--no-rrd",
-        ]);
+        let run = run_to(&scenario, &ran);
         let again = score(&ran.join("trace.csv"), scenario, &scored);
         assert_eq!(
             again.status.code(),
@@ -153,14 +164,7 @@ fn a_trace_of_only_the_required_columns_scores_without_the_ground_truth() {
     let dir = scratch("required_only");
     let scenario = root().join("scenarios/fig08_path.toml");
     let ran = dir.join("run");
-    let run = scorbot(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        ran.to_str().unwrap(),
-        "--no-rrd",
-    ]);
-    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    run_completed(&scenario, &ran);
     let full = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
     let minimal = dir.join("minimal.csv");
     std::fs::write(
@@ -200,14 +204,7 @@ fn score_edited(name: &str, edit: impl FnOnce(String) -> String) -> (Output, Pat
     let dir = scratch(name);
     let scenario = root().join("scenarios/fig08_path.toml");
     let ran = dir.join("run");
-    let run = scorbot(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        ran.to_str().unwrap(),
-        "--no-rrd",
-    ]);
-    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    run_completed(&scenario, &ran);
     let trace = dir.join("edited.csv");
     std::fs::write(
         &trace,
@@ -290,14 +287,7 @@ fn a_trace_of_another_scenario_is_refused() {
     let fig07 = root().join("scenarios/fig07_fuzzy_vs_constant.toml");
     let dir = scratch("another_scenario");
     let ran = dir.join("run");
-    let run = scorbot(&[
-        "run",
-        root().join("scenarios/fig08_path.toml").to_str().unwrap(),
-        "--out",
-        ran.to_str().unwrap(),
-        "--no-rrd",
-    ]);
-    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    run_completed(&root().join("scenarios/fig08_path.toml"), &ran);
     // By its name.
     let out = dir.join("by_name");
     let output = score(&ran.join("trace.csv"), &fig07, &out);
@@ -330,14 +320,7 @@ fn a_trace_of_another_scenario_is_refused() {
 fn score_refuses_to_overwrite_the_trace_it_scores() {
     let dir = scratch("overwrite");
     let scenario = root().join("scenarios/fig08_path.toml");
-    let run = scorbot(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--no-rrd",
-    ]);
-    assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+    run_completed(&scenario, &dir);
     let before = std::fs::read(dir.join("trace.csv")).unwrap();
     let output = score(&dir.join("trace.csv"), &scenario, &dir);
     assert_eq!(output.status.code(), Some(2), "{}", text(&output));
@@ -569,14 +552,7 @@ fn a_trace_without_phases_scores_as_the_paper_law_ran() {
         let dir = scratch(&format!("no_phase_{name}"));
         let scenario = root().join(format!("scenarios/{name}.toml"));
         let ran = dir.join("run");
-        let run = scorbot(&[
-            "run",
-            scenario.to_str().unwrap(),
-            "--out",
-            ran.to_str().unwrap(),
-            "--no-rrd",
-        ]);
-        assert_eq!(run.status.code(), Some(0), "{}", text(&run));
+        run_completed(&scenario, &ran);
         let full = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
         let kept: Vec<&str> = COLUMNS
             .iter()
@@ -595,16 +571,7 @@ fn a_trace_without_phases_scores_as_the_paper_law_ran() {
 #[test]
 fn a_sweep_counts_a_panicking_controller_as_could_not_run_and_carries_on() {
     let dir = scratch("sweep_panic");
-    let base = std::fs::read_to_string(root().join("scenarios/fig08_path.toml"))
-        .unwrap()
-        .replace("kind = \"rapier\"", "kind = \"ideal\"");
-    std::fs::write(dir.join("base.toml"), base).unwrap();
-    std::fs::write(
-        dir.join("sweep.toml"),
-        "name = \"panics\"\nbase = \"base.toml\"\ncount = 3\nseed = 1\n\
-         [[perturbation]]\nkey = \"plant.stiffness_n_per_mm\"\nscale = { uniform = [0.9, 1.1] }\n",
-    )
-    .unwrap();
+    ideal_fig08_sweep(&dir, "panics", 3, 1);
     let faulty = |args: &[&str]| {
         Command::new(example("faulty_controller"))
             .args(args)
@@ -613,7 +580,7 @@ fn a_sweep_counts_a_panicking_controller_as_could_not_run_and_carries_on() {
             .output()
             .unwrap()
     };
-    let plan = faulty(&["sweep", "plan", "sweep.toml", "--out", "planned"]);
+    let plan = faulty(&["sweep", "plan", "panics.toml", "--out", "planned"]);
     assert_eq!(plan.status.code(), Some(0), "{}", text(&plan));
     // The job files launch the user's program, so a cluster sweep runs the user's law.
     let sbatch = std::fs::read_to_string(dir.join("planned/slurm.sbatch")).unwrap();
@@ -622,7 +589,7 @@ fn a_sweep_counts_a_panicking_controller_as_could_not_run_and_carries_on() {
     assert_eq!(run.status.code(), Some(1), "{}", text(&run));
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(
-        stdout.contains("done 0 (passed 0), failed 3, missing 0"),
+        stdout.contains("done 0 (passed 0, did not pass 0), could not run 3, missing 0"),
         "{stdout}"
     );
     for index in 0..3 {

@@ -12,7 +12,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::scratch;
+use common::{ideal_fig08_sweep, scratch};
 
 /// How long any one case may take; every case here ends in seconds.
 const CASE_LIMIT: Duration = Duration::from_secs(120);
@@ -151,16 +151,7 @@ fn case(
 
 /// A planned sweep of four variants on Fig. 8's ideal plant in `dir/sweep`, nothing run.
 fn planned_sweep(dir: &Path) {
-    let base = std::fs::read_to_string(root().join("scenarios/fig08_path.toml"))
-        .unwrap()
-        .replace("kind = \"rapier\"", "kind = \"ideal\"");
-    std::fs::write(dir.join("base.toml"), base).unwrap();
-    std::fs::write(
-        dir.join("small.toml"),
-        "name = \"small\"\nbase = \"base.toml\"\ncount = 4\nseed = 2\n\
-         [[perturbation]]\nkey = \"plant.stiffness_n_per_mm\"\nscale = { uniform = [0.9, 1.1] }\n",
-    )
-    .unwrap();
+    ideal_fig08_sweep(dir, "small", 4, 2);
     let plan = run_bounded(
         dir,
         &["sweep", "plan", "small.toml", "--out", "sweep"].map(str::to_owned),
@@ -442,6 +433,16 @@ fn scenario_folders_with_nothing_or_only_bad_files_are_not_success() {
             &["equivalence"],
             3,
             &["no scenario files"],
+            &[],
+        ),
+        case(
+            "check from a folder without baselines",
+            &[
+                "check",
+                root().join("scenarios/fig08_path.toml").to_str().unwrap(),
+            ],
+            2,
+            &[],
             &[],
         ),
         case(

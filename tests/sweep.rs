@@ -137,6 +137,12 @@ fn bad_sweep_files_name_the_key() {
             good.replace("seed = 3", "sed = 3"),
             "unknown field `sed`",
         ),
+        // A sweep file copied away from its base: the key, what it says, where it led.
+        (
+            "base_elsewhere",
+            good.replace("base = \"base.toml\"", "base = \"../base.toml\""),
+            "base: ../base.toml (relative to the sweep file's folder) is ",
+        ),
     ];
     for (case, text_, needle) in cases {
         let file = dir.join(format!("{case}.toml"));
@@ -340,7 +346,7 @@ fn the_report_counts_what_the_results_say() {
         assert!(planned.join(file).is_file(), "{file}");
     }
     assert!(
-        text(&output).contains("| force_rms_n |"),
+        text(&output).contains("| force_rms_error_n |"),
         "{}",
         text(&output)
     );

@@ -111,6 +111,14 @@ fn check_one(file: &Path, request: &CheckRequest, shared: &replay::SharedReplays
     let path = request.baselines.join(format!("{}.json", scenario.name()));
     let baseline = if request.update {
         None
+    } else if !request.baselines.is_dir() {
+        let place =
+            std::path::absolute(&request.baselines).unwrap_or_else(|_| request.baselines.clone());
+        return Verdict::BadInput(format!(
+            "{}: no baselines folder at {}; run from the project's root, give --baselines DIR, or write them with `scorbot-sim check --update`",
+            request.baselines.display(),
+            place.display()
+        ));
     } else {
         match Baseline::load(&path) {
             Ok(baseline) => Some(baseline),

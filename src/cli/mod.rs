@@ -233,7 +233,7 @@ pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
                 Ok(SuiteOutcome::SomeFailed) => ExitCode::from(EXIT_RUN_FAILED),
                 Ok(SuiteOutcome::SomeBadInput) => ExitCode::from(EXIT_BAD_INPUT),
                 Ok(SuiteOutcome::NoScenarios) => nothing_found(&dir),
-                Err(error) => bad_input(&format!("{}: cannot list: {error}", dir.display())),
+                Err(error) => cannot_list(&dir, &error, "give the folder: scorbot-sim suite DIR"),
             }
         }
         Command::Check {
@@ -311,8 +311,23 @@ fn scenarios_or_all(scenarios: Vec<PathBuf>) -> Result<Vec<PathBuf>, ExitCode> {
     match suite::scenario_files(dir) {
         Ok(files) if files.is_empty() => Err(nothing_found(dir)),
         Ok(files) => Ok(files),
-        Err(error) => Err(bad_input(&format!("scenarios: cannot list: {error}"))),
+        Err(error) => Err(cannot_list(
+            dir,
+            &error,
+            "name the scenario files, or run from the project's root",
+        )),
     }
+}
+
+/// Says that the scenario folder `dir` cannot be listed, where it was looked for and what to
+/// do instead, and returns the bad-input exit code.
+fn cannot_list(dir: &Path, error: &std::io::Error, instead: &str) -> ExitCode {
+    let place = std::path::absolute(dir).unwrap_or_else(|_| dir.to_owned());
+    bad_input(&format!(
+        "{}: cannot list {}: {error}; {instead}",
+        dir.display(),
+        place.display()
+    ))
 }
 
 /// Says that `dir` holds no scenario file, and returns the exit code for it.

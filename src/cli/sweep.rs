@@ -46,8 +46,9 @@ pub enum SweepCommand {
         #[arg(long)]
         jobs: Option<usize>,
     },
-    /// Print how many variants are done, passed, failed and missing, with the failed and
-    /// missing indices in array syntax for `sbatch --array=` / `hq submit --array=`.
+    /// Print how many variants are done (passed or not), could not run and are missing, with
+    /// the indices that could not run and the missing ones in array syntax for
+    /// `sbatch --array=` / `hq submit --array=`.
     Status {
         /// The sweep folder.
         dir: PathBuf,
@@ -202,16 +203,17 @@ fn status(dir: &Path) -> ExitCode {
     };
     let status = sweep.status();
     outln!(
-        "sweep {}: {} variants; done {} (passed {}), failed {}, missing {}",
+        "sweep {}: {} variants; done {} (passed {}, did not pass {}), could not run {}, missing {}",
         sweep.sweep.name,
         sweep.variants.len(),
         status.done,
         status.passed,
+        status.done - status.passed,
         status.failed.len(),
         status.missing.len()
     );
     if !status.failed.is_empty() {
-        outln!("  failed:  {}", array_syntax(&status.failed));
+        outln!("  could not run: {}", array_syntax(&status.failed));
     }
     if !status.missing.is_empty() {
         outln!("  missing: {}", array_syntax(&status.missing));

@@ -420,6 +420,13 @@ fn scenario_key(parameter: &str) -> (String, Option<f64>) {
     }
 }
 
+/// A value turned back into its key's unit, rounded to 12 significant digits: the
+/// conversion's last-bit residue (0.9 mm → 0.0009 m → 0.9000000000000001 mm) is not the
+/// user's number.
+fn in_key_unit(value: f64) -> f64 {
+    format!("{value:.11e}").parse().unwrap_or(value)
+}
+
 /// Restates a controller error in the scenario's keys and units.
 fn translate(error: ConfigError) -> ControllerSpecError {
     let restate = |parameter: &str, message: String| {
@@ -436,13 +443,39 @@ fn translate(error: ConfigError) -> ControllerSpecError {
             expected,
         } => {
             let (key, factor) = scenario_key(parameter);
-            let shown = match factor {
+            let shown = in_key_unit(match factor {
                 Some(f) => value * f,
                 None => 1.0 / value,
-            };
+            });
             ControllerSpecError {
                 key,
                 message: format!("{shown} is out of range ({expected})"),
+            }
+        }
+        ConfigError::OutOfDerivedRange {
+            parameter,
+            value,
+            relation,
+            bound,
+            what,
+            set_by,
+        } => {
+            let (key, factor) = scenario_key(parameter);
+            let (shown, bound) = match factor {
+                Some(f) => (in_key_unit(value * f), in_key_unit(bound * f)),
+                None => (in_key_unit(1.0 / value), in_key_unit(1.0 / bound)),
+            };
+            let keys: Vec<String> = set_by
+                .iter()
+                .map(|p| format!("controller.{}", scenario_key(p).0))
+                .collect();
+            ControllerSpecError {
+                key,
+                message: format!(
+                    "{shown} must be {} {bound} ({what}, set by {})",
+                    relation.words(),
+                    keys.join(" and ")
+                ),
             }
         }
         ConfigError::UnsortedBreakpoints { set, .. }

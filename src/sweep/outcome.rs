@@ -20,9 +20,11 @@ pub struct VariantMetrics {
     /// Simulated time, s.
     pub sim_time_s: f64,
     /// Force RMS error over the loop, N.
-    pub force_rms_n: f64,
-    /// Largest force error, N.
-    pub force_max_n: f64,
+    #[serde(alias = "force_rms_n")]
+    pub force_rms_error_n: f64,
+    /// Largest force error |e| over the loop, N.
+    #[serde(alias = "force_max_n")]
+    pub force_max_error_n: f64,
     /// Compensated path RMS error away from sharp corners, mm.
     pub path_away_rms_mm: f64,
     /// Largest path error away from sharp corners, mm.
@@ -43,8 +45,8 @@ impl VariantMetrics {
     /// The names and values of the figures, in the order the report lists them.
     pub fn named(&self) -> [(&'static str, f64); 8] {
         [
-            ("force_rms_n", self.force_rms_n),
-            ("force_max_n", self.force_max_n),
+            ("force_rms_error_n", self.force_rms_error_n),
+            ("force_max_error_n", self.force_max_error_n),
             ("path_away_rms_mm", self.path_away_rms_mm),
             ("path_away_max_mm", self.path_away_max_mm),
             ("path_max_mm", self.path_max_mm),
@@ -58,8 +60,8 @@ impl VariantMetrics {
         let m = &run.metrics;
         Self {
             sim_time_s: m.sim_time_s,
-            force_rms_n: m.force.rms_error_n,
-            force_max_n: m.force.max_abs_error_n,
+            force_rms_error_n: m.force.rms_error_n,
+            force_max_error_n: m.force.max_abs_error_n,
             path_away_rms_mm: m.path.rms_error_away_from_sharp_corners_mm,
             path_away_max_mm: m.path.max_error_away_from_sharp_corners_mm,
             path_max_mm: m.path.max_error_mm,
@@ -342,7 +344,12 @@ fn judge(index: usize, run: &LawRun, pass: &PassCriterion) -> VariantResult {
         failures.push(format!("{} contact losses > {max}", metrics.contact_losses));
     }
     let bounds = [
-        ("force RMS", "N", metrics.force_rms_n, pass.max_force_rms_n),
+        (
+            "force RMS",
+            "N",
+            metrics.force_rms_error_n,
+            pass.max_force_rms_n,
+        ),
         (
             "path away from sharp corners",
             "mm",

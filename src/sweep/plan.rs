@@ -56,7 +56,24 @@ pub fn variants(
     dir: &Path,
 ) -> Result<Vec<Variant>, ScenarioError> {
     let base_path = sweep.base_path(sweep_path);
-    let base = Scenario::load(&base_path)?.spec;
+    let base = match Scenario::load(&base_path) {
+        Ok(scenario) => scenario.spec,
+        // A base that cannot be read is the sweep file's key to mend: name it, what it says
+        // and where that led from the sweep file's folder.
+        Err(ScenarioError::Read { source, .. }) => {
+            let resolved = resolved(&base_path);
+            return Err(invalid(
+                sweep_path,
+                "base",
+                &format!(
+                    "{} (relative to the sweep file's folder) is {}: cannot read: {source}",
+                    sweep.base.display(),
+                    resolved.display()
+                ),
+            ));
+        }
+        Err(error) => return Err(error),
+    };
     let base_doc = toml::Value::try_from(&base).map_err(|e| invalid(sweep_path, "base", &e))?;
     let grids: Vec<usize> = sweep
         .perturbations
@@ -243,6 +260,22 @@ pub fn hq_job(name: &str, count: usize, exe: &Path, dir: &Path) -> String {
 /// `path` quoted for a POSIX shell.
 fn shell_quote(path: &Path) -> String {
     format!("'{}'", path.display().to_string().replace('\'', "'\\''"))
+}
+
+/// `path` made absolute, its `..` folded away as written (the file need not exist).
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_owned());
+    let mut folded = PathBuf::new();
+    for part in absolute.components() {
+        match part {
+            std::path::Component::ParentDir => {
+                folded.pop();
+            }
+            std::path::Component::CurDir => {}
+            other => folded.push(other),
+        }
+    }
+    folded
 }
 
 fn invalid(path: &Path, key: &str, message: &dyn std::fmt::Display) -> ScenarioError {

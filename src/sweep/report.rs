@@ -36,7 +36,7 @@ pub struct Worst {
     /// What it broke.
     pub failures: Vec<String>,
     /// Its force RMS error, N.
-    pub force_rms_n: Option<f64>,
+    pub force_rms_error_n: Option<f64>,
     /// Its largest path error away from sharp corners, mm.
     pub path_away_max_mm: Option<f64>,
     /// Its perturbed values.
@@ -153,7 +153,7 @@ pub fn build(sweep: &SweepDir, results: &[VariantResult], exe: &Path) -> SweepRe
             index: *index,
             pass: r.pass,
             failures: r.failures.clone(),
-            force_rms_n: r.metrics.as_ref().map(|m| m.force_rms_n),
+            force_rms_error_n: r.metrics.as_ref().map(|m| m.force_rms_error_n),
             path_away_max_mm: r.metrics.as_ref().map(|m| m.path_away_max_mm),
             values: sweep.variants[*index].values.clone(),
             replay: format!(
@@ -214,7 +214,7 @@ pub fn write(
             .collect()
     };
     let main = [
-        ("force_rms_n", "force RMS error [N]"),
+        ("force_rms_error_n", "force RMS error [N]"),
         (
             "path_away_max_mm",
             "path error away from sharp corners, max [mm]",
@@ -327,7 +327,7 @@ pub fn table(report: &SweepReport) -> String {
             "| {} | {} | {} | {} | {} | `{}` |\n",
             w.index,
             if w.pass { "yes" } else { "no" },
-            number(w.force_rms_n),
+            number(w.force_rms_error_n),
             number(w.path_away_max_mm),
             w.failures.join("; "),
             w.replay

@@ -75,14 +75,13 @@ const UNIT_SUFFIXES: [&str; 10] = [
 ];
 
 /// The columns that carry ground truth.
-const GROUND_TRUTH: [&str; 6] = [
-    "true_force_x_n",
-    "true_force_y_n",
-    "true_force_z_n",
-    "probe_x_m",
-    "probe_y_m",
-    "probe_z_m",
-];
+fn ground_truth_columns() -> Vec<&'static str> {
+    COLUMNS
+        .iter()
+        .filter(|c| c.role == Role::GroundTruth)
+        .map(|c| c.name)
+        .collect()
+}
 
 /// Reads the trace at `path` as a trace of `scenario`: its runs, in the order they appear.
 pub fn read(path: &Path, scenario: &Scenario) -> Result<Vec<TracedRun>, TraceError> {
@@ -235,18 +234,13 @@ impl<'a> Reader<'a> {
                 required_columns().join(", ")
             )));
         }
-        let truth: Vec<&str> = GROUND_TRUTH
-            .into_iter()
-            .filter(|name| index.contains_key(name))
-            .collect();
-        if !truth.is_empty() && truth.len() < GROUND_TRUTH.len() {
-            let absent: Vec<&str> = GROUND_TRUTH
-                .into_iter()
-                .filter(|name| !truth.contains(name))
-                .collect();
+        let all_truth = ground_truth_columns();
+        let (truth, absent): (Vec<&str>, Vec<&str>) =
+            all_truth.iter().partition(|name| index.contains_key(*name));
+        if !truth.is_empty() && !absent.is_empty() {
             return Err(self.file_error(format!(
                 "ground truth needs all of {}; {} missing",
-                GROUND_TRUTH.join(", "),
+                all_truth.join(", "),
                 absent.join(", ")
             )));
         }

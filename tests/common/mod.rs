@@ -39,3 +39,25 @@ pub fn file_names(dir: &Path) -> Vec<String> {
     names.sort();
     names
 }
+
+/// Writes the sweep file `<name>.toml` into `dir`: `count` variants of Fig. 8 on the ideal
+/// plant, its stiffness scaled by a draw from 0.9–1.1, with its base scenario `base.toml`
+/// beside it. Returns the sweep file.
+pub fn ideal_fig08_sweep(dir: &Path, name: &str, count: usize, seed: u64) -> PathBuf {
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml"),
+    )
+    .unwrap()
+    .replace("kind = \"rapier\"", "kind = \"ideal\"");
+    std::fs::write(dir.join("base.toml"), base).unwrap();
+    let sweep = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &sweep,
+        format!(
+            "name = \"{name}\"\nbase = \"base.toml\"\ncount = {count}\nseed = {seed}\n\
+             [[perturbation]]\nkey = \"plant.stiffness_n_per_mm\"\nscale = {{ uniform = [0.9, 1.1] }}\n"
+        ),
+    )
+    .unwrap();
+    sweep
+}

@@ -54,6 +54,90 @@ pub enum ConfigError {
         /// What the parameter must satisfy.
         expected: &'static str,
     },
+    /// A parameter is on the wrong side of a bound other parameters set: the value it needs
+    /// and which parameters to change, for a key the user may never have written.
+    #[error("{parameter}: {value} must be {} {bound} ({what}, set by {})", relation.words(), set_by.join(" and "))]
+    OutOfDerivedRange {
+        /// Dotted name of the parameter.
+        parameter: String,
+        /// The value given.
+        value: f64,
+        /// How it must compare with the bound.
+        relation: Relation,
+        /// The bound, in the parameter's unit.
+        bound: f64,
+        /// What the bound is, in words.
+        what: &'static str,
+        /// The parameters that set the bound.
+        set_by: &'static [&'static str],
+    },
+}
+
+/// How a parameter must compare with a bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Relation {
+    /// Strictly above it.
+    Above,
+    /// Strictly below it.
+    Below,
+    /// At most it.
+    AtMost,
+}
+
+impl Relation {
+    /// The relation in words: `above`, `below`, `at most`.
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::Above => "above",
+            Self::Below => "below",
+            Self::AtMost => "at most",
+        }
+    }
+
+    fn holds(self, value: f64, bound: f64) -> bool {
+        match self {
+            Self::Above => value > bound,
+            Self::Below => value < bound,
+            Self::AtMost => value <= bound,
+        }
+    }
+}
+
+/// A bound that other parameters set, for [`check_against`].
+pub(crate) struct Derived {
+    /// How the parameter must compare with the bound.
+    pub relation: Relation,
+    /// The bound, in the parameter's unit.
+    pub bound: f64,
+    /// What the bound is, in words.
+    pub what: &'static str,
+    /// The parameters that set it.
+    pub set_by: &'static [&'static str],
+}
+
+/// Returns `value` if it is finite and on the right side of `derived`'s bound, otherwise the
+/// error naming the bound and the parameters that set it.
+pub(crate) fn check_against(
+    parameter: &str,
+    value: f64,
+    derived: Derived,
+) -> Result<f64, ConfigError> {
+    if !value.is_finite() {
+        return Err(ConfigError::NonFinite {
+            parameter: parameter.to_owned(),
+        });
+    }
+    if !derived.relation.holds(value, derived.bound) {
+        return Err(ConfigError::OutOfDerivedRange {
+            parameter: parameter.to_owned(),
+            value,
+            relation: derived.relation,
+            bound: derived.bound,
+            what: derived.what,
+            set_by: derived.set_by,
+        });
+    }
+    Ok(value)
 }
 
 /// Returns `value` if it is finite and satisfies `ok`, otherwise the matching error.

@@ -41,7 +41,7 @@ pub use compensation::{
 };
 pub use controller::{BoxedController, ControlStep, Controller};
 pub use direction::TravelDirection;
-pub use error::ConfigError;
+pub use error::{ConfigError, Relation};
 pub use feed::FeedConfig;
 pub use friction::{
     FrictionCompensation, FrictionConfig, FrictionEstimate, FrictionEstimator,

@@ -5,7 +5,7 @@ use nalgebra::{Point2, Vector2, Vector3};
 
 use super::controller::{ControlStep, Controller};
 use super::direction::TravelDirection;
-use super::error::{ConfigError, check};
+use super::error::{ConfigError, Derived, Relation, check, check_against};
 use super::feed::{Feed, FeedConfig, first_order};
 use super::friction::{
     self, FrictionCompensation, FrictionConfig, FrictionIdentification, SlideDetector,
@@ -132,20 +132,44 @@ impl TrackingConfig {
         check(
             "contact_threshold_n",
             self.contact_threshold_n,
-            |v| v > 0.0 && v < self.setpoint_n,
-            "must be > 0 and below the set point",
+            positive,
+            "must be > 0",
+        )?;
+        check_against(
+            "contact_threshold_n",
+            self.contact_threshold_n,
+            Derived {
+                relation: Relation::Below,
+                bound: self.setpoint_n,
+                what: "the set point",
+                set_by: &["setpoint_n"],
+            },
         )?;
         check(
             "contact_lost_n",
             self.contact_lost_n,
-            |v| v > 0.0 && v <= self.contact_threshold_n,
-            "must be > 0 and at most contact_threshold_n",
+            positive,
+            "must be > 0",
         )?;
-        check(
+        check_against(
+            "contact_lost_n",
+            self.contact_lost_n,
+            Derived {
+                relation: Relation::AtMost,
+                bound: self.contact_threshold_n,
+                what: "the contact threshold",
+                set_by: &["contact_threshold_n"],
+            },
+        )?;
+        check_against(
             "max_force_n",
             self.max_force_n,
-            |v| v > self.setpoint_n,
-            "must be above the set point",
+            Derived {
+                relation: Relation::Above,
+                bound: self.setpoint_n,
+                what: "the set point",
+                set_by: &["setpoint_n"],
+            },
         )?;
         check(
             "max_approach_distance_m",
@@ -174,17 +198,25 @@ impl TrackingConfig {
             positive,
             "must be > 0",
         )?;
-        check(
+        check_against(
             "loop_closure.close_distance_m",
             closure.close_distance_m,
-            |v| v > self.feed.max_speed_m_s * self.period_s,
-            "must exceed one period's travel at the full feed, or the tool can step over it",
+            Derived {
+                relation: Relation::Above,
+                bound: self.feed.max_speed_m_s * self.period_s,
+                what: "one period's travel at the full feed, or the tool can step over it",
+                set_by: &["feed.max_speed_m_s", "period_s"],
+            },
         )?;
-        check(
+        check_against(
             "loop_closure.arm_distance_m",
             closure.arm_distance_m,
-            |v| v > closure.close_distance_m,
-            "must exceed close_distance_m",
+            Derived {
+                relation: Relation::Above,
+                bound: closure.close_distance_m,
+                what: "the closing distance",
+                set_by: &["loop_closure.close_distance_m"],
+            },
         )?;
         check(
             "loop_closure.min_travel_m",
