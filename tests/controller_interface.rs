@@ -102,7 +102,7 @@ fn score_gives_every_scenario_its_own_metrics_exactly() {
         let name = scenario.file_stem().unwrap().to_str().unwrap();
         let ran = dir.join(name).join("run");
         let scored = dir.join(name).join("score");
-        let run = run_to(&scenario, &ran);
+        let run = run_to(scenario, &ran);
         let again = score(&ran.join("trace.csv"), scenario, &scored);
         assert_eq!(
             again.status.code(),
