@@ -90,6 +90,16 @@ fn planning_is_deterministic_and_grids_go_through_their_values() {
         assert!((4.0..=6.0).contains(&k), "{k}");
         assert_eq!(v.scenario.plant.stiffness_n_per_mm, k);
         assert_eq!(v.scenario.name, format!("small_{}", v.index));
+        // Its description says what it drew, not the base's settings as its own.
+        let description = &v.scenario.description;
+        assert!(
+            description.starts_with(&format!("sweep small, variant {} of 20: ", v.index)),
+            "{description}"
+        );
+        assert!(
+            description.contains(&format!("plant.stiffness_n_per_mm = {k}")),
+            "{description}"
+        );
     }
     let seeds: std::collections::HashSet<u64> = planned.variants.iter().map(|v| v.seed).collect();
     assert_eq!(seeds.len(), 20, "every variant has its own seed");

@@ -142,6 +142,11 @@ pub fn variants(
             let scenario_file = scenario_file(index);
             let file = dir.join(&scenario_file);
             set_text(&mut doc, "name", format!("{}_{index}", sweep.name));
+            set_text(
+                &mut doc,
+                "description",
+                variant_description(sweep, index, &values, &base),
+            );
             set_integer(&mut doc, "seed", seed);
             let scenario: ScenarioSpec = doc
                 .try_into()
@@ -260,6 +265,32 @@ pub fn hq_job(name: &str, count: usize, exe: &Path, dir: &Path) -> String {
 /// `path` quoted for a POSIX shell.
 fn shell_quote(path: &Path) -> String {
     format!("'{}'", path.display().to_string().replace('\'', "'\\''"))
+}
+
+/// What variant `index` of `sweep` is: the values it drew, then the base it varies, so the
+/// variant's own file does not describe the base's settings as its own.
+fn variant_description(
+    sweep: &SweepSpec,
+    index: usize,
+    values: &BTreeMap<String, f64>,
+    base: &ScenarioSpec,
+) -> String {
+    let drawn: Vec<String> = values
+        .iter()
+        .map(|(key, value)| format!("{key} = {value}"))
+        .collect();
+    format!(
+        "sweep {}, variant {index} of {}: {}; otherwise its base {} ({})",
+        sweep.name,
+        sweep.count,
+        if drawn.is_empty() {
+            "nothing drawn".to_owned()
+        } else {
+            drawn.join(", ")
+        },
+        base.name,
+        base.description
+    )
 }
 
 /// `path` made absolute, its `..` folded away as written (the file need not exist).
