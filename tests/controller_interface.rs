@@ -137,6 +137,16 @@ fn score_gives_every_scenario_its_own_metrics_exactly() {
     }
 }
 
+/// What a real arm's driver can record: time, phase, tool centre, in-plane force.
+const MEASURED: [&str; 6] = [
+    "time_s",
+    "phase",
+    "tool_x_m",
+    "tool_y_m",
+    "force_x_n",
+    "force_y_n",
+];
+
 /// `trace` with only the columns named in `keep`, in that order.
 fn project(trace: &str, keep: &[&str]) -> String {
     let mut reader = csv::Reader::from_reader(trace.as_bytes());
@@ -158,7 +168,7 @@ fn project(trace: &str, keep: &[&str]) -> String {
 
 #[test]
 fn a_trace_of_only_the_required_columns_scores_without_the_ground_truth() {
-    // What a real arm's driver can record: time, phase, tool centre, force. On Fig. 8 (no
+    // What a real arm's driver can record (MEASURED) and how the run ended. On Fig. 8 (no
     // friction compensation) the controlled force is |F| and the normal is the force's
     // direction, which are the defaults, so every figure but the ground truth's is the run's.
     let dir = scratch("required_only");
@@ -169,18 +179,7 @@ fn a_trace_of_only_the_required_columns_scores_without_the_ground_truth() {
     let minimal = dir.join("minimal.csv");
     std::fs::write(
         &minimal,
-        project(
-            &full,
-            &[
-                "time_s",
-                "phase",
-                "tool_x_m",
-                "tool_y_m",
-                "force_x_n",
-                "force_y_n",
-                "end",
-            ],
-        ),
+        project(&full, &[MEASURED.as_slice(), &["end"]].concat()),
     )
     .unwrap();
     let scored = dir.join("score");
@@ -296,21 +295,7 @@ fn a_trace_of_another_scenario_is_refused() {
     // is solid.
     let full = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
     let anonymous = dir.join("anonymous.csv");
-    std::fs::write(
-        &anonymous,
-        project(
-            &full,
-            &[
-                "time_s",
-                "phase",
-                "tool_x_m",
-                "tool_y_m",
-                "force_x_n",
-                "force_y_n",
-            ],
-        ),
-    )
-    .unwrap();
+    std::fs::write(&anonymous, project(&full, &MEASURED)).unwrap();
     let out = dir.join("by_geometry");
     let output = score(&anonymous, &fig07, &out);
     assert_refused(&output, &out, &["outside the wall", "another scenario"]);
