@@ -15,7 +15,7 @@ use scorbot_sim::trace::csv::{COLUMNS, LINK_COLUMNS};
 use serde_json::Value;
 
 mod common;
-use common::{file_names, ideal_fig08_sweep, scorbot, scratch};
+use common::{FIG08_OUTPUTS, file_names, ideal_fig08_sweep, scorbot, scratch};
 
 /// The root of the repository.
 fn root() -> &'static Path {
@@ -329,13 +329,7 @@ fn a_users_pi_controller_closes_fig08_on_the_rapier_world() {
         .unwrap();
     assert_eq!(output.status.code(), Some(0), "{}", text(&output));
     // The same outputs as `run`, the recording included.
-    for file in [
-        "trace.csv",
-        "metrics.json",
-        "path.png",
-        "force.png",
-        "recording.rrd",
-    ] {
+    for file in FIG08_OUTPUTS {
         assert!(dir.join(file).is_file(), "{file}");
     }
     let m = metrics(&dir);
@@ -421,13 +415,7 @@ fn a_faulty_controller_ends_its_run_with_a_reason_and_its_outputs() {
         let stop_reason = m["stop_reason"].as_str().unwrap();
         assert!(stop_reason.starts_with(reason), "{fault}: {stop_reason}");
         // Nothing lost: every period up to the fault is in the trace, its end stated.
-        for file in [
-            "trace.csv",
-            "metrics.json",
-            "path.png",
-            "force.png",
-            "recording.rrd",
-        ] {
+        for file in FIG08_OUTPUTS {
             assert!(out.join(file).is_file(), "{fault}: {file}");
         }
         let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();

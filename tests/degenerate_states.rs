@@ -12,7 +12,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{ideal_fig08_sweep, scratch};
+use common::{FIG08_OUTPUTS, ideal_fig08_sweep, scratch};
 
 /// How long any one case may take; every case here ends in seconds.
 const CASE_LIMIT: Duration = Duration::from_secs(120);
@@ -628,13 +628,7 @@ fn a_trace_of_one_row_and_a_link_with_no_peer_end_in_bounded_time() {
     }
     assert!(dir.join("contact/recording.rrd").is_file());
     // The viewer that could not start: the recording went to the file, every output is there.
-    for file in [
-        "trace.csv",
-        "metrics.json",
-        "path.png",
-        "force.png",
-        "recording.rrd",
-    ] {
+    for file in FIG08_OUTPUTS {
         assert!(dir.join("spawned").join(file).is_file(), "{file}");
     }
 }

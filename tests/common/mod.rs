@@ -5,6 +5,16 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// What `run` writes for Fig. 8 (and `score`, and a user's program through `main_with`):
+/// the trace, the metrics, its two figures and the recording.
+pub const FIG08_OUTPUTS: [&str; 5] = [
+    "trace.csv",
+    "metrics.json",
+    "path.png",
+    "force.png",
+    "recording.rrd",
+];
+
 /// Runs the `scorbot-sim` binary with `args` from the crate's root.
 pub fn scorbot(args: &[&str]) -> Output {
     scorbot_in(Path::new(env!("CARGO_MANIFEST_DIR")), args)
