@@ -12,6 +12,9 @@
 //! | a hello for another scenario or other settings: refused in one line | `a_hello_for_another_scenario_or_other_settings_is_refused_in_one_line` |
 //! | a version mismatch is refused at connect, both ways | `a_version_mismatch_is_refused_at_connect` |
 //! | bad flags: one line naming the flag, exit 2, no panic | `bad_link_flags_name_the_flag` |
+//! | the docs' worked hello is the rig's hello, byte for byte | `the_docs_worked_hello_is_the_hello_the_rig_sends` |
+//! | a controller side in Python written from the docs alone: session run, every command applied bit for bit | `a_controller_side_written_from_the_docs_in_python_runs_a_session` |
+//! | the Python side computes the scenario's identity from the file: another seed is refused | `the_python_side_is_refused_for_another_seed` |
 //!
 //! Every socket is on 127.0.0.1 with an OS-chosen port; every wait is bounded.
 
@@ -388,12 +391,14 @@ impl FakeController {
     }
 }
 
+/// The scenario's identity on the wire (the file's bytes and its seed).
 fn crc_of(scenario: &str) -> u32 {
-    let scenario = scorbot_sim::scenario::Scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join(scenario),
-    )
-    .unwrap();
-    link::scenario_crc(&scenario)
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scenario);
+    let seed = scorbot_sim::scenario::Scenario::load(&path)
+        .unwrap()
+        .spec
+        .seed;
+    link::scenario_identity(&std::fs::read(&path).unwrap(), seed)
 }
 
 fn command(session: u64, seq: u64, answers: u64, dx: f64) -> LinkCommand {
@@ -1010,4 +1015,137 @@ fn a_hello_for_another_scenario_or_other_settings_is_refused_in_one_line() {
         "{report}"
     );
     assert_eq!(report["sessions"].as_array().unwrap().len(), 0, "{report}");
+}
+
+/// The controller side written in Python from docs/link.md alone (standard library only).
+const PYTHON_SIDE: &str = "tests/link_python/controller_side.py";
+
+fn python_side(addr: SocketAddr, args: &[&str]) -> Output {
+    let child = Command::new("python3")
+        .arg(PYTHON_SIDE)
+        .args(["--connect", &addr.to_string(), "--scenario", FIG08])
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python3 runs");
+    wait_bounded(child, Duration::from_secs(60))
+}
+
+#[test]
+fn the_docs_worked_hello_is_the_hello_the_rig_sends() {
+    let page = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/link.md"))
+        .unwrap();
+    let block = page
+        .split_once("<!-- hello-example -->")
+        .and_then(|(_, after)| after.split("```").nth(1))
+        .expect("docs/link.md has the worked hello example");
+    let documented: Vec<u8> = block
+        .trim_start_matches("text")
+        .split_whitespace()
+        .map(|byte| u8::from_str_radix(byte, 16).unwrap())
+        .collect();
+    let hello = Message::Hello(Hello {
+        session: 0x5eed,
+        scenario: "fig08_path".into(),
+        scenario_crc: 0x1234_5678,
+        run_index: 0,
+        period_s: 0.01,
+    });
+    assert_eq!(link::encode(&hello), documented);
+    let python = Command::new("python3")
+        .args([PYTHON_SIDE, "--self-test"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("python3 runs");
+    assert!(python.status.success(), "{python:?}");
+}
+
+#[test]
+fn a_controller_side_written_from_the_docs_in_python_runs_a_session() {
+    let dir = scratch("python_side");
+    let served = serve(
+        FIG08,
+        &dir.join("serve"),
+        &["--lockstep", "--hello-timeout-s", "30"],
+    );
+    let log = dir.join("python.json");
+    let python = python_side(
+        served.addr,
+        &["--periods", "50", "--log", log.to_str().unwrap()],
+    );
+    assert!(python.status.success(), "{python:?}");
+    let out = wait_bounded(served.child, Duration::from_secs(30));
+    assert_no_panic(&out);
+    // The Python side's bye says it did not close the loop: the robot side ends with it.
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let report = json(&dir.join("serve").join("serve.json"));
+    let session = &report["sessions"][0];
+    assert_eq!(session["commands_applied"], 50, "{report}");
+    assert_eq!(session["held_periods"], 0, "{report}");
+    let dropped = session["link"]["dropped"].as_object().unwrap();
+    assert!(dropped.values().all(|count| count == 0), "{report}");
+    assert!(
+        report["end"]
+            .as_str()
+            .unwrap()
+            .contains("python controller side: done after 50 periods"),
+        "{report}"
+    );
+    // What the robot side applied is what Python sent, bit for bit, state by state.
+    let sent = json(&log);
+    let commands = sent["commands"].as_array().unwrap();
+    assert_eq!(commands.len(), 50);
+    let rows = csv_rows(&dir.join("serve").join("robot_trace.csv"));
+    let applied: Vec<_> = rows.iter().filter(|row| row["applied"] == "true").collect();
+    assert_eq!(applied.len(), 50);
+    for command in commands {
+        let answers = command["answers"].as_u64().unwrap().to_string();
+        let row = applied
+            .iter()
+            .find(|row| row["answered"] == answers)
+            .unwrap_or_else(|| panic!("no applied row answers state {answers}"));
+        for (column, key) in [("dx_m", "dx_m"), ("dy_m", "dy_m")] {
+            let robot: f64 = row[column].parse().unwrap();
+            assert_eq!(
+                robot.to_bits(),
+                command[key].as_f64().unwrap().to_bits(),
+                "state {answers}, {column}"
+            );
+        }
+    }
+    // And every state Python decoded is the one the robot side recorded (the state after the
+    // last command is sent but not served).
+    let mut matched = 0;
+    for state in sent["states"].as_array().unwrap() {
+        let seq = state["seq"].as_u64().unwrap().to_string();
+        if let Some(row) = rows.iter().find(|row| row["period"] == seq) {
+            matched += 1;
+            let time: f64 = row["time_s"].parse().unwrap();
+            assert_eq!(time.to_bits(), state["time_s"].as_f64().unwrap().to_bits());
+            let tool_x: f64 = row["tool_x_m"].parse().unwrap();
+            assert_eq!(
+                tool_x.to_bits(),
+                state["tool_centre_t"][0].as_f64().unwrap().to_bits()
+            );
+        }
+    }
+    assert_eq!(matched, rows.len());
+}
+
+#[test]
+fn the_python_side_is_refused_for_another_seed() {
+    let dir = scratch("python_refused");
+    let served = serve(
+        FIG08,
+        &dir.join("serve"),
+        &["--lockstep", "--hello-timeout-s", "5"],
+    );
+    let python = python_side(served.addr, &["--seed", "999", "--periods", "5"]);
+    assert_eq!(python.status.code(), Some(2), "{python:?}");
+    let stderr = String::from_utf8_lossy(&python.stderr);
+    assert!(stderr.contains("differs between the two sides"), "{stderr}");
+    let out = wait_bounded(served.child, Duration::from_secs(30));
+    assert_no_panic(&out);
 }

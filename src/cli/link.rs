@@ -136,12 +136,21 @@ pub struct ControlArgs {
 const ROBOT_STREAM: u64 = 0;
 const CONTROLLER_STREAM: u64 = 1;
 
-fn load(path: &Path, seed: Option<u64>) -> Result<Scenario, String> {
+/// A scenario as the link serves it: the validated scenario (with `--seed` applied) and its
+/// identity on the wire ([`link::scenario_identity`]).
+struct LinkedScenario {
+    scenario: Scenario,
+    identity: u32,
+}
+
+fn load(path: &Path, seed: Option<u64>) -> Result<LinkedScenario, String> {
     let mut scenario = Scenario::load(path).map_err(|e| e.to_string())?;
     if let Some(seed) = seed {
         scenario.spec.seed = seed;
     }
-    Ok(scenario)
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let identity = link::scenario_identity(&bytes, scenario.spec.seed);
+    Ok(LinkedScenario { scenario, identity })
 }
 
 fn address(flag: &str, text: &str) -> Result<SocketAddr, String> {
@@ -176,10 +185,10 @@ fn watchdog(periods: u32, min_ms: f64) -> Result<Watchdog, String> {
     })
 }
 
-fn served(scenario: &Scenario) -> ServedScenario {
+fn served(scenario: &Scenario, identity: u32) -> ServedScenario {
     ServedScenario {
         name: scenario.name().to_owned(),
-        crc: link::scenario_crc(scenario),
+        crc: identity,
         runs: scenario.controllers().len() as u32,
         period_s: scenario.period_s(),
     }
@@ -202,7 +211,7 @@ impl RigFactory for Plants<'_> {
 /// Runs `serve`.
 pub fn serve(args: &ServeArgs) -> ExitCode {
     let setup = || -> Result<_, String> {
-        let scenario = load(&args.scenario, args.seed)?;
+        let LinkedScenario { scenario, identity } = load(&args.scenario, args.seed)?;
         let listen = address("--listen", &args.listen)?;
         let pacing = match (args.lockstep, args.pace) {
             (true, _) => Pacing::Lockstep,
@@ -235,12 +244,13 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
             Endpoint::new(socket, faults, pace).map_err(|e| format!("--listen {listen}: {e}"))?;
         Ok((
             scenario,
+            identity,
             options,
             Duration::from_secs_f64(hello_timeout),
             endpoint,
         ))
     };
-    let (scenario, options, hello_timeout, mut endpoint) = match setup() {
+    let (scenario, identity, options, hello_timeout, mut endpoint) = match setup() {
         Ok(setup) => setup,
         Err(message) => return bad_input(&message),
     };
@@ -259,7 +269,7 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
         "  waiting up to {} s for each run's controller to say hello (--hello-timeout-s)",
         hello_timeout.as_secs_f64()
     );
-    let served = served(&scenario);
+    let served = served(&scenario, identity);
     let record = link::serve(
         &served,
         &mut Plants(&scenario),
@@ -322,7 +332,7 @@ pub fn serve(args: &ServeArgs) -> ExitCode {
 /// Runs `control`.
 pub fn control(args: &ControlArgs, source: &dyn ControllerSource) -> ExitCode {
     let setup = || -> Result<_, String> {
-        let scenario = load(&args.scenario, args.seed)?;
+        let LinkedScenario { scenario, identity } = load(&args.scenario, args.seed)?;
         let controllers = source
             .controllers(&scenario)
             .map_err(|e| format!("{}: {e}", scenario.path.display()))?;
@@ -346,6 +356,7 @@ pub fn control(args: &ControlArgs, source: &dyn ControllerSource) -> ExitCode {
             Endpoint::new(socket, faults, 1.0).map_err(|e| format!("--connect {peer}: {e}"))?;
         Ok((
             scenario,
+            identity,
             controllers,
             peer,
             watchdog,
@@ -353,7 +364,7 @@ pub fn control(args: &ControlArgs, source: &dyn ControllerSource) -> ExitCode {
             endpoint,
         ))
     };
-    let (scenario, controllers, peer, watchdog, timeout, mut endpoint) = match setup() {
+    let (scenario, identity, controllers, peer, watchdog, timeout, mut endpoint) = match setup() {
         Ok(setup) => setup,
         Err(message) => return bad_input(&message),
     };
@@ -386,7 +397,7 @@ pub fn control(args: &ControlArgs, source: &dyn ControllerSource) -> ExitCode {
             let request = SessionRequest {
                 session: session_number(index),
                 scenario: scenario.name().to_owned(),
-                scenario_crc: link::scenario_crc(&scenario),
+                scenario_crc: identity,
                 run_index: index as u32,
                 period_s: controller.period_s(),
             };

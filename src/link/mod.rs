@@ -37,14 +37,13 @@ pub use serving::{RigFactory, ServeRecord, ServedRig, ServedScenario, refusal, s
 pub use stats::{DropCounts, LinkStats};
 pub use watchdog::{DEFAULT_WATCHDOG_MIN_S, DEFAULT_WATCHDOG_PERIODS, Watchdog};
 
-use crate::scenario::Scenario;
-
-/// The scenario's fingerprint both sides compare at the hello: CRC-32 of its settings as
-/// loaded, seed included.
-pub fn scenario_crc(scenario: &Scenario) -> u32 {
-    crc32fast::hash(
-        serde_json::to_string(&scenario.spec)
-            .unwrap_or_default()
-            .as_bytes(),
-    )
+/// The scenario's identity both sides compare at the hello: CRC-32 (IEEE, as zlib's `crc32`)
+/// of the scenario file's bytes exactly as stored, followed by the seed in effect (the
+/// file's `seed`, or `--seed`) as a u64 little-endian. A third party computes it from the
+/// file alone (docs/link.md, "The scenario's identity").
+pub fn scenario_identity(file_bytes: &[u8], seed: u64) -> u32 {
+    let mut hasher = crc32fast::Hasher::new();
+    hasher.update(file_bytes);
+    hasher.update(&seed.to_le_bytes());
+    hasher.finalize()
 }
