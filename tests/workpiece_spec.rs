@@ -4,7 +4,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Point2, Point3};
-use scorbot_sim::workpiece::{Contour, Segment, WorkpieceError, WorkpieceSpec};
+use scorbot_sim::workpiece::{Contour, Segment, SegmentKind, WorkpieceError, WorkpieceSpec};
 
 const TOOL: f64 = 0.005;
 
@@ -214,7 +214,7 @@ fn contour_shape_errors() {
     // Not closed: the last side is 1 mm short.
     fails_with(
         &square_with(6, "{ line_mm = 99.0 }"),
-        "segments: the contour does not close: it ends at (0.000000, 1.000000) mm, 1.000000 mm from the start (0, 0) mm (at most 1e-6 mm allowed)",
+        "segments: the contour does not close: it ends at (0.000000, 1.000000) mm, 1.000000 mm from the start (0, 0) mm (up to 0.001 mm closes by itself); lengthen segments[6].line_mm by 1.000000 mm (to 100.000000 mm); or end the segments with `{ close = true }` for a straight wall back to the start",
     );
     // Clockwise: the same square turning right (and walking down the left side).
     let cw = user(
@@ -225,7 +225,7 @@ fn contour_shape_errors() {
     );
     fails_with(
         &cw,
-        "segments: the headings turn by -360° in total; a closed counter-clockwise contour (pocket on the left) turns by +360°",
+        "segments: the headings turn by -360° in total; a closed counter-clockwise contour (pocket on the left) turns by +360° (change the corners and sweeps by 720° in all, or end the segments with `{ close = true }`)",
     );
     // Self-intersecting: a notch that dips below the bottom wall (total turning +360°).
     // (0,0) (100,0) (100,100) (60,100) (60,-20) (40,-20) (40,100) (0,100).
@@ -315,4 +315,221 @@ fn contour_new_rejects_empty_and_corner_only_lists() {
     let err = Contour::new(Point2::new(f64::NAN, 0.0), 0.0, vec![Segment::line(1.0)])
         .expect_err("NaN start");
     assert_eq!(err.field_path(), "start_mm[0]");
+}
+
+/// Where a walk along `segments` from `start` (m) with `heading` (rad) ends, by the test's own
+/// arithmetic: lines move along the heading, arcs by their chord, corners turn in place.
+fn walk_end(start: Point2<f64>, heading: f64, segments: &[Segment]) -> Point2<f64> {
+    let (mut p, mut theta) = (start, heading);
+    for segment in segments {
+        match segment.kind {
+            SegmentKind::Line { length } => {
+                p += nalgebra::Vector2::new(theta.cos(), theta.sin()) * length;
+            }
+            SegmentKind::Arc { radius, sweep } => {
+                let chord = 2.0 * radius * (sweep.abs() / 2.0).sin();
+                let along = theta + sweep / 2.0;
+                p += nalgebra::Vector2::new(along.cos(), along.sin()) * chord;
+                theta += sweep;
+            }
+            SegmentKind::Corner { angle } => theta += angle,
+        }
+    }
+    p
+}
+
+/// The contour alone of a `[workpiece]` table, without the tool's checks.
+fn contour_of(text: &str) -> Result<Contour, WorkpieceError> {
+    parse(text).expect("parses").contour()
+}
+
+/// The 30-60-90 triangle with legs 10√3 and 10 mm and hypotenuse 20 mm, its long leg typed
+/// as `long_leg_mm`.
+fn triangle(long_leg_mm: &str) -> String {
+    user(&format!(
+        "{{ line_mm = {long_leg_mm} }}, {{ corner_deg = 90.0 }}, {{ line_mm = 10.0 }},
+         {{ corner_deg = 120.0 }}, {{ line_mm = 20.0 }}, {{ corner_deg = 150.0 }}"
+    ))
+}
+
+#[test]
+fn a_contour_typed_to_three_decimals_closes_within_a_micrometre_and_says_how() {
+    // 17.321 mm for 10√3 = 17.3205081 mm leaves the end 0.49 µm past the start along x.
+    let contour = contour_of(&triangle("17.321")).expect("closes within 1 µm");
+    let contour = &contour;
+    let exact_leg = 0.010 * 3f64.sqrt();
+    let closing = contour.closing();
+    assert!(
+        (closing.gap - (0.017321 - exact_leg)).abs() < 1e-12,
+        "{closing:?}"
+    );
+    assert_eq!(closing.changes.len(), 1, "{closing:?}");
+    assert_eq!(closing.changes[0].index, 0);
+    assert!((closing.changes[0].delta - (exact_leg - 0.017321)).abs() < 1e-12);
+    let end = walk_end(contour.start(), contour.heading(), contour.segments());
+    assert!((end - contour.start()).norm() < 1e-12, "{end}");
+    assert!((contour.perimeter() - (exact_leg + 0.030)).abs() < 1e-12);
+    // An exact contour reports nothing.
+    let square = build(&square_with(0, "{ line_mm = 100.0 }")).unwrap();
+    assert_eq!(square.contour().closing().changes, vec![]);
+    // 17.322 mm misses by 1.49 µm: the error says which length to type.
+    fails_with(
+        &triangle("17.322"),
+        "segments: the contour does not close: it ends at (0.001492, 0.000000) mm, 0.001492 mm from the start (0, 0) mm (up to 0.001 mm closes by itself); shorten segments[0].line_mm by 0.001492 mm (to 17.320508 mm); or end the segments with `{ close = true }` for a straight wall back to the start",
+    );
+}
+
+/// The new lengths a not-closed error suggests (`segments[I].line_mm … (to L mm)`).
+fn suggested_lengths(message: &str) -> Vec<(usize, f64)> {
+    message
+        .split("segments[")
+        .skip(1)
+        .filter_map(|part| {
+            let (index, rest) = part.split_once("].line_mm by ")?;
+            let (_, to) = rest.split_once("(to ")?;
+            let (length, _) = to.split_once(" mm)")?;
+            Some((index.parse().ok()?, length.parse().ok()?))
+        })
+        .collect()
+}
+
+/// A hexagon turning 60° at each sharp corner: four sides as drawn, the last two solved for
+/// closure, every side typed to `decimals` decimals of a millimetre.
+fn hexagon(sides_mm: [f64; 4], decimals: usize) -> Option<(Vec<f64>, String)> {
+    let u = |i: usize| {
+        let a = (i as f64) * std::f64::consts::FRAC_PI_3;
+        nalgebra::Vector2::new(a.cos(), a.sin())
+    };
+    let sum: nalgebra::Vector2<f64> = (0..4).map(|i| u(i) * sides_mm[i]).sum();
+    // s4·u4 + s5·u5 = −sum.
+    let (a, b) = (u(4), u(5));
+    let det = a.x * b.y - a.y * b.x;
+    let s4 = (-sum.x * b.y + sum.y * b.x) / det;
+    let s5 = (a.x * -sum.y - a.y * -sum.x) / det;
+    if s4 < 1.0 || s5 < 1.0 {
+        return None;
+    }
+    let sides = [sides_mm[0], sides_mm[1], sides_mm[2], sides_mm[3], s4, s5];
+    let typed: Vec<f64> = sides
+        .iter()
+        .map(|s| format!("{s:.decimals$}").parse().unwrap())
+        .collect();
+    let entries: Vec<String> = typed
+        .iter()
+        .map(|s| format!("{{ line_mm = {s} }}, {{ corner_deg = 60.0 }}"))
+        .collect();
+    Some((typed, user(&entries.join(",\n"))))
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+
+    /// Sides typed to 3 or 4 decimals either close within 1 µm (exactly, once closed, by
+    /// changes no larger than the gap calls for), or the error's suggested lengths, typed
+    /// back, close the contour.
+    #[test]
+    fn a_typed_contour_closes_or_its_error_says_what_closes_it(
+        sides in proptest::array::uniform4(20.0..80.0f64),
+        decimals in 2usize..=4,
+    ) {
+        let Some((typed, text)) = hexagon(sides, decimals) else { return Ok(()); };
+        match contour_of(&text) {
+            Ok(contour) => {
+                let closing = contour.closing();
+                proptest::prop_assert!(closing.gap <= 1e-6);
+                for change in &closing.changes {
+                    proptest::prop_assert!(change.delta.abs() <= closing.gap / 0.17 + 1e-15);
+                }
+                let end = walk_end(contour.start(), contour.heading(), contour.segments());
+                proptest::prop_assert!((end - contour.start()).norm() < 1e-12);
+            }
+            Err(error) => {
+                let message = error.to_string();
+                proptest::prop_assert!(message.contains("does not close"), "{}", message);
+                let fixes = suggested_lengths(&message);
+                proptest::prop_assert!(!fixes.is_empty(), "{}", message);
+                let mut fixed = typed.clone();
+                for (index, length) in fixes {
+                    // Segment 2k is side k.
+                    fixed[index / 2] = length;
+                }
+                let entries: Vec<String> = fixed
+                    .iter()
+                    .map(|s| format!("{{ line_mm = {s} }}, {{ corner_deg = 60.0 }}"))
+                    .collect();
+                let again = contour_of(&user(&entries.join(",\n")));
+                proptest::prop_assert!(again.is_ok(), "{} then {:?}", message, again.err());
+            }
+        }
+    }
+}
+
+#[test]
+fn close_true_adds_the_straight_wall_back_to_the_start_with_its_corners() {
+    // A 30-40-50 right triangle from its two legs.
+    let legs = "{ line_mm = 30.0 }, { corner_deg = 90.0 }, { line_mm = 40.0 }";
+    let wp = build(&user(&format!(
+        "{legs}, {{ close = true, name = \"hyp\" }}"
+    )))
+    .unwrap();
+    let contour = wp.contour();
+    assert!((contour.perimeter() - 0.120).abs() < 1e-12);
+    let hyp = contour
+        .feature("hyp")
+        .expect("the closing wall carries the name");
+    assert!((hyp.s_end - hyp.s_start - 0.050).abs() < 1e-12, "{hyp:?}");
+    let turns: Vec<f64> = contour
+        .segments()
+        .iter()
+        .filter_map(|s| match s.kind {
+            SegmentKind::Corner { angle } => Some(angle.to_degrees()),
+            _ => None,
+        })
+        .collect();
+    let (at_top, at_start) = (180.0 - 36.869_897_645_844_02, 180.0 - 53.130_102_354_155_98);
+    assert_eq!(turns.len(), 3, "{turns:?}");
+    assert!(
+        (turns[1] - at_top).abs() < 1e-9 && (turns[2] - at_start).abs() < 1e-9,
+        "{turns:?}"
+    );
+    // A corner the user already typed at the end is merged with the one the wall needs.
+    let merged = build(&user(&format!(
+        "{legs}, {{ corner_deg = 90.0 }}, {{ close = true }}"
+    )))
+    .unwrap();
+    assert!((merged.contour().perimeter() - 0.120).abs() < 1e-12);
+    assert_eq!(merged.contour().segments().len(), 6);
+    // On a contour that closes already, it adds nothing.
+    let square = square_with(7, "{ corner_deg = 90.0 }").replace("\n]", ",\n{ close = true }\n]");
+    let closed = build(&square).unwrap();
+    assert_eq!(closed.contour().segments().len(), 8);
+    assert!((closed.contour().perimeter() - 0.400).abs() < 1e-12);
+}
+
+#[test]
+fn close_errors_name_the_segment() {
+    fails_with(
+        &user("{ line_mm = 30.0 }, { close = true }, { corner_deg = 90.0 }, { line_mm = 40.0 }"),
+        "segments[1].close: `close = true` closes the contour onto its start: it must be the last segment",
+    );
+    fails_with(
+        &user("{ line_mm = 30.0 }, { corner_deg = 90.0 }, { line_mm = 40.0 }, { close = false }"),
+        "segments[3].close: only `close = true` is meaningful (a straight wall back to the start); leave the segment out otherwise",
+    );
+    fails_with(
+        &user("{ line_mm = 30.0 }, { corner_deg = 90.0 }, { close = true, line_mm = 40.0 }"),
+        "segments[2]: a segment needs exactly one of `line_mm`, `arc_radius_mm` (with `sweep_deg`) or `corner_deg`; found close with another kind's key",
+    );
+    // A name the closing wall repeats is reported at the `close` segment.
+    fails_with(
+        &user(
+            "{ line_mm = 30.0, name = \"A\" }, { corner_deg = 90.0 }, { line_mm = 40.0 }, { close = true, name = \"A\" }",
+        ),
+        "segments[3].name: feature name \"A\" is already used by segments[0]",
+    );
+    // Walking right and up, then closing: the wall back runs clockwise.
+    fails_with(
+        &user("{ line_mm = 30.0 }, { corner_deg = -90.0 }, { line_mm = 40.0 }, { close = true }"),
+        "segments: the headings turn by -360° in total; a closed counter-clockwise contour (pocket on the left) turns by +360° (change the corners and sweeps by 720° in all, or end the segments with `{ close = true }`)",
+    );
 }

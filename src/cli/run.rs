@@ -32,6 +32,9 @@ pub fn run(
 
 /// Prints each run's summary and the files written into `dir`.
 pub(super) fn print_replayed(scenario: &Scenario, dir: &Path, replayed: &Replayed) {
+    if let Some(note) = closing_note(scenario) {
+        outln!("{note}");
+    }
     for run in &replayed.runs {
         out!("{}", summary(scenario, run));
     }
@@ -43,6 +46,26 @@ pub(super) fn print_replayed(scenario: &Scenario, dir: &Path, replayed: &Replaye
         );
         outln!("    {name}");
     }
+}
+
+/// What closing the scenario's contour onto its start changed, when its segments left a gap
+/// (at most 1 µm): one line naming the lines and the changes, µm.
+fn closing_note(scenario: &Scenario) -> Option<String> {
+    let closing = scenario.workpiece.contour().closing();
+    if closing.changes.is_empty() {
+        return None;
+    }
+    let changes: Vec<String> = closing
+        .changes
+        .iter()
+        .map(|c| format!("segments[{}].line_mm {:+.4} µm", c.index, c.delta * 1e6))
+        .collect();
+    Some(format!(
+        "note: {}: workpiece.segments end {:.4} µm from the start; closed by {}",
+        scenario.path.display(),
+        closing.gap * 1e6,
+        changes.join(", ")
+    ))
 }
 
 /// A short, human-readable summary of a run.

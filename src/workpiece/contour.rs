@@ -4,6 +4,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Point2, Vector2};
 
+use super::closing::{self, CLOSE_TOL, LengthChange};
 use super::error::WorkpieceError;
 use super::feature::Feature;
 use super::piece::{
@@ -27,6 +28,17 @@ pub struct Contour {
     pub(super) pieces: Vec<Piece>,
     pub(super) perimeter: f64,
     pub(super) features: Vec<Feature>,
+    pub(super) closing: Closing,
+}
+
+/// How a contour was closed onto its start: the gap its segments left, m (0 when they closed
+/// exactly, at most [`CLOSE_TOL`]), and the line lengths changed to close it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Closing {
+    /// Distance from the end of the segments as given to the start, m.
+    pub gap: f64,
+    /// The changes to line lengths that closed it (empty when it closed exactly).
+    pub changes: Vec<LengthChange>,
 }
 
 /// A point on the contour with its local frame.
@@ -69,34 +81,52 @@ impl Contour {
     ///
     /// Rejected: no line or arc; non-finite start or heading; lengths and radii that are not
     /// positive and finite; corner angles outside `0 < |angle| < π`; arc sweeps outside
-    /// `0 < |sweep| ≤ 2π`; two corners in a row; duplicate feature names; an end point more
-    /// than 1e-9 m (1e-6 mm) from the start; a total turning other than +2π
-    /// (counter-clockwise, closing the heading); walls that cross or touch away from their
-    /// shared junctions. Whether a tool fits is checked by [`Contour::check_tool_fits`].
+    /// `0 < |sweep| ≤ 2π`; two corners in a row; duplicate feature names; a total turning
+    /// other than +2π (counter-clockwise, closing the heading); an end point more than
+    /// [`CLOSE_TOL`] (1 µm) from the start, with the line lengths that would close it in the
+    /// error; walls that cross or touch away from their shared junctions. An end within
+    /// [`CLOSE_TOL`] of the start is closed by changing one or two lines' lengths by the gap
+    /// ([`Contour::closing`] says which). Whether a tool fits is checked by
+    /// [`Contour::check_tool_fits`].
     pub fn new(
         start: Point2<f64>,
         heading: f64,
         segments: Vec<Segment>,
     ) -> Result<Self, WorkpieceError> {
         check_inputs(start, heading, &segments)?;
-        let pieces = place(start, heading, &segments);
-        let end = pieces.last().map_or(start, |p| p.geometry.end());
-        let gap = (end - start).norm();
-        if gap > LENGTH_TOL || !gap.is_finite() {
-            return Err(WorkpieceError::NotClosed {
-                end_x_mm: to_mm(end.x),
-                end_y_mm: to_mm(end.y),
-                start_x_mm: to_mm(start.x),
-                start_y_mm: to_mm(start.y),
-                gap_mm: to_mm(gap),
-            });
-        }
         let turning: f64 = segments.iter().map(Segment::turning).sum();
         if (turning - TAU).abs() > ANGLE_TOL * segments.len() as f64 {
             return Err(WorkpieceError::WrongTurning {
                 turning_deg: to_deg(turning),
+                missing_deg: to_deg(TAU - turning),
             });
         }
+        let placed = place(start, heading, &segments);
+        let end = placed.last().map_or(start, |p| p.geometry.end());
+        let gap = start - end;
+        let not_closed = |fix: String| WorkpieceError::NotClosed {
+            end_x_mm: to_mm(end.x),
+            end_y_mm: to_mm(end.y),
+            start_x_mm: to_mm(start.x),
+            start_y_mm: to_mm(start.y),
+            gap_mm: to_mm(gap.norm()),
+            fix,
+        };
+        let (segments, pieces, closing) = if gap.norm() <= LENGTH_TOL {
+            (segments, placed, Closing::default())
+        } else if gap.norm() <= CLOSE_TOL
+            && let Some(changes) = closing::length_changes(&placed, gap)
+        {
+            let segments = closing::apply(&segments, &changes);
+            let pieces = place(start, heading, &segments);
+            let closing = Closing {
+                gap: gap.norm(),
+                changes,
+            };
+            (segments, pieces, closing)
+        } else {
+            return Err(not_closed(closing::hint(&segments, &placed, gap)));
+        };
         check_simple(&pieces)?;
         let perimeter = segments.iter().map(Segment::length).sum();
         let features = super::feature::collect(&segments, &pieces);
@@ -107,7 +137,14 @@ impl Contour {
             pieces,
             perimeter,
             features,
+            closing,
         })
+    }
+
+    /// How the segments were closed onto the start: the gap they left and the line lengths
+    /// changed to close it.
+    pub fn closing(&self) -> &Closing {
+        &self.closing
     }
 
     /// Start point, m, workpiece frame.

@@ -65,9 +65,10 @@ pub enum WorkpieceError {
         /// Index of the first segment with the name.
         first: usize,
     },
-    /// The end point of the last segment is not the start point.
+    /// The end point of the last segment misses the start point by more than
+    /// [`CLOSE_TOL`](super::CLOSE_TOL).
     #[error(
-        "segments: the contour does not close: it ends at ({end_x_mm:.6}, {end_y_mm:.6}) mm, {gap_mm:.6} mm from the start ({start_x_mm}, {start_y_mm}) mm (at most 1e-6 mm allowed)"
+        "segments: the contour does not close: it ends at ({end_x_mm:.6}, {end_y_mm:.6}) mm, {gap_mm:.6} mm from the start ({start_x_mm}, {start_y_mm}) mm (up to 0.001 mm closes by itself); {fix}"
     )]
     NotClosed {
         /// End point x, mm, workpiece frame.
@@ -80,14 +81,18 @@ pub enum WorkpieceError {
         start_y_mm: f64,
         /// Distance between end and start, mm.
         gap_mm: f64,
+        /// What to change to close it: which line lengths and by how much, or another way.
+        fix: String,
     },
     /// The heading does not turn by exactly +360° over the loop.
     #[error(
-        "segments: the headings turn by {turning_deg}° in total; a closed counter-clockwise contour (pocket on the left) turns by +360°"
+        "segments: the headings turn by {turning_deg}° in total; a closed counter-clockwise contour (pocket on the left) turns by +360° (change the corners and sweeps by {missing_deg}° in all, or end the segments with `{{ close = true }}`)"
     )]
     WrongTurning {
         /// Sum of all corner angles and arc sweeps, degrees.
         turning_deg: f64,
+        /// What the angles miss +360° by, degrees (360 − `turning_deg`).
+        missing_deg: f64,
     },
     /// Two segments of the contour cross or touch away from their shared junction.
     #[error(
@@ -158,6 +163,25 @@ pub enum WorkpieceError {
         /// Crossing y, mm, workpiece frame.
         y_mm: f64,
     },
+    /// The wall `{ close = true }` adds would need a corner of 180° or more (it would run back
+    /// along the wall before it, or leave the start against its heading).
+    #[error(
+        "segments[{index}]: the closing wall needs a corner of {angle_deg}° to meet the walls it joins; a corner turns by less than 180°: add a segment that turns the heading first"
+    )]
+    CloseTurnsBack {
+        /// Index of the `close` segment.
+        index: usize,
+        /// The corner it would need, degrees.
+        angle_deg: f64,
+    },
+    /// `close` is given on a segment other than the last, or as `false`.
+    #[error("segments[{index}].close: {reason}")]
+    Close {
+        /// Index of the segment.
+        index: usize,
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// A scenario segment names no kind or more than one.
     #[error(
         "segments[{index}]: a segment needs exactly one of `line_mm`, `arc_radius_mm` (with `sweep_deg`) or `corner_deg`; {found}"
@@ -209,7 +233,9 @@ impl WorkpieceError {
             | Self::SelfIntersecting { .. } => "segments".to_owned(),
             Self::ConsecutiveCorners { index, .. }
             | Self::ToolPathVanishes { index, .. }
-            | Self::SegmentKind { index, .. } => format!("segments[{index}]"),
+            | Self::SegmentKind { index, .. }
+            | Self::CloseTurnsBack { index, .. } => format!("segments[{index}]"),
+            Self::Close { index, .. } => format!("segments[{index}].close"),
             Self::ToolPathSelfIntersects { first, .. } => format!("segments[{first}]"),
             Self::DuplicateFeatureName { index, .. } => format!("segments[{index}].name"),
             Self::ConcaveArcTooTight { index, .. } | Self::ToolPathCusp { index, .. } => {
@@ -218,6 +244,78 @@ impl WorkpieceError {
             Self::ArcIncomplete { index, missing } => format!("segments[{index}].{missing}"),
             Self::ContourSource { field, .. } => (*field).to_owned(),
             Self::UnknownBuiltin { .. } => "builtin".to_owned(),
+        }
+    }
+}
+
+impl WorkpieceError {
+    /// The same error with every segment index `i` it names replaced by `map(i)`: the
+    /// segments a scenario's `{ close = true }` adds are reported as that segment.
+    pub(super) fn map_segment_indices(self, map: impl Fn(usize) -> usize) -> Self {
+        match self {
+            Self::ConsecutiveCorners { index, previous } => Self::ConsecutiveCorners {
+                index: map(index),
+                previous: map(previous),
+            },
+            Self::DuplicateFeatureName { index, name, first } => Self::DuplicateFeatureName {
+                index: map(index),
+                name,
+                first: map(first),
+            },
+            Self::SelfIntersecting {
+                first,
+                second,
+                x_mm,
+                y_mm,
+            } => Self::SelfIntersecting {
+                first: map(first),
+                second: map(second),
+                x_mm,
+                y_mm,
+            },
+            Self::ToolPathSelfIntersects {
+                first,
+                second,
+                tool_radius_mm,
+                x_mm,
+                y_mm,
+            } => Self::ToolPathSelfIntersects {
+                first: map(first),
+                second: map(second),
+                tool_radius_mm,
+                x_mm,
+                y_mm,
+            },
+            Self::ConcaveArcTooTight {
+                index,
+                radius_mm,
+                tool_radius_mm,
+            } => Self::ConcaveArcTooTight {
+                index: map(index),
+                radius_mm,
+                tool_radius_mm,
+            },
+            Self::ToolPathCusp {
+                index,
+                radius_mm,
+                sweep_deg,
+            } => Self::ToolPathCusp {
+                index: map(index),
+                radius_mm,
+                sweep_deg,
+            },
+            Self::ToolPathVanishes {
+                index,
+                what,
+                tool_radius_mm,
+                detail,
+            } => Self::ToolPathVanishes {
+                index: map(index),
+                what,
+                tool_radius_mm,
+                detail,
+            },
+            other => other,
         }
     }
 }

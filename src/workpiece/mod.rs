@@ -14,6 +14,7 @@
 //! inside the pocket; normals point from the wall into the pocket.
 
 mod builtin;
+mod closing;
 mod collider;
 mod contact;
 mod contour;
@@ -25,12 +26,13 @@ mod segment;
 mod spec;
 
 pub use builtin::{BUILTIN_NAMES, builtin};
+pub use closing::{CLOSE_TOL, LengthChange};
 pub use collider::{
     FACET_MAX_ANGLE, FACET_MAX_SAGITTA, TOOL_COLLISION_GROUP, WALL_BACKING,
     WORKPIECE_COLLISION_GROUP, wall_collider_shape,
 };
 pub use contact::BallContact;
-pub use contour::{ClosestPoint, Contour, ContourPoint};
+pub use contour::{ClosestPoint, Closing, Contour, ContourPoint};
 pub use error::WorkpieceError;
 pub use feature::{Feature, Turn};
 pub use segment::{Segment, SegmentKind};

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use parry3d::shape::SharedShape;
 
 use super::builtin::{BUILTIN_NAMES, builtin};
+use super::closing::close_onto_start;
 use super::collider::wall_collider_shape;
 use super::contour::Contour;
 use super::error::WorkpieceError;
@@ -92,13 +93,16 @@ impl Default for WorkpieceSpec {
 }
 
 /// One user segment as an inline table: exactly one of `line_mm`, `arc_radius_mm` +
-/// `sweep_deg`, or `corner_deg`, plus an optional feature `name`.
+/// `sweep_deg`, or `corner_deg`, plus an optional feature `name`; or, as the last segment,
+/// `close = true`: a straight wall back to the start, with the sharp corners it needs at both
+/// ends (as a CAD sketch closes a profile).
 ///
 /// ```toml
 /// segments = [
 ///   { line_mm = 100.0 },
 ///   { corner_deg = 90.0, name = "A" },                    # > 0 concave, < 0 convex
 ///   { arc_radius_mm = 10.0, sweep_deg = 90.0, name = "B" }, # > 0 concave, < 0 convex
+///   { close = true },                                     # optional, last only
 /// ]
 /// ```
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -116,12 +120,41 @@ pub struct SegmentSpec {
     /// Sharp corner, degrees: > 0 concave, < 0 convex.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub corner_deg: Option<f64>,
-    /// Feature name for per-feature metrics, e.g. `"A"`.
+    /// `true`: a straight wall from the end of the segments before back to the start, with
+    /// the sharp corners it needs; the last segment only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub close: Option<bool>,
+    /// Feature name for per-feature metrics, e.g. `"A"` (on a `close` segment: the name of
+    /// the closing wall).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
 }
 
 impl SegmentSpec {
+    /// Checks a segment with `close` given: `close = true`, alone (a `name` aside), and the
+    /// last of the `count + 1` segments.
+    fn check_close(&self, index: usize) -> Result<(), WorkpieceError> {
+        if self.close != Some(true) {
+            return Err(WorkpieceError::Close {
+                index,
+                reason: "only `close = true` is meaningful (a straight wall back to the start); leave the segment out otherwise",
+            });
+        }
+        let others = [
+            self.line_mm,
+            self.arc_radius_mm,
+            self.sweep_deg,
+            self.corner_deg,
+        ];
+        if others.iter().any(Option::is_some) {
+            return Err(WorkpieceError::SegmentKind {
+                index,
+                found: "found close with another kind's key".to_owned(),
+            });
+        }
+        Ok(())
+    }
+
     /// The SI segment, or an error naming `segments[index]` if the kind is missing or
     /// ambiguous (numbers are validated by [`Contour::new`]).
     pub fn to_segment(&self, index: usize) -> Result<Segment, WorkpieceError> {
@@ -129,10 +162,17 @@ impl SegmentSpec {
             ("line_mm", self.line_mm.is_some()),
             ("arc_radius_mm", self.arc_radius_mm.is_some()),
             ("corner_deg", self.corner_deg.is_some()),
+            ("close", self.close.is_some()),
         ]
         .into_iter()
         .filter_map(|(key, present)| present.then_some(key))
         .collect();
+        if given == ["close"] {
+            return Err(WorkpieceError::Close {
+                index,
+                reason: "`close = true` closes the contour onto its start: it must be the last segment",
+            });
+        }
         let arc_only_sweep = self.sweep_deg.is_some() && self.arc_radius_mm.is_none();
         if given.len() > 1 || (arc_only_sweep && !given.is_empty()) {
             let mut keys = given;
@@ -249,7 +289,9 @@ impl WorkpieceSpec {
     /// feature window ≥ 0). Reachability by the arm is checked elsewhere.
     pub fn build(&self, tool_radius_m: f64) -> Result<Workpiece, WorkpieceError> {
         let contour = self.contour()?;
-        let tool_path = contour.offset_inward(tool_radius_m)?;
+        let tool_path = contour
+            .offset_inward(tool_radius_m)
+            .map_err(|e| e.map_segment_indices(|i| self.user_segment_index(i)))?;
         for (field, what, value) in [
             ("origin_mm[0]", "origin x", self.origin_mm[0]),
             ("origin_mm[1]", "origin y", self.origin_mm[1]),
@@ -296,6 +338,17 @@ impl WorkpieceSpec {
         })
     }
 
+    /// The index among the user's segments of the contour's segment `index`: the segments a
+    /// last `{ close = true }` adds are that segment.
+    fn user_segment_index(&self, index: usize) -> usize {
+        match self.segments.as_deref() {
+            Some([.., last]) if last.close.is_some() => {
+                index.min(self.segments.as_ref().map_or(0, |s| s.len() - 1))
+            }
+            _ => index,
+        }
+    }
+
     /// The validated contour alone (built-in or user segments), without tool or placement
     /// checks.
     pub fn contour(&self) -> Result<Contour, WorkpieceError> {
@@ -325,16 +378,26 @@ impl WorkpieceSpec {
                         field: "segments",
                         reason: "a user contour needs `segments = [...]`",
                     })?;
-                let segments = specs
+                let (close, typed) = match specs.split_last() {
+                    Some((last, before)) if last.close.is_some() => (Some(last), before),
+                    _ => (None, specs),
+                };
+                let segments = typed
                     .iter()
                     .enumerate()
                     .map(|(i, s)| s.to_segment(i))
                     .collect::<Result<Vec<_>, _>>()?;
-                Contour::new(
-                    Point2::new(start[0] * M_PER_MM, start[1] * M_PER_MM),
-                    self.heading_deg.unwrap_or(0.0).to_radians(),
-                    segments,
-                )
+                let start = Point2::new(start[0] * M_PER_MM, start[1] * M_PER_MM);
+                let heading = self.heading_deg.unwrap_or(0.0).to_radians();
+                let segments = match close {
+                    None => segments,
+                    Some(close) => {
+                        close.check_close(typed.len())?;
+                        close_onto_start(start, heading, segments, close.name.clone(), typed.len())?
+                    }
+                };
+                Contour::new(start, heading, segments)
+                    .map_err(|e| e.map_segment_indices(|i| self.user_segment_index(i)))
             }
         }
     }
