@@ -10,6 +10,7 @@ use std::convert::Infallible;
 
 use nalgebra::{Isometry3, Point2, Point3, Vector2, Vector3};
 
+use crate::clock::SimClock;
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 use crate::workpiece::{Contour, Workpiece};
 
@@ -35,7 +36,7 @@ pub struct SpringWallPlant<W> {
     stiffness_n_per_m: f64,
     tool_radius_m: f64,
     friction: f64,
-    time_s: f64,
+    clock: SimClock,
     tool_centre_t: Point2<f64>,
     /// The last command's displacement, m.
     last_displacement_t: Vector2<f64>,
@@ -50,7 +51,7 @@ impl<W: Wall> SpringWallPlant<W> {
             stiffness_n_per_m,
             tool_radius_m,
             friction: 0.0,
-            time_s: 0.0,
+            clock: SimClock::new(),
             tool_centre_t: start_t,
             last_displacement_t: Vector2::zeros(),
         }
@@ -128,7 +129,7 @@ impl<W: Wall> HardwareInterface for SpringWallPlant<W> {
     fn read(&mut self) -> Result<Measurement, Infallible> {
         let force = self.contact_force_t();
         Ok(Measurement {
-            time_s: self.time_s,
+            time_s: self.clock.now_s(),
             tool_centre_t: Point3::new(self.tool_centre_t.x, self.tool_centre_t.y, 0.0),
             pose_t_s: Isometry3::identity(),
             wrench_s: Wrench {
@@ -141,7 +142,7 @@ impl<W: Wall> HardwareInterface for SpringWallPlant<W> {
     fn write(&mut self, command: &CartesianCommand) -> Result<(), Infallible> {
         self.last_displacement_t = command.displacement_t.xy();
         self.tool_centre_t += self.last_displacement_t;
-        self.time_s += command.duration_s;
+        self.clock.advance(1, command.duration_s);
         Ok(())
     }
 }

@@ -32,6 +32,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::clock::SimClock;
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 use crate::robot::{ArmModel, IkError, UrdfError, UrdfSource};
 use crate::sensor::{SensorConfig, WrenchSensor};
@@ -235,8 +236,8 @@ pub struct World {
     base_from_task: Isometry3<f64>,
     /// Commanded tool-centre position, base frame, m.
     target_b: Point3<f64>,
-    /// Time since the run started (after settling and tare), s.
-    time_s: f64,
+    /// Time since the run started (after settling and tare).
+    clock: SimClock,
     /// Length of the last physics step, s.
     last_step_s: f64,
     physics_steps: u64,
@@ -274,7 +275,7 @@ impl World {
             sensor,
             base_from_task,
             target_b,
-            time_s: 0.0,
+            clock: SimClock::new(),
             last_step_s: 0.0,
             physics_steps: 0,
             servo_error_q: [0.0; 5],
@@ -382,7 +383,7 @@ impl HardwareInterface for World {
         let pose = self.model.fk(&q);
         let task_from_base = self.base_from_task.inverse();
         Ok(Measurement {
-            time_s: self.time_s,
+            time_s: self.clock.now_s(),
             tool_centre_t: task_from_base * Point3::from(pose.tool_centre.translation.vector),
             pose_t_s: task_from_base * pose.sensor,
             wrench_s: self.sensor.reading(),
@@ -404,15 +405,15 @@ impl HardwareInterface for World {
             self.arm.set_targets(&q, &rate, dt);
             self.arm.step(dt);
             self.last_step_s = dt;
-            self.time_s += dt;
+            self.clock.advance(1, dt);
             self.physics_steps += 1;
             // The sensor's clock started at power-up, before the settling.
-            let sensor_time = self.config.settle_s + self.time_s;
+            let sensor_time = self.config.settle_s + self.clock.now_s();
             self.sensor
                 .step(sensor_time, dt, &self.arm.flexure_wrench_s());
             if !self.arm.is_finite() {
                 return Err(WorldError::NonFinite {
-                    time_s: self.time_s,
+                    time_s: self.clock.now_s(),
                 });
             }
             let measured = self.arm.joint_angles();
@@ -432,7 +433,7 @@ impl World {
         self.model
             .ik_tool_down(target_b, 0.0, crate::robot::Elbow::Up)
             .map_err(|error| WorldError::Unreachable {
-                time_s: self.time_s,
+                time_s: self.clock.now_s(),
                 error,
             })
     }
