@@ -7,8 +7,11 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
+use scorbot_sim::controller::PhaseKind;
 use scorbot_sim::replay::{LawRun, replay};
-use scorbot_sim::report::figures::{FIGURE_SIZE_PX, FigureError, draw};
+use scorbot_sim::report::figures::{
+    FIGURE_SIZE_PX, FigureError, PATH_FIGURE_SIZE_PX, draw, force_error_stretches, path_errors,
+};
 use scorbot_sim::scenario::Scenario;
 
 mod common;
@@ -59,6 +62,28 @@ fn replayed(scenario: &Scenario) -> Vec<LawRun> {
     runs
 }
 
+/// The size a figure is drawn at: the path figure is taller (the plan, and the error along
+/// the contour beneath).
+fn expected_size(path: &Path) -> (u32, u32) {
+    if path.ends_with("path.png") {
+        PATH_FIGURE_SIZE_PX
+    } else {
+        FIGURE_SIZE_PX
+    }
+}
+
+/// The RGB pixels of the PNG at `path`.
+fn pixels(path: &Path) -> Vec<[u8; 3]> {
+    let file = File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(BufReader::new(file)).read_info().unwrap();
+    let mut buffer = vec![0; reader.output_buffer_size().unwrap()];
+    let frame = reader.next_frame(&mut buffer).unwrap();
+    buffer[..frame.buffer_size()]
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect()
+}
+
 /// Decodes `path` as a PNG: its size and the number of distinct colours.
 fn decode(path: &Path) -> ((u32, u32), usize) {
     let file = File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -92,7 +117,7 @@ fn a_compared_replay_draws_the_force_path_and_feature_figures() {
     assert_eq!(written, expected);
     for path in &written {
         let (size, colours) = decode(path);
-        assert_eq!(size, FIGURE_SIZE_PX, "{}", path.display());
+        assert_eq!(size, expected_size(path), "{}", path.display());
         assert!(
             colours > 16,
             "{}: only {colours} colours, a blank figure",
@@ -118,7 +143,7 @@ fn drawing_again_replaces_the_figures_whole() {
     assert_eq!(first, second);
     assert_eq!(file_names(&dir), ["feature_B.png", "force.png", "path.png"]);
     for path in &second {
-        assert_eq!(decode(path).0, FIGURE_SIZE_PX, "{}", path.display());
+        assert_eq!(decode(path).0, expected_size(path), "{}", path.display());
     }
 }
 
@@ -168,7 +193,7 @@ fn a_run_that_never_touches_still_draws_what_there_is() {
 
     assert_eq!(written.len(), 3);
     for path in &written {
-        assert_eq!(decode(path).0, FIGURE_SIZE_PX, "{}", path.display());
+        assert_eq!(decode(path).0, expected_size(path), "{}", path.display());
     }
 }
 
@@ -192,4 +217,116 @@ fn a_figure_that_cannot_be_renamed_into_place_leaves_no_temporary_file() {
         "{error}"
     );
     assert_eq!(file_names(&dir), ["force.png"], "no temporary file");
+}
+
+#[test]
+fn the_path_errors_are_each_rebuilt_points_distance_to_the_wall_found_by_brute_force() {
+    let scenario = scenario();
+    let runs = replayed(&scenario);
+    let contour = scenario.workpiece.contour();
+    // The wall sampled every 20 µm, the nearest sample then refined by ternary search along
+    // the arc length (the distance is unimodal within a sample's spacing of its minimum).
+    let step = 20e-6;
+    let wall: Vec<(f64, nalgebra::Point2<f64>)> = (0..(contour.perimeter() / step) as usize)
+        .map(|i| {
+            let s = i as f64 * step;
+            (s, contour.point_at(s).position)
+        })
+        .collect();
+    let nearest = |point: nalgebra::Point2<f64>| -> (f64, f64) {
+        let (s0, _) = wall
+            .iter()
+            .map(|&(s, q)| (s, (q - point).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        let distance = |s: f64| (contour.point_at(s).position - point).norm();
+        let (mut low, mut high) = (s0 - step, s0 + step);
+        for _ in 0..100 {
+            let (a, b) = (low + (high - low) / 3.0, high - (high - low) / 3.0);
+            if distance(a) < distance(b) {
+                high = b;
+            } else {
+                low = a;
+            }
+        }
+        let s = (low + high) / 2.0;
+        (s.rem_euclid(contour.perimeter()), distance(s))
+    };
+    for run in &runs {
+        let errors = path_errors(contour, run);
+        let kept = errors.iter().filter(|e| e.kept).count();
+        assert_eq!(
+            kept,
+            run.path
+                .samples
+                .iter()
+                .filter(|s| s.kept_point().is_some())
+                .count()
+        );
+        let with_points = run
+            .path
+            .samples
+            .iter()
+            .filter(|s| s.compensated_t.is_some());
+        assert_eq!(errors.len(), with_points.clone().count());
+        for (error, sample) in errors.iter().zip(with_points).step_by(25) {
+            let (s, distance) = nearest(sample.compensated_t.unwrap());
+            assert!(
+                (error.error_mm.abs() - distance * 1e3).abs() < 1e-9,
+                "{error:?} against {distance} m"
+            );
+            let along = (error.s_mm - s * 1e3).abs();
+            let wrapped = along.min(contour.perimeter() * 1e3 - along);
+            assert!(
+                wrapped < 0.02 || error.error_mm.abs() > 0.5,
+                "{error:?} against s = {s}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_force_error_panel_draws_e_of_k_in_contact_only() {
+    let scenario = scenario();
+    for run in replayed(&scenario) {
+        let rows = &run.record.rows;
+        let stretches = force_error_stretches(rows);
+        let tracking: Vec<_> = rows
+            .iter()
+            .filter(|r| r.phase == PhaseKind::Tracking)
+            .collect();
+        assert_eq!(
+            stretches.iter().map(Vec::len).sum::<usize>(),
+            tracking.len()
+        );
+        for (point, row) in stretches.iter().flatten().zip(&tracking) {
+            assert_eq!(point.0, row.time_s);
+            // e = F_set − F_n, exactly 0 within a part per billion of the set point.
+            let error = run.record.setpoint_n - row.contact_force_n();
+            assert!(
+                point.1 == error || (point.1 == 0.0 && error.abs() <= 1e-9 * run.record.setpoint_n)
+            );
+        }
+    }
+}
+
+#[test]
+fn fig07s_path_figure_shows_both_laws() {
+    let scenario = scenario();
+    let runs = replayed(&scenario);
+    let dir = scratch("fig07s_path_figure_shows_both_laws");
+    draw(&scenario, &runs, &dir).unwrap_or_else(|e| panic!("{e}"));
+    let path = pixels(&dir.join("path.png"));
+    // The second law's rebuilt wall points and tool-centre line, in their own colours.
+    let count =
+        |pixels: &[[u8; 3]], colour: [u8; 3]| pixels.iter().filter(|p| **p == colour).count();
+    // The constant law's rebuilt wall points, far more than its two legend entries' 300.
+    assert!(
+        count(&path, [140, 86, 75]) > 1000,
+        "{}",
+        count(&path, [140, 86, 75])
+    );
+    draw(&scenario, &runs[..1], &dir).unwrap_or_else(|e| panic!("{e}"));
+    let alone = pixels(&dir.join("path.png"));
+    assert_eq!(count(&alone, [140, 86, 75]), 0);
 }

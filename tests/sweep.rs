@@ -8,10 +8,20 @@ use std::process::{Command, Output};
 
 mod common;
 use common::{scorbot, scratch};
+use scorbot_sim::report::figures;
 use scorbot_sim::sweep::{SweepDir, VariantResult};
 
 /// A sweep of 20 short variants on the ideal plant (Fig. 8's part), with a random and a grid
 /// perturbation, written into `dir` with its base scenario.
+/// Width and height of the PNG at `path`, px.
+fn png_size(path: &Path) -> (u32, u32) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    (reader.info().width, reader.info().height)
+}
+
 fn small_sweep(dir: &Path) -> PathBuf {
     let base = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml"),
@@ -354,6 +364,13 @@ fn the_report_counts_what_the_results_say() {
     assert_eq!(report["worst"].as_array().map(Vec::len), Some(10));
     for file in ["report.md", "histograms.png", "sensitivity.png"] {
         assert!(planned.join(file).is_file(), "{file}");
+    }
+    // Four metrics, two perturbations: each figure's grid is sized to its panels.
+    for (file, count) in [("histograms.png", 4), ("sensitivity.png", 2)] {
+        let size = png_size(&planned.join(file));
+        assert_eq!(size, figures::panels_size_px(count), "{file}");
+        let (columns, rows) = (size.0 / figures::PANEL_SIZE_PX.0, count.div_ceil(2) as u32);
+        assert!(columns * rows >= count as u32 && size.1 >= rows * figures::PANEL_SIZE_PX.1);
     }
     assert!(
         text(&output).contains("| force_rms_error_n |"),

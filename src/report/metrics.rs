@@ -18,7 +18,7 @@ use serde::Serialize;
 use super::path::{JudgedPath, PathSample, first_contact, loop_start};
 use crate::controller::{FrictionCompensation, PhaseKind, RejectReason};
 use crate::runner::{RunRecord, TraceRow};
-use crate::workpiece::{SegmentKind, Workpiece};
+use crate::workpiece::Workpiece;
 
 /// Every figure of one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -255,13 +255,7 @@ pub fn compute(
     }
 
     // Arc lengths of every sharp corner, named or not.
-    let sharp_corners: Vec<f64> = contour
-        .segments()
-        .iter()
-        .enumerate()
-        .filter(|(_, segment)| matches!(segment.kind, SegmentKind::Corner { .. }))
-        .filter_map(|(index, _)| contour.segment_span(index).map(|(start, _)| start))
-        .collect();
+    let sharp_corners = contour.sharp_corners();
     let perimeter = contour.perimeter();
     let near_sharp_corner = |s: f64| {
         sharp_corners.iter().any(|&corner| {

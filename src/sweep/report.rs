@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::outcome::{SweepDir, VariantResult};
 use crate::output::{self, OutputError};
-use crate::report::figures::{self, FigureError, Panel, PanelKind};
+use crate::report::figures::{self, FigureError, Panel, PanelKind, Threshold};
 
 /// Percentiles of one figure over the variants that have it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -213,21 +213,38 @@ pub fn write(
             })
             .collect()
     };
+    let pass = &sweep.sweep.pass;
     let main = [
-        ("force_rms_error_n", "force RMS error [N]"),
+        (
+            "force_rms_error_n",
+            "force RMS error",
+            "N",
+            pass.max_force_rms_n,
+        ),
         (
             "path_away_max_mm",
-            "path error away from sharp corners, max [mm]",
+            "path error away from sharp corners, max",
+            "mm",
+            pass.max_path_away_mm,
         ),
-        ("true_normal_rms_n", "true normal-force RMS error [N]"),
-        ("sim_time_s", "loop time [s]"),
+        (
+            "true_normal_rms_n",
+            "true normal-force RMS error",
+            "N",
+            pass.max_true_normal_rms_n,
+        ),
+        ("sim_time_s", "loop time", "s", None),
     ];
     let histograms: Vec<Panel> = main
         .iter()
-        .map(|(name, desc)| Panel {
-            title: (*name).to_owned(),
-            x_desc: (*desc).to_owned(),
+        .map(|&(name, what, unit, bound)| Panel {
+            title: format!("{what} ({name})"),
+            x_desc: format!("{what} [{unit}]"),
             kind: PanelKind::Histogram(metric(name).into_iter().map(|(_, v)| v).collect()),
+            threshold: bound.map(|value| Threshold {
+                value,
+                label: figures::threshold_label(value, unit),
+            }),
         })
         .collect();
     let histogram_file = dir.join("histograms.png");
@@ -242,15 +259,19 @@ pub fn write(
         .perturbations
         .iter()
         .map(|p| Panel {
-            title: format!("path error against {}", p.key),
+            title: format!("path error away from sharp corners against {}", p.key),
             x_desc: p.key.clone(),
+            threshold: pass.max_path_away_mm.map(|value| Threshold {
+                value,
+                label: figures::threshold_label(value, "mm"),
+            }),
             kind: PanelKind::Scatter {
                 points: sweep
                     .variants
                     .iter()
                     .filter_map(|v| Some((*v.values.get(&p.key)?, *path_by_index.get(&v.index)?)))
                     .collect(),
-                y_desc: "path max away [mm]".to_owned(),
+                y_desc: "path error away, max [mm]".to_owned(),
             },
         })
         .collect();

@@ -175,6 +175,16 @@ impl Contour {
             .map(|p| (p.s0, p.s0 + p.geometry.length()))
     }
 
+    /// The arc length of every sharp corner, named or not, m, in traversal order.
+    pub fn sharp_corners(&self) -> Vec<f64> {
+        self.segments
+            .iter()
+            .zip(&self.pieces)
+            .filter(|(segment, _)| matches!(segment.kind, SegmentKind::Corner { .. }))
+            .map(|(_, piece)| piece.s0)
+            .collect()
+    }
+
     /// The named features, in traversal order.
     pub fn features(&self) -> &[Feature] {
         &self.features
