@@ -187,6 +187,13 @@ where
             Ok(measurement) => measurement,
             Err(error) => break RunEnd::Hardware(error.to_string()),
         };
+        // No command runs past the limit: the period starting now must end by it (within
+        // a part per billion of a period, for a limit a whole number of periods long).
+        if measurement.time_s + period > max_duration_s + 1e-9 * period {
+            break RunEnd::TimeLimit {
+                limit_s: max_duration_s,
+            };
+        }
         let true_force_t = hardware.true_contact_force_t();
         let probe_centre_t = hardware.true_probe_centre_t();
         let step = match panic::catch_unwind(AssertUnwindSafe(|| controller.update(&measurement))) {
@@ -227,11 +234,6 @@ where
         match step.phase {
             Phase::Finished(reason) => break RunEnd::Finished(reason),
             Phase::Stopped(reason) => break RunEnd::Stopped(reason),
-            _ if measurement.time_s + period > max_duration_s => {
-                break RunEnd::TimeLimit {
-                    limit_s: max_duration_s,
-                };
-            }
             _ => {}
         }
     };
