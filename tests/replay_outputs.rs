@@ -96,8 +96,12 @@ fn metrics_json_has_every_documented_field_and_trace_csv_every_period() {
     };
     let mut kept = 0;
     let mut judged = 0;
-    for pair in rows.windows(2) {
-        assert!(number(&pair[1], "time_s") > number(&pair[0], "time_s"));
+    // Period k is at k × 10 ms, written as its decimal (0.07, not 0.07000000000000001).
+    for (k, row) in rows.iter().enumerate() {
+        let time = text(row, "time_s");
+        let (whole, hundredths) = (k / 100, k % 100);
+        let decimal: f64 = format!("{whole}.{hundredths:02}").parse().unwrap();
+        assert_eq!(time, decimal.to_string(), "period {k}");
     }
     for row in &rows {
         let (fx, fy) = (number(row, "force_x_n"), number(row, "force_y_n"));
