@@ -74,7 +74,11 @@ fn assert_closed(point: Point, run: &LawRun) {
 /// min(1, 100 Hz/rate)).
 fn dither_n(point: Point) -> f64 {
     let scenario = scenario(point, PlantKind::Ideal);
-    let law = scenario.controller.step_law();
+    let law = scenario
+        .controller
+        .law()
+        .step_law()
+        .expect("fig08 runs a step law");
     point.stiffness_n_per_mm * 1e3 * law.step_m(1e-9).abs()
 }
 
@@ -142,7 +146,7 @@ proptest! {
     #[test]
     fn the_scaled_sets_never_overshoot(point in point_strategy()) {
         let scenario = scenario(point, PlantKind::Ideal);
-        let scorbot_sim::controller::StepLaw::Fuzzy(law) = scenario.controller.step_law() else {
+        let Some(scorbot_sim::controller::StepLaw::Fuzzy(law)) = scenario.controller.law().step_law() else {
             panic!("fig08 runs the fuzzy law");
         };
         let operating = OperatingPoint {

@@ -1,5 +1,6 @@
 //! The `scorbot-sim` command line: argument parsing and wiring only.
 
+mod bench_laws;
 mod check;
 mod curve;
 mod equivalence;
@@ -122,6 +123,10 @@ enum Command {
     /// The controller side of a link: run the scenario's controller against a `serve`
     /// process; write what `run` writes (from what came over the wire) and link.json.
     Control(link::ControlArgs),
+    /// Every normal law (fuzzy, constant, pi, admittance) on a set of scenarios at feeds 5 to
+    /// 50 mm/s: report.md, report.json and plots, and each law's highest feed meeting the
+    /// constraints.
+    BenchLaws(bench_laws::BenchLawsArgs),
     /// Robustness sweeps: plan, run (one variant, or all here), status, report.
     Sweep {
         #[command(subcommand)]
@@ -274,13 +279,23 @@ pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
         Command::Serve(args) => link::serve(&args),
         Command::Control(args) => link::control(&args, source),
         Command::Sweep { command } => sweep::sweep(command, available_cores(), source),
+        Command::BenchLaws(args) => match bench_laws::bench_laws(&args, available_cores()) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(error) => bad_input(&error),
+        },
         Command::ControllerCurve { scenario, format } => {
             let (law, setpoint_n) = match scenario {
                 Some(path) => match Scenario::load(&path) {
-                    Ok(s) => (
-                        s.controller.step_law().clone(),
-                        s.controller.config().setpoint_n,
-                    ),
+                    Ok(s) => match s.controller.law().step_law() {
+                        Some(law) => (law.clone(), s.controller.config().setpoint_n),
+                        None => {
+                            return bad_input(&format!(
+                                "{}: controller.law: the {} law has a state (its step depends on the errors before), so it has no curve of step against error; controller-curve draws the fuzzy and constant laws",
+                                path.display(),
+                                s.controller.law().name()
+                            ));
+                        }
+                    },
                     Err(error) => return bad_input(&error),
                 },
                 None => match FuzzyStepLaw::new(FuzzySets::default()) {

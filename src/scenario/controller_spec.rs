@@ -5,9 +5,9 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    ConfigError, ConstantStep, FeedConfig, FrictionCompensation, FrictionConfig, FuzzySets,
-    FuzzyStepLaw, LoopClosure, OperatingPoint, StepLaw, TrackingConfig, TrackingController,
-    Trapezoid, TravelDirection,
+    AdmittanceGains, AdmittanceLaw, ConfigError, ConstantStep, FeedConfig, FrictionCompensation,
+    FrictionConfig, FuzzySets, FuzzyStepLaw, LoopClosure, NormalLaw, OperatingPoint, PiGains,
+    PiLaw, StepLaw, TrackingConfig, TrackingController, Trapezoid, TravelDirection,
 };
 use crate::units::STANDARD_GRAVITY;
 
@@ -20,6 +20,21 @@ pub enum LawKind {
     Fuzzy,
     /// The paper's constant-step baseline.
     Constant,
+    /// PI force control (`[controller.pi]`).
+    Pi,
+    /// A virtual mass–damper driven by the force error (`[controller.admittance]`).
+    Admittance,
+}
+
+impl LawKind {
+    /// The law `report.compare_laws` runs beside this one: the constant step beside the fuzzy
+    /// law (the paper's Fig. 7), the paper's fuzzy law beside any other.
+    pub fn compared(self) -> Self {
+        match self {
+            Self::Fuzzy => Self::Constant,
+            Self::Constant | Self::Pi | Self::Admittance => Self::Fuzzy,
+        }
+    }
 }
 
 /// Travel direction, as written in a scenario.
@@ -69,7 +84,7 @@ impl From<FrictionCompensationSpec> for FrictionCompensation {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSpec {
-    /// `fuzzy` or `constant`. Default `fuzzy`.
+    /// `fuzzy`, `constant`, `pi` or `admittance`. Default `fuzzy`.
     pub law: LawKind,
     /// Contact force set point, kgf. Default 0.55 (the paper's).
     pub setpoint_kgf: f64,
@@ -112,6 +127,42 @@ pub struct ControllerSpec {
     /// scenario's operating point ([`FuzzySets::for_operating_point`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fuzzy: Option<FuzzySetsSpec>,
+    /// The PI law's gains (`law = "pi"`); each unset one is the default for the operating
+    /// point ([`PiGains::for_contact`]).
+    pub pi: PiSpec,
+    /// The admittance law's parameters (`law = "admittance"`); each unset one is the default
+    /// for the operating point ([`AdmittanceGains::for_contact`]).
+    pub admittance: AdmittanceSpec,
+}
+
+/// `[controller.pi]`: v = Kp·e + Ki·∫e toward the wall, at most `max_speed_mm_s`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PiSpec {
+    /// Kp, mm/s per N. Default 0.3 / (k·T): a loop gain of 0.3 per period.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kp_mm_s_per_n: Option<f64>,
+    /// Ki, mm/s² per N. Default Kp / (10 T).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ki_mm_s2_per_n: Option<f64>,
+    /// The fastest normal motion, mm/s (the approach speed). Default 20.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_speed_mm_s: Option<f64>,
+}
+
+/// `[controller.admittance]`: M·a + D·v = e along the normal, at most `max_speed_mm_s`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdmittanceSpec {
+    /// Virtual mass M, kg. Default k / (0.3/T)²: ω·T = 0.3 against the contact.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Virtual damping D, N·s/m. Default 2√(k·M): critical damping.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping_n_s_per_m: Option<f64>,
+    /// The fastest normal motion, mm/s. Default 20.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_speed_mm_s: Option<f64>,
 }
 
 impl Default for ControllerSpec {
@@ -137,6 +188,8 @@ impl Default for ControllerSpec {
             feed: FeedSpec::default(),
             loop_closure: LoopClosureSpec::default(),
             fuzzy: None,
+            pi: PiSpec::default(),
+            admittance: AdmittanceSpec::default(),
         }
     }
 }
@@ -277,11 +330,43 @@ impl ControllerSpec {
         }
     }
 
-    /// The step law this spec selects, against a contact of `stiffness_n_per_m`. A fuzzy
+    /// The normal law this spec selects, against a contact of `stiffness_n_per_m`. A fuzzy
     /// law must regulate that contact without overshoot (see
     /// [`FuzzyStepLaw::gain_range`]): the scaled defaults do by construction, sets written
     /// in the scenario are checked.
-    pub fn step_law(&self, stiffness_n_per_m: f64) -> Result<StepLaw, ControllerSpecError> {
+    pub fn normal_law(&self, stiffness_n_per_m: f64) -> Result<NormalLaw, ControllerSpecError> {
+        let period_s = 1.0 / self.rate_hz;
+        let mm = |value: Option<f64>, default_si: f64| value.map_or(default_si, |v| v * 1e-3);
+        match self.law {
+            LawKind::Pi => {
+                let default = PiGains::for_contact(stiffness_n_per_m, period_s);
+                let gains = PiGains {
+                    kp_m_per_s_n: mm(self.pi.kp_mm_s_per_n, default.kp_m_per_s_n),
+                    ki_m_per_s2_n: mm(self.pi.ki_mm_s2_per_n, default.ki_m_per_s2_n),
+                    max_speed_m_s: mm(self.pi.max_speed_mm_s, default.max_speed_m_s),
+                };
+                PiLaw::new(gains, period_s)
+                    .map(NormalLaw::Pi)
+                    .map_err(translate)
+            }
+            LawKind::Admittance => {
+                let default = AdmittanceGains::for_contact(stiffness_n_per_m, period_s);
+                let spec = &self.admittance;
+                let gains = AdmittanceGains {
+                    mass_kg: spec.mass_kg.unwrap_or(default.mass_kg),
+                    damping_n_s_per_m: spec.damping_n_s_per_m.unwrap_or(default.damping_n_s_per_m),
+                    max_speed_m_s: mm(spec.max_speed_mm_s, default.max_speed_m_s),
+                };
+                AdmittanceLaw::new(gains, period_s)
+                    .map(NormalLaw::Admittance)
+                    .map_err(translate)
+            }
+            LawKind::Fuzzy | LawKind::Constant => self.step_law(stiffness_n_per_m).map(Into::into),
+        }
+    }
+
+    /// The memoryless step law (fuzzy or constant) this spec selects.
+    fn step_law(&self, stiffness_n_per_m: f64) -> Result<StepLaw, ControllerSpecError> {
         match self.law {
             LawKind::Fuzzy => {
                 let law =
@@ -305,9 +390,11 @@ impl ControllerSpec {
                 }
                 Ok(StepLaw::Fuzzy(law))
             }
-            LawKind::Constant => ConstantStep::new(self.constant_step_mm * 1e-3)
-                .map(StepLaw::Constant)
-                .map_err(translate),
+            LawKind::Constant | LawKind::Pi | LawKind::Admittance => {
+                ConstantStep::new(self.constant_step_mm * 1e-3)
+                    .map(StepLaw::Constant)
+                    .map_err(translate)
+            }
         }
     }
 
@@ -354,7 +441,7 @@ impl ControllerSpec {
     /// Builds the controller for a contact of `stiffness_n_per_m`, with errors that name
     /// the scenario key.
     pub fn build(&self, stiffness_n_per_m: f64) -> Result<TrackingController, ControllerSpecError> {
-        TrackingController::new(self.tracking_config(), self.step_law(stiffness_n_per_m)?)
+        TrackingController::new(self.tracking_config(), self.normal_law(stiffness_n_per_m)?)
             .map_err(translate)
     }
 }
@@ -396,6 +483,12 @@ fn scenario_key(parameter: &str) -> (String, Option<f64>) {
             1e3,
         ),
         ("error_universe_n", "fuzzy.error_universe_n", 1.0),
+        ("pi.kp", "pi.kp_mm_s_per_n", 1e3),
+        ("pi.ki", "pi.ki_mm_s2_per_n", 1e3),
+        ("pi.max_speed", "pi.max_speed_mm_s", 1e3),
+        ("admittance.mass", "admittance.mass_kg", 1.0),
+        ("admittance.damping", "admittance.damping_n_s_per_m", 1.0),
+        ("admittance.max_speed", "admittance.max_speed_mm_s", 1e3),
     ];
     if parameter == "period_s" {
         return ("rate_hz".to_owned(), None);

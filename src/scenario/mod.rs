@@ -26,8 +26,8 @@ use crate::workpiece::{Workpiece, WorkpieceSpec};
 use crate::world::{ArmPlant, WorldConfig};
 
 pub use controller_spec::{
-    ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec, FrictionCompensationSpec,
-    FuzzySetsSpec, LawKind, LoopClosureSpec,
+    AdmittanceSpec, ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec,
+    FrictionCompensationSpec, FuzzySetsSpec, LawKind, LoopClosureSpec, PiSpec,
 };
 pub use error::ScenarioError;
 pub use ranges::{KeyRange, RANGES};
@@ -330,10 +330,7 @@ impl Scenario {
             .map_err(|message| invalid("run.max_duration_s", message))?;
         let compared_controller = if spec.report.compare_laws {
             let other = ControllerSpec {
-                law: match spec.controller.law {
-                    LawKind::Fuzzy => LawKind::Constant,
-                    LawKind::Constant => LawKind::Fuzzy,
-                },
+                law: spec.controller.law.compared(),
                 ..spec.controller.clone()
             };
             Some(

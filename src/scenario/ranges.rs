@@ -110,6 +110,30 @@ pub const RANGES: &[KeyRange] = &[
     range!("controller.constant_step_mm", 0.0001, 1.0, |s| one(s
         .controller
         .constant_step_mm)),
+    range!("controller.pi.kp_mm_s_per_n", 0.001, 1000.0, |s| vec![
+        s.controller.pi.kp_mm_s_per_n
+    ]),
+    range!("controller.pi.ki_mm_s2_per_n", 0.0, 100000.0, |s| vec![
+        s.controller.pi.ki_mm_s2_per_n
+    ]),
+    range!("controller.pi.max_speed_mm_s", 0.1, 1000.0, |s| vec![
+        s.controller.pi.max_speed_mm_s
+    ]),
+    range!("controller.admittance.mass_kg", 0.001, 10000.0, |s| vec![
+        s.controller.admittance.mass_kg
+    ]),
+    range!(
+        "controller.admittance.damping_n_s_per_m",
+        0.1,
+        1000000.0,
+        |s| vec![s.controller.admittance.damping_n_s_per_m]
+    ),
+    range!(
+        "controller.admittance.max_speed_mm_s",
+        0.1,
+        1000.0,
+        |s| vec![s.controller.admittance.max_speed_mm_s]
+    ),
     range!("controller.contact_threshold_n", 0.01, 50.0, |s| {
         one(s.controller.contact_threshold_n)
     }),

@@ -12,6 +12,8 @@
 //!   what a controller is doing and why its run ended.
 //! - [`FuzzyStepLaw`]: Table 1 of the paper with exact centre-of-gravity defuzzification;
 //!   [`ConstantStep`] is the paper's constant-step baseline; both behind [`StepLaw`].
+//!   [`PiLaw`] (PI force control) and [`AdmittanceLaw`] (a virtual mass–damper) are the
+//!   classical laws beside them; [`NormalLaw`] is any of the four.
 //! - [`TrackingController`]: approach, tracking, recovery, loop closure and safety stops.
 //! - [`ContactSample`] and [`RejectionFilter`]: radius compensation of the recorded tool path
 //!   into the workpiece path, and the filter that drops improper samples first.
@@ -19,6 +21,7 @@
 //! SI units throughout (m, N, s, rad); [`units`] holds the one constant the paper's kgf needs.
 #![warn(missing_docs)]
 
+mod admittance_law;
 mod compensation;
 mod controller;
 mod direction;
@@ -28,13 +31,16 @@ mod friction;
 mod fuzzy;
 mod interface;
 mod membership;
+mod normal_law;
 mod operating_point;
 mod phase;
+mod pi_law;
 mod sliding_onset;
 mod step_law;
 mod tracking;
 pub mod units;
 
+pub use admittance_law::{AdmittanceGains, AdmittanceLaw};
 pub use compensation::{
     ContactSample, FilterReport, NormalSource, RadiusCompensation, RejectReason, RejectionFilter,
     RejectionFilterConfig, Verdict,
@@ -50,8 +56,10 @@ pub use friction::{
 pub use fuzzy::{ErrorTerm, FuzzySets, FuzzyStepLaw, RULES, StepTerm};
 pub use interface::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 pub use membership::Trapezoid;
+pub use normal_law::NormalLaw;
 pub use operating_point::{GainRange, OperatingPoint};
 pub use phase::{FinishReason, Phase, PhaseKind, StopReason};
+pub use pi_law::{PiGains, PiLaw};
 pub use step_law::{ConstantStep, StepLaw};
 pub use tracking::{
     LoopClosure, SETPOINT_MATCH_FRACTION, SETTLED_FRACTION, TrackingConfig, TrackingController,

@@ -11,9 +11,9 @@ use super::friction::{
     self, FrictionCompensation, FrictionConfig, FrictionIdentification, SlideDetector,
 };
 use super::interface::{CartesianCommand, HardwareInterface, Measurement};
+use super::normal_law::NormalLaw;
 use super::phase::{FinishReason, Phase, StopReason};
 use super::sliding_onset::OnsetInput;
-use super::step_law::StepLaw;
 use super::units::STANDARD_GRAVITY;
 
 /// When the contour counts as traced.
@@ -262,7 +262,7 @@ impl TrackingConfig {
 pub struct TrackingController {
     config: TrackingConfig,
     search_t: Vector2<f64>,
-    step_law: StepLaw,
+    law: NormalLaw,
     feed: Feed,
     phase: Phase,
     start_t: Option<Point2<f64>>,
@@ -299,14 +299,15 @@ const STEADY_FRACTION: f64 = 0.2;
 pub const SETPOINT_MATCH_FRACTION: f64 = 1e-9;
 
 impl TrackingController {
-    /// Builds the controller, rejecting invalid parameters with an error naming them.
-    pub fn new(config: TrackingConfig, step_law: StepLaw) -> Result<Self, ConfigError> {
+    /// Builds the controller with the normal law `law` (a [`StepLaw`](super::StepLaw)
+    /// converts), rejecting invalid parameters with an error naming them.
+    pub fn new(config: TrackingConfig, law: impl Into<NormalLaw>) -> Result<Self, ConfigError> {
         config.validate()?;
         Ok(Self {
             search_t: config.search_direction_t.normalize(),
             feed: Feed::new(config.feed),
             config,
-            step_law,
+            law: law.into(),
             phase: Phase::Approach,
             start_t: None,
             first_contact_t: None,
@@ -329,9 +330,9 @@ impl TrackingController {
         &self.config
     }
 
-    /// The normal step law in force.
-    pub fn step_law(&self) -> &StepLaw {
-        &self.step_law
+    /// The normal law in force.
+    pub fn law(&self) -> &NormalLaw {
+        &self.law
     }
 
     /// The current phase.
@@ -478,7 +479,7 @@ impl TrackingController {
         }
 
         let error_n = self.force_error_n(normal_force_n);
-        let law_step_m = self.step_law.step_m(error_n);
+        let law_step_m = self.law.step_m(error_n, self.phase == Phase::Tracking);
         let period = self.config.period_s;
         let (displacement, normal_step_m, feed_m_s) = match self.phase {
             Phase::Tracking => {
@@ -591,7 +592,7 @@ impl TrackingController {
 /// `constant`).
 impl Controller for TrackingController {
     fn name(&self) -> &str {
-        self.step_law.name()
+        self.law.name()
     }
 
     fn period_s(&self) -> f64 {

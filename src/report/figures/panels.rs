@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use super::FigureError;
 use super::canvas::{
     AXIS_DESC_PX, Area, LEGEND_PX, Plot, RUN_COLOURS, axes, bounds, chart, dashed_line, font,
-    legend, padded, paint_png, tick_label, titled,
+    legend, legend_line, padded, paint_png, tick_label, titled,
 };
 
 /// The size of one panel, px: a chart with ticks that do not touch and a readable title.
@@ -51,6 +51,13 @@ pub enum PanelKind {
     Scatter {
         /// The points.
         points: Vec<(f64, f64)>,
+        /// What the y axis shows, with its unit.
+        y_desc: String,
+    },
+    /// Named lines through points (x, y), one colour each, with a legend.
+    Lines {
+        /// Each line's name and its points, in x order.
+        series: Vec<(String, Vec<(f64, f64)>)>,
         /// What the y axis shows, with its unit.
         y_desc: String,
     },
@@ -171,6 +178,34 @@ fn draw_panel(area: &Area, panel: &Panel) -> Result<(), Plot> {
                 )?;
                 legend(&mut chart, SeriesLabelPosition::UpperRight)?;
             }
+        }
+        PanelKind::Lines { series, y_desc } => {
+            let finite = |(x, y): &(f64, f64)| x.is_finite() && y.is_finite();
+            let all = series
+                .iter()
+                .flat_map(|(_, p)| p.iter().copied().filter(finite));
+            let Some([x, y]) = bounds(all) else {
+                return no_data(&area, &panel.x_desc);
+            };
+            let x = padded(x.start, x.end, 0.03, 1e-9);
+            let y = with_threshold(y.start.min(0.0)..y.end, threshold.map(|t| t.value));
+            let y = padded(y.start, y.end, 0.05, 1e-9);
+            let mut chart = chart(&area, x.clone(), y)?;
+            axes(&mut chart, &panel.x_desc, y_desc)?;
+            for (index, (name, points)) in series.iter().enumerate() {
+                let colour = RUN_COLOURS[index % RUN_COLOURS.len()];
+                let points: Vec<(f64, f64)> = points.iter().copied().filter(finite).collect();
+                chart.draw_series(points.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+                chart
+                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+                    .label(name.clone())
+                    .legend(legend_line(colour.stroke_width(4)));
+            }
+            if let Some(t) = threshold {
+                let label = Some(t.label.clone());
+                dashed_line(&mut chart, (x.start, t.value), (x.end, t.value), label)?;
+            }
+            legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         }
     }
     Ok(())

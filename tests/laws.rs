@@ -1,0 +1,191 @@
+//! The classical laws beside the paper's (`law = "pi"`, `law = "admittance"`) and the
+//! benchmark of all four (`bench-laws`).
+//!
+//! | what | test |
+//! |---|---|
+//! | each classical law, default gains, on every scenario of the repository: completes, the true contact force never past the safety limit | `each_classical_law_completes_every_scenario_within_the_safety_limit` |
+//! | on the ideal plant each settles on the set point as its closed-loop recursion says | `on_the_ideal_plant_each_law_settles_on_the_set_point` |
+//! | bench-laws: every law × feed × scenario cell, each law's highest feed recomputed from the cells | `bench_laws_reports_every_cell_and_each_laws_highest_feed` |
+//! | a dynamic law has no step curve: controller-curve says so in one line | `controller_curve_of_a_dynamic_law_is_one_line_of_bad_input` |
+
+use std::path::{Path, PathBuf};
+
+use scorbot_sim::replay::replay;
+use scorbot_sim::scenario::{LawKind, Scenario};
+use serde_json::Value;
+
+mod common;
+use common::{scorbot, scratch};
+
+const CLASSICAL: [LawKind; 2] = [LawKind::Pi, LawKind::Admittance];
+
+fn scenario_files() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// `base` with `law` and no comparison run.
+fn with_law(base: &Scenario, law: LawKind) -> Scenario {
+    let mut spec = base.spec.clone();
+    spec.controller.law = law;
+    spec.report.compare_laws = false;
+    Scenario::from_spec(&base.path, spec).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn each_classical_law_completes_every_scenario_within_the_safety_limit() {
+    for file in scenario_files() {
+        let base = Scenario::load(&file).unwrap();
+        for law in CLASSICAL {
+            let scenario = with_law(&base, law);
+            let limit_n = scenario.controller.config().max_force_n;
+            let runs = replay(&scenario, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+            let run = &runs[0];
+            let name = format!("{} with {}", base.name(), run.law);
+            assert!(
+                run.metrics.completed,
+                "{name}: {:?}",
+                run.metrics.stop_reason
+            );
+            let peak = run
+                .record
+                .rows
+                .iter()
+                .map(|r| r.true_force_t.norm())
+                .fold(0.0, f64::max);
+            assert!(
+                peak < limit_n,
+                "{name}: true contact force {peak} N ≥ {limit_n} N"
+            );
+        }
+    }
+}
+
+#[test]
+fn on_the_ideal_plant_each_law_settles_on_the_set_point() {
+    // Fig. 7's straight wall on the ideal spring plant: contact is F = k·x exactly, so once
+    // the tool tracks the straight wall the force must sit on the set point; the two
+    // classical laws integrate the error, so without offset.
+    let base = Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig07_fuzzy_vs_constant.toml"),
+    )
+    .unwrap();
+    let mut spec = base.spec.clone();
+    spec.plant.kind = scorbot_sim::scenario::PlantKind::Ideal;
+    let ideal = Scenario::from_spec(&base.path, spec).unwrap();
+    for law in CLASSICAL {
+        let scenario = with_law(&ideal, law);
+        let run = &replay(&scenario, &mut ()).unwrap()[0];
+        assert!(run.metrics.completed, "{}", run.law);
+        let setpoint = run.record.setpoint_n;
+        let last: Vec<f64> = run
+            .record
+            .rows
+            .iter()
+            .rev()
+            .take(100)
+            .map(|r| r.contact_force_n())
+            .collect();
+        for force in last {
+            assert!(
+                (force - setpoint).abs() < 1e-6 * setpoint,
+                "{}: {force} N against {setpoint} N",
+                run.law
+            );
+        }
+    }
+}
+
+#[test]
+fn bench_laws_reports_every_cell_and_each_laws_highest_feed() {
+    let dir = scratch("bench");
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig07_fuzzy_vs_constant.toml"),
+    )
+    .unwrap()
+    .replace("kind = \"rapier\"", "kind = \"ideal\"");
+    let file = dir.join("straight.toml");
+    std::fs::write(&file, base).unwrap();
+    let out = dir.join("report");
+    let output = scorbot(&[
+        "bench-laws",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{output:?}");
+    for name in [
+        "report.json",
+        "report.md",
+        "force_vs_feed.png",
+        "loop_time_vs_feed.png",
+    ] {
+        assert!(out.join(name).is_file(), "{name}");
+    }
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let cells = report["cells"].as_array().unwrap();
+    let feeds = [5.0, 10.0, 20.0, 30.0, 40.0, 50.0];
+    let laws = ["fuzzy", "constant", "pi", "admittance"];
+    assert_eq!(cells.len(), laws.len() * feeds.len());
+    let c = &report["constraints"];
+    for cell in cells {
+        // A cell meets the constraints exactly when its own numbers say so.
+        let number = |key: &str| cell[key].as_f64().unwrap_or(f64::NAN);
+        let meets = cell["completed"] == true
+            && number("force_rms_error_n") <= c["max_force_rms_n"].as_f64().unwrap()
+            && number("force_max_abs_error_n") <= c["max_abs_error_n"].as_f64().unwrap()
+            && number("path_away_max_mm") <= c["max_path_away_mm"].as_f64().unwrap()
+            && cell["contact_losses"] == 0;
+        assert_eq!(cell["meets"], meets, "{cell}");
+    }
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    for (law, summary) in laws.iter().zip(report["laws"].as_array().unwrap()) {
+        assert_eq!(summary["law"], *law);
+        let highest = feeds.iter().rev().copied().find(|&feed| {
+            cells
+                .iter()
+                .filter(|c| c["law"] == *law && c["feed_mm_s"].as_f64() == Some(feed))
+                .all(|c| c["meets"] == true)
+        });
+        assert_eq!(summary["highest_feed_mm_s"].as_f64(), highest, "{law}");
+        let said = highest.map_or("none".to_owned(), |f| format!("{f} mm/s"));
+        assert!(
+            stdout.contains(&format!("highest feed meeting the constraints: {said}")),
+            "{stdout}"
+        );
+    }
+    // The fuzzy law closes the straight wall at the paper's feed on the ideal plant.
+    assert!(
+        cells
+            .iter()
+            .any(|c| c["law"] == "fuzzy" && c["feed_mm_s"] == 10.0 && c["meets"] == true),
+        "{report}"
+    );
+}
+
+#[test]
+fn controller_curve_of_a_dynamic_law_is_one_line_of_bad_input() {
+    let dir = scratch("curve");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml"),
+    )
+    .unwrap()
+    .replace("law = \"fuzzy\"", "law = \"pi\"");
+    let file = dir.join("pi.toml");
+    std::fs::write(&file, text).unwrap();
+    let output = scorbot(&["controller-curve", "--scenario", file.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(2), "{output:?}");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("controller.law: the pi law has a state"),
+        "{stderr}"
+    );
+}
