@@ -8,6 +8,10 @@ use super::step_law::StepLaw;
 
 /// Every normal law the tracking controller can run.
 #[derive(Debug, Clone, PartialEq)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "one law per controller, built once; boxing would only add an indirection to update()"
+)]
 pub enum NormalLaw {
     /// A memoryless step law: the paper's fuzzy law or its constant-step baseline.
     Step(StepLaw),

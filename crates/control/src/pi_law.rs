@@ -100,8 +100,9 @@ mod tests {
     const K: f64 = 5000.0;
     const T: f64 = 0.01;
 
-    /// The force of a probe on a spring wall of stiffness K stepped by the law from touching
-    /// (x = 0), for `periods` periods, against the closed-loop recursion written out by hand.
+    /// The force of a probe on a spring wall of stiffness K stepped by the law from half the
+    /// set point (inside the speed limit, so the loop is linear), against the closed-loop
+    /// recursion written out by hand.
     #[test]
     fn on_a_spring_wall_it_follows_the_closed_loop_recursion_and_settles_without_offset() {
         let gains = PiGains::for_contact(K, T);
@@ -110,14 +111,15 @@ mod tests {
         let (g, h) = (gains.kp_m_per_s_n * K * T, gains.ki_m_per_s2_n * K * T * T);
         assert!((g - 0.3).abs() < 1e-12 && (h - 0.03).abs() < 1e-12);
         // By hand: e_k = F − k·x_k; I_k = I_{k−1} + e_k·T; x_{k+1} = x_k + T·(Kp·e_k + Ki·I_k).
-        let (mut x, mut x_hand, mut integral) = (0.0_f64, 0.0_f64, 0.0_f64);
+        let start = 0.5 * setpoint / K;
+        let (mut x, mut x_hand, mut integral) = (start, start, 0.0_f64);
         for _ in 0..400 {
             let error = setpoint - K * x;
             x += law.step_m(error, true);
             let e = setpoint - K * x_hand;
             integral += e * T;
-            let v = (gains.kp_m_per_s_n * e + gains.ki_m_per_s2_n * integral)
-                .clamp(-gains.max_speed_m_s, gains.max_speed_m_s);
+            let v = gains.kp_m_per_s_n * e + gains.ki_m_per_s2_n * integral;
+            assert!(v.abs() < gains.max_speed_m_s);
             x_hand += v * T;
             assert!((x - x_hand).abs() < 1e-15);
         }
