@@ -6,9 +6,10 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::canvas::{
-    Area, Plot, REFERENCE_COLOUR, RUN_COLOURS, axes, chart, legend, legend_line, paint_png, titled,
+    Area, FIGURE_SIZE_PX, FigureError, Plot, REFERENCE_COLOUR, RUN_COLOURS, axes, chart, legend,
+    legend_line, paint_png, titled,
 };
-use super::{FIGURE_SIZE_PX, FigureError, LawRun};
+use crate::report::LawRun;
 use crate::report::baseline::{Baseline, FORCE_BAND_KGF};
 
 /// Draws `force_vs_baseline.png` into `dir`: every run's contact force today over its

@@ -2,8 +2,9 @@
 //! its PNG file, and the chart pieces (ranges, axes, ticks, legends) drawn the same way in
 //! every figure.
 
+use std::io;
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use nalgebra::Point2;
@@ -12,8 +13,70 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
-use super::FigureError;
 use crate::output;
+
+/// Width and height of the force, feature and baseline figures, px: large enough to read a
+/// 0.01 N force step at a glance.
+pub const FIGURE_SIZE_PX: (u32, u32) = (1200, 800);
+
+/// Width and height of the path figure, px: the plan of the part above, the error along the
+/// contour beneath.
+pub const PATH_FIGURE_SIZE_PX: (u32, u32) = (1200, 1100);
+
+/// Why figures could not be drawn; each names the file or folder.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// There were no runs to draw.
+    #[error("{}: no runs to draw figures of", dir.display())]
+    NoRuns {
+        /// The folder the figures were to go to.
+        dir: PathBuf,
+    },
+    /// The output folder could not be created.
+    #[error("{}: cannot create the figure folder: {source}", dir.display())]
+    Folder {
+        /// The folder.
+        dir: PathBuf,
+        /// What the file system said.
+        source: io::Error,
+    },
+    /// The `feature` figure was asked for without a feature of the workpiece to show.
+    #[error(
+        "{}: the feature figure needs report.feature to name a feature of the workpiece; it is {}",
+        path.display(),
+        feature.as_ref().map_or("unset".to_owned(), |f| format!("`{f}`, which it does not have"))
+    )]
+    Feature {
+        /// The figure that was to be drawn.
+        path: PathBuf,
+        /// The feature named in the scenario, if any.
+        feature: Option<String>,
+    },
+    /// Plotting failed (the font or the drawing backend).
+    #[error("{}: cannot draw the figure: {message}", path.display())]
+    Draw {
+        /// The figure.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// PNG encoding failed.
+    #[error("{}: cannot encode the figure as PNG: {source}", path.display())]
+    Encode {
+        /// The figure.
+        path: PathBuf,
+        /// The encoder's error.
+        source: png::EncodingError,
+    },
+    /// Writing or renaming the file failed.
+    #[error("{}: cannot write the figure: {source}", path.display())]
+    Write {
+        /// The figure.
+        path: PathBuf,
+        /// What the file system said.
+        source: io::Error,
+    },
+}
 
 /// DejaVu Sans 2.37 (Bitstream Vera licence, `assets/fonts/DejaVuSans-LICENSE`).
 const FONT_TTF: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");

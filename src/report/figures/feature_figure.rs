@@ -7,10 +7,11 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::canvas::{
-    Area, Plot, RUN_COLOURS, axes, chart, legend, legend_line, padded, paint_png, round_mm, titled,
+    Area, FIGURE_SIZE_PX, FigureError, Plot, RUN_COLOURS, axes, chart, legend, legend_line, padded,
+    paint_png, round_mm, titled,
 };
 use super::force_figure::{SetPoint, force_points, setpoint_line};
-use super::{FIGURE_SIZE_PX, FigureError, LawRun};
+use crate::report::LawRun;
 use crate::report::path::first_contact;
 use crate::runner::TraceRow;
 use crate::scenario::Scenario;

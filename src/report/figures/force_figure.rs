@@ -5,12 +5,12 @@ use std::ops::Range;
 
 use plotters::prelude::*;
 
-use super::LawRun;
 use super::canvas::{
     Area, Chart, Plot, RUN_COLOURS, THRESHOLD_STYLE, axes, chart, dashed_line, legend, line_legend,
     padded, split, titled,
 };
 use crate::controller::PhaseKind;
+use crate::report::LawRun;
 use crate::report::path::loop_start;
 use crate::runner::TraceRow;
 

@@ -17,7 +17,6 @@ mod panels;
 mod path_figure;
 
 use std::fs;
-use std::io;
 use std::path::{Path, PathBuf};
 
 use super::LawRun;
@@ -26,75 +25,12 @@ use force_figure::{SetPoint, force_figure};
 use path_figure::path_figure;
 
 pub use baseline_figure::baseline_overlay;
-pub use canvas::{drawable, tick_label};
+pub use canvas::{FIGURE_SIZE_PX, FigureError, PATH_FIGURE_SIZE_PX, drawable, tick_label};
 pub use force_figure::force_error_stretches;
 pub use panels::{
     PANEL_SIZE_PX, Panel, PanelKind, Threshold, panels, panels_size_px, threshold_label,
 };
 pub use path_figure::{PathError, path_errors};
-
-/// Width and height of the force, feature and baseline figures, px: large enough to read a
-/// 0.01 N force step at a glance.
-pub const FIGURE_SIZE_PX: (u32, u32) = (1200, 800);
-
-/// Width and height of the path figure, px: the plan of the part above, the error along the
-/// contour beneath.
-pub const PATH_FIGURE_SIZE_PX: (u32, u32) = (1200, 1100);
-
-/// Why figures could not be drawn; each names the file or folder.
-#[derive(Debug, thiserror::Error)]
-pub enum FigureError {
-    /// There were no runs to draw.
-    #[error("{}: no runs to draw figures of", dir.display())]
-    NoRuns {
-        /// The folder the figures were to go to.
-        dir: PathBuf,
-    },
-    /// The output folder could not be created.
-    #[error("{}: cannot create the figure folder: {source}", dir.display())]
-    Folder {
-        /// The folder.
-        dir: PathBuf,
-        /// What the file system said.
-        source: io::Error,
-    },
-    /// The `feature` figure was asked for without a feature of the workpiece to show.
-    #[error(
-        "{}: the feature figure needs report.feature to name a feature of the workpiece; it is {}",
-        path.display(),
-        feature.as_ref().map_or("unset".to_owned(), |f| format!("`{f}`, which it does not have"))
-    )]
-    Feature {
-        /// The figure that was to be drawn.
-        path: PathBuf,
-        /// The feature named in the scenario, if any.
-        feature: Option<String>,
-    },
-    /// Plotting failed (the font or the drawing backend).
-    #[error("{}: cannot draw the figure: {message}", path.display())]
-    Draw {
-        /// The figure.
-        path: PathBuf,
-        /// What failed.
-        message: String,
-    },
-    /// PNG encoding failed.
-    #[error("{}: cannot encode the figure as PNG: {source}", path.display())]
-    Encode {
-        /// The figure.
-        path: PathBuf,
-        /// The encoder's error.
-        source: png::EncodingError,
-    },
-    /// Writing or renaming the file failed.
-    #[error("{}: cannot write the figure: {source}", path.display())]
-    Write {
-        /// The figure.
-        path: PathBuf,
-        /// What the file system said.
-        source: io::Error,
-    },
-}
 
 /// Draws every figure the scenario's `[report]` table asks for into `dir` (created if
 /// missing), returning the files written in the order asked. Run 0 is the scenario's own law:

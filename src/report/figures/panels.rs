@@ -6,10 +6,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::FigureError;
 use super::canvas::{
-    AXIS_DESC_PX, Area, LEGEND_PX, Plot, RUN_COLOURS, axes, bounds, chart, dashed_line, font,
-    legend, legend_line, padded, paint_png, tick_label, titled,
+    AXIS_DESC_PX, Area, FigureError, LEGEND_PX, Plot, RUN_COLOURS, axes, bounds, chart,
+    dashed_line, font, legend, legend_line, padded, paint_png, tick_label, titled,
 };
 
 /// The size of one panel, px: a chart with ticks that do not touch and a readable title.

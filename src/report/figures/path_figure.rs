@@ -8,11 +8,11 @@ use nalgebra::Vector2;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::LawRun;
 use super::canvas::{
     Area, Chart, LEGEND_PX, Plot, REFERENCE_COLOUR, RUN_COLOURS, axes, bounds, chart, font, legend,
     legend_line, mm, padded, round_mm, split, titled,
 };
+use crate::report::LawRun;
 use crate::report::path::first_contact;
 use crate::scenario::Scenario;
 use crate::workpiece::Contour;
