@@ -10,8 +10,10 @@
 pub mod cli;
 pub mod clock;
 pub mod equivalence;
+pub mod law_bench;
 pub mod link;
 pub mod output;
+pub mod parallel;
 pub mod plant;
 pub mod replay;
 pub mod report;

@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::parallel;
 use super::stdout::outln;
+use crate::parallel;
 use crate::replay;
 use crate::report::baseline::{Baseline, Regression};
 use crate::report::figures;

@@ -6,7 +6,6 @@ mod curve;
 mod equivalence;
 mod link;
 mod outputs;
-mod parallel;
 mod run;
 mod score;
 mod stdout;

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use super::outputs::{self, Viewer};
-use super::parallel;
 use super::stdout::out;
+use crate::parallel;
 use crate::replay::{ControllerSource, LawRun, SharedReplays};
 use crate::scenario::Scenario;
 

@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::stdout::{out, outln};
-use super::{EXIT_BAD_INPUT, EXIT_NOTHING_FOUND, EXIT_RUN_FAILED, bad_input, parallel};
+use super::{EXIT_BAD_INPUT, EXIT_NOTHING_FOUND, EXIT_RUN_FAILED, bad_input};
+use crate::parallel;
 use crate::replay::ControllerSource;
 use crate::sweep::{self, SweepDir, SweepSpec, array_syntax};
 

@@ -1,0 +1,177 @@
+//! The benchmark's files: `report.json`, `report.md` and the plots of each law against the
+//! feed.
+
+use std::path::{Path, PathBuf};
+
+use super::{BenchReport, Cell, FEEDS_MM_S};
+use crate::output::{self, OutputError};
+use crate::report::figures::{self, FigureError, Panel, PanelKind, Threshold};
+
+/// Why the bench's files could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchWriteError {
+    /// A report file.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A figure.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+}
+
+/// Writes `report.json`, `report.md`, `force_vs_feed.png` and `loop_time_vs_feed.png` into
+/// `dir` (created), each whole; returns the files written.
+pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, BenchWriteError> {
+    output::create_dir(dir)?;
+    let json = dir.join("report.json");
+    output::write_atomically(&json, |out| {
+        serde_json::to_writer_pretty(&mut *out, report).map_err(std::io::Error::from)
+    })?;
+    let markdown = dir.join("report.md");
+    let table = table(report);
+    output::write_atomically(&markdown, |out| out.write_all(table.as_bytes()))?;
+    let worst = |law: &str, feed: f64, metric: fn(&Cell) -> f64| -> f64 {
+        report
+            .cells
+            .iter()
+            .filter(|c| c.law == law && c.feed_mm_s == feed)
+            .map(metric)
+            .fold(f64::NAN, f64::max)
+    };
+    let lines = |metric: fn(&Cell) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
+        report
+            .laws
+            .iter()
+            .map(|l| {
+                let points = FEEDS_MM_S
+                    .iter()
+                    .map(|&feed| (feed, worst(l.law, feed, metric)))
+                    .collect();
+                (format!("{} law", l.law), points)
+            })
+            .collect()
+    };
+    let c = report.constraints;
+    let threshold = |value: f64, unit: &str| {
+        Some(Threshold {
+            value,
+            label: figures::threshold_label(value, unit),
+        })
+    };
+    let force = dir.join("force_vs_feed.png");
+    figures::panels(
+        &force,
+        "Each law against the feed: the worst scenario of the set",
+        &[
+            Panel {
+                title: "force RMS error".to_owned(),
+                x_desc: "feed [mm/s]".to_owned(),
+                kind: PanelKind::Lines {
+                    series: lines(|c| c.force_rms_error_n),
+                    y_desc: "force RMS error [N]".to_owned(),
+                },
+                threshold: threshold(c.max_force_rms_n, "N"),
+            },
+            Panel {
+                title: "largest force error".to_owned(),
+                x_desc: "feed [mm/s]".to_owned(),
+                kind: PanelKind::Lines {
+                    series: lines(|c| c.force_max_abs_error_n),
+                    y_desc: "max |e| [N]".to_owned(),
+                },
+                threshold: threshold(c.max_abs_error_n, "N"),
+            },
+            Panel {
+                title: "path error away from sharp corners".to_owned(),
+                x_desc: "feed [mm/s]".to_owned(),
+                kind: PanelKind::Lines {
+                    series: lines(|c| c.path_away_max_mm),
+                    y_desc: "path away, max [mm]".to_owned(),
+                },
+                threshold: threshold(c.max_path_away_mm, "mm"),
+            },
+        ],
+    )?;
+    let first = report.scenarios.first().cloned().unwrap_or_default();
+    let loop_time = dir.join("loop_time_vs_feed.png");
+    let series = report
+        .laws
+        .iter()
+        .map(|l| {
+            let points = report
+                .cells
+                .iter()
+                .filter(|c| c.law == l.law && c.scenario == first)
+                .map(|c| (c.feed_mm_s, c.loop_time_s))
+                .collect();
+            (format!("{} law", l.law), points)
+        })
+        .collect();
+    figures::panels(
+        &loop_time,
+        &format!("Loop time against the feed, {first}"),
+        &[Panel {
+            title: format!("simulated time to close {first}"),
+            x_desc: "feed [mm/s]".to_owned(),
+            kind: PanelKind::Lines {
+                series,
+                y_desc: "loop time [s]".to_owned(),
+            },
+            threshold: None,
+        }],
+    )?;
+    Ok(vec![json, markdown, force, loop_time])
+}
+
+/// A number for the table, `-` when there is none.
+fn cell_number(value: f64, decimals: usize) -> String {
+    if value.is_finite() {
+        format!("{value:.decimals$}")
+    } else {
+        "-".to_owned()
+    }
+}
+
+/// The report as Markdown: each law's highest feed, then one row per cell.
+pub fn table(report: &BenchReport) -> String {
+    let c = report.constraints;
+    let mut out = format!(
+        "constraints on every scenario ({}): completed, force RMS ≤ {} N, max |e| ≤ {} N, path away from sharp corners ≤ {} mm, contact losses ≤ {}\n\n",
+        report.scenarios.join(", "),
+        c.max_force_rms_n,
+        c.max_abs_error_n,
+        c.max_path_away_mm,
+        c.max_contact_losses
+    );
+    out.push_str("| law | highest feed meeting the constraints |\n|---|---|\n");
+    for law in &report.laws {
+        let feed = law
+            .highest_feed_mm_s
+            .map_or("none".to_owned(), |f| format!("{f} mm/s"));
+        out.push_str(&format!("| {} | {feed} |\n", law.law));
+    }
+    out.push_str(
+        "\n| law | feed mm/s | scenario | end | force RMS N | max abs error N | true normal RMS N | path away RMS mm | path away max mm | loop time s | contact losses | meets |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for cell in &report.cells {
+        let end = match &cell.stop_reason {
+            None => "completed".to_owned(),
+            Some(reason) => reason.replace('|', "/"),
+        };
+        out.push_str(&format!(
+            "| {} | {} | {} | {end} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            cell.law,
+            cell.feed_mm_s,
+            cell.scenario,
+            cell_number(cell.force_rms_error_n, 4),
+            cell_number(cell.force_max_abs_error_n, 3),
+            cell.true_normal_rms_n
+                .map_or("-".to_owned(), |v| cell_number(v, 4)),
+            cell_number(cell.path_away_rms_mm, 4),
+            cell_number(cell.path_away_max_mm, 4),
+            cell_number(cell.loop_time_s, 2),
+            cell.contact_losses,
+            if cell.meets { "yes" } else { "no" }
+        ));
+    }
+    out
+}
