@@ -104,14 +104,6 @@ impl Contour {
         let placed = place(start, heading, &segments);
         let end = placed.last().map_or(start, |p| p.geometry.end());
         let gap = start - end;
-        let not_closed = |fix: String| WorkpieceError::NotClosed {
-            end_x_mm: to_mm(end.x),
-            end_y_mm: to_mm(end.y),
-            start_x_mm: to_mm(start.x),
-            start_y_mm: to_mm(start.y),
-            gap_mm: to_mm(gap.norm()),
-            fix,
-        };
         let (segments, pieces, closing) = if gap.norm() <= LENGTH_TOL {
             (segments, placed, Closing::default())
         } else if gap.norm() <= CLOSE_TOL
@@ -125,7 +117,14 @@ impl Contour {
             };
             (segments, pieces, closing)
         } else {
-            return Err(not_closed(closing::hint(&segments, &placed, gap)));
+            return Err(WorkpieceError::NotClosed {
+                end_x_mm: to_mm(end.x),
+                end_y_mm: to_mm(end.y),
+                start_x_mm: to_mm(start.x),
+                start_y_mm: to_mm(start.y),
+                gap_mm: to_mm(gap.norm()),
+                fix: closing::hint(&segments, &placed, gap),
+            });
         };
         check_simple(&pieces)?;
         let perimeter = segments.iter().map(Segment::length).sum();

@@ -131,8 +131,8 @@ pub struct SegmentSpec {
 }
 
 impl SegmentSpec {
-    /// Checks a segment with `close` given: `close = true`, alone (a `name` aside), and the
-    /// last of the `count + 1` segments.
+    /// Checks the last segment, at `index`, when it gives `close`: it must be `close = true`
+    /// and carry no other kind's key (a `name` aside).
     fn check_close(&self, index: usize) -> Result<(), WorkpieceError> {
         if self.close != Some(true) {
             return Err(WorkpieceError::Close {
