@@ -29,13 +29,21 @@ pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, BenchWrit
     let markdown = dir.join("report.md");
     let table = table(report);
     output::write_atomically(&markdown, |out| out.write_all(table.as_bytes()))?;
+    // The worst over the set, or no point at all when a cell has no figure (it could not
+    // run): a line must not look better for a scenario it left out.
     let worst = |law: &str, feed: f64, metric: fn(&Cell) -> f64| -> f64 {
         report
             .cells
             .iter()
             .filter(|c| c.law == law && c.feed_mm_s == feed)
             .map(metric)
-            .fold(f64::NAN, f64::max)
+            .fold(f64::NEG_INFINITY, |worst, value| {
+                if worst.is_nan() || value.is_nan() {
+                    f64::NAN
+                } else {
+                    worst.max(value)
+                }
+            })
     };
     let lines = |metric: fn(&Cell) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
         report
