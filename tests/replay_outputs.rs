@@ -1,6 +1,6 @@
 //! What a replay writes: `trace.csv` (one row per control period, the documented columns),
 //! `metrics.json` (every documented field), the law comparison of Fig. 7, and the suite's
-//! table over every scenario.
+//! table over every scenario; a typed contour closed by itself is reported in one line.
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -277,5 +277,41 @@ fn scenarios_that_window_one_run_share_its_replay() {
     assert!(
         !std::sync::Arc::ptr_eq(&a, &c),
         "another seed is another simulation"
+    );
+}
+
+/// A contour typed with a line 0.4 µm too long closes by itself, and `run` says what it
+/// changed in one line before the summary.
+#[test]
+fn run_reports_how_a_typed_contour_was_closed() {
+    let dir = scratch("typed_contour");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/user_contour_example.toml"),
+    )
+    .unwrap()
+    .replace("{ line_mm = 80.0 }", "{ line_mm = 80.0004 }")
+    .replace("[run]", "[plant]\nkind = \"ideal\"\n\n[run]");
+    let file = dir.join("typed.toml");
+    std::fs::write(&file, text).unwrap();
+    let output = scorbot(&[
+        "run",
+        file.to_str().unwrap(),
+        "--no-rrd",
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{output:?}");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let note = stdout
+        .lines()
+        .find(|line| line.starts_with("note: "))
+        .unwrap_or_else(|| panic!("no note: {stdout}"));
+    // 80.0004 mm along +x: the last line along x (segments[8], 15 mm along −x) takes the
+    // 0.4 µm back.
+    assert!(
+        note.ends_with(
+            "workpiece.segments end 0.4000 µm from the start; closed by segments[8].line_mm +0.4000 µm"
+        ),
+        "{note}"
     );
 }
