@@ -15,7 +15,7 @@ mod report;
 use crate::replay;
 use crate::scenario::{LawKind, Scenario};
 
-pub use report::{BenchWriteError, table, write};
+pub use report::{table, write};
 
 /// The laws the bench runs, in the order it reports them.
 pub const LAWS: [LawKind; 4] = [

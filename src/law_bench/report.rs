@@ -4,23 +4,13 @@
 use std::path::{Path, PathBuf};
 
 use super::{BenchReport, Cell, FEEDS_MM_S};
-use crate::output::{self, OutputError};
-use crate::report::figures::{self, FigureError, Panel, PanelKind, Threshold};
-
-/// Why the bench's files could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum BenchWriteError {
-    /// A report file.
-    #[error(transparent)]
-    Output(#[from] OutputError),
-    /// A figure.
-    #[error(transparent)]
-    Figure(#[from] FigureError),
-}
+use crate::output;
+use crate::report::ReportFilesError;
+use crate::report::figures::{self, Panel, PanelKind, Threshold};
 
 /// Writes `report.json`, `report.md`, `force_vs_feed.png` and `loop_time_vs_feed.png` into
 /// `dir` (created), each whole; returns the files written.
-pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, BenchWriteError> {
+pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, ReportFilesError> {
     output::create_dir(dir)?;
     let json = dir.join("report.json");
     output::write_atomically(&json, |out| {

@@ -2,11 +2,13 @@
 
 pub mod baseline;
 pub mod figures;
+mod files_error;
 mod law_run;
 mod metrics;
 pub mod path;
 mod run_report;
 
+pub use files_error::ReportFilesError;
 pub use law_run::{LawRun, RunCost};
 pub use metrics::{
     ContactLoss, FeatureStats, FirstContact, ForceStats, FrictionSetting, FrictionStats, Metrics,

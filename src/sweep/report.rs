@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::outcome::{SweepDir, VariantResult};
-use crate::output::{self, OutputError};
-use crate::report::figures::{self, FigureError, Panel, PanelKind, Threshold};
+use crate::output;
+use crate::report::ReportFilesError;
+use crate::report::figures::{self, Panel, PanelKind, Threshold};
 
 /// Percentiles of one figure over the variants that have it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -72,17 +73,6 @@ pub struct SweepReport {
     pub sensitivity: BTreeMap<&'static str, BTreeMap<String, Option<f64>>>,
     /// The ten worst variants: those that failed first, then the largest path error.
     pub worst: Vec<Worst>,
-}
-
-/// Why the report could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum ReportError {
-    /// A file could not be written.
-    #[error(transparent)]
-    Output(#[from] OutputError),
-    /// A figure could not be drawn.
-    #[error(transparent)]
-    Figure(#[from] FigureError),
 }
 
 /// Builds the report of `results`, the results of `sweep` read once
@@ -191,7 +181,7 @@ pub fn write(
     sweep: &SweepDir,
     results: &[VariantResult],
     report: &SweepReport,
-) -> Result<Vec<PathBuf>, ReportError> {
+) -> Result<Vec<PathBuf>, ReportFilesError> {
     let dir = &sweep.dir;
     let json = dir.join("report.json");
     output::write_atomically(&json, |out| {
