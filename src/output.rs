@@ -67,6 +67,15 @@ pub fn write_atomically(
     }
 }
 
+/// Writes `value` to `path` as pretty JSON ending in a newline, atomically (see
+/// [`write_atomically`]): every JSON file the rig writes goes through here.
+pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), OutputError> {
+    write_atomically(path, |out| {
+        serde_json::to_writer_pretty(&mut *out, value).map_err(std::io::Error::other)?;
+        out.write_all(b"\n")
+    })
+}
+
 /// Creates the output folder `dir` (and its parents) if needed.
 pub fn create_dir(dir: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(|source| OutputError {

@@ -13,9 +13,7 @@ use crate::report::figures::{self, Panel, PanelKind, Threshold};
 pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, ReportFilesError> {
     output::create_dir(dir)?;
     let json = dir.join("report.json");
-    output::write_atomically(&json, |out| {
-        serde_json::to_writer_pretty(&mut *out, report).map_err(std::io::Error::from)
-    })?;
+    output::write_json(&json, report)?;
     let markdown = dir.join("report.md");
     let table = table(report);
     output::write_atomically(&markdown, |out| out.write_all(table.as_bytes()))?;

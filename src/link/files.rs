@@ -79,7 +79,7 @@ pub fn write_serve(
     output::write_atomically(&dir.join("robot_trace.csv"), |out| {
         write_robot_trace(out, report.scenario, record)
     })?;
-    write_json(&dir.join("serve.json"), report)
+    output::write_json(&dir.join("serve.json"), report)
 }
 
 /// The run's name in the robot trace: the robot side knows its index, not its law.
@@ -174,12 +174,5 @@ pub struct LinkReport<'a> {
 
 /// Writes `link.json` at `path`.
 pub fn write_link(path: &Path, report: &LinkReport<'_>) -> Result<(), OutputError> {
-    write_json(path, report)
-}
-
-fn write_json(path: &Path, value: &impl Serialize) -> Result<(), OutputError> {
-    output::write_atomically(path, |out| {
-        serde_json::to_writer_pretty(&mut *out, value).map_err(std::io::Error::other)?;
-        writeln!(out)
-    })
+    output::write_json(path, report)
 }

@@ -185,10 +185,7 @@ impl Baseline {
 
     /// Writes the baseline as pretty JSON, atomically.
     pub fn write(&self, path: &Path) -> Result<(), BaselineError> {
-        output::write_atomically(path, |out| {
-            serde_json::to_writer_pretty(&mut *out, self).map_err(std::io::Error::other)?;
-            out.write_all(b"\n")
-        })?;
+        output::write_json(path, self)?;
         Ok(())
     }
 

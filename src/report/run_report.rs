@@ -81,9 +81,6 @@ impl<'a> RunReport<'a> {
 
     /// Writes the report to `path` as pretty JSON, atomically.
     pub fn write(&self, path: &Path) -> Result<(), OutputError> {
-        output::write_atomically(path, |out| {
-            serde_json::to_writer_pretty(&mut *out, self).map_err(std::io::Error::other)?;
-            out.write_all(b"\n")
-        })
+        output::write_json(path, self)
     }
 }

@@ -190,9 +190,7 @@ pub fn plan(
         }
         Ok(())
     })?;
-    output::write_atomically(&dir.join(SWEEP), |out| {
-        serde_json::to_writer_pretty(&mut *out, sweep).map_err(std::io::Error::from)
-    })?;
+    output::write_json(&dir.join(SWEEP), sweep)?;
     let dir_abs = std::path::absolute(dir).unwrap_or_else(|_| dir.to_owned());
     output::write_atomically(&dir.join("slurm.sbatch"), |out| {
         out.write_all(slurm_script(&sweep.name, variants.len(), exe, &dir_abs).as_bytes())
