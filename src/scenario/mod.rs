@@ -5,8 +5,10 @@
 //! Keys carry their unit when it is not SI-obvious (`radius_mm`, `setpoint_kgf`,
 //! `rate_hz`); values are converted to SI on loading. Unknown keys are rejected.
 
+mod changes;
 mod controller_spec;
 mod error;
+pub mod keys;
 mod ranges;
 mod report_spec;
 mod sensor_spec;

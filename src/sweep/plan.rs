@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::spec::{Apply, Distribution, SweepSpec};
 use crate::output::{self, OutputError};
-use crate::scenario::{Scenario, ScenarioError, ScenarioSpec};
+use crate::scenario::{Scenario, ScenarioError, ScenarioSpec, keys};
 
 /// One planned variant.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -120,7 +120,7 @@ pub fn variants(
                 let value = match apply {
                     Apply::Set => drawn,
                     Apply::Offset | Apply::Scale => {
-                        let base_value = get(&doc, base_key).ok_or_else(|| {
+                        let base_value = keys::get_number(&doc, base_key).ok_or_else(|| {
                             invalid(
                                 sweep_path,
                                 &format!("perturbation[{i}]"),
@@ -134,20 +134,25 @@ pub fn variants(
                         }
                     }
                 };
-                set(&mut doc, &p.key, value).map_err(|message| {
+                keys::set_number(&mut doc, &p.key, value).map_err(|message| {
                     invalid(sweep_path, &format!("perturbation[{i}].key"), &message)
                 })?;
                 values.insert(p.key.clone(), value);
             }
             let scenario_file = scenario_file(index);
             let file = dir.join(&scenario_file);
-            set_text(&mut doc, "name", format!("{}_{index}", sweep.name));
-            set_text(
-                &mut doc,
-                "description",
-                variant_description(sweep, index, &values, &base),
-            );
-            set_integer(&mut doc, "seed", seed);
+            let description = variant_description(sweep, index, &values, &base);
+            let seed_value = toml::Value::Integer(i64::try_from(seed).unwrap_or(i64::MAX));
+            for (key, value) in [
+                (
+                    "name",
+                    toml::Value::String(format!("{}_{index}", sweep.name)),
+                ),
+                ("description", toml::Value::String(description)),
+                ("seed", seed_value),
+            ] {
+                keys::set(&mut doc, key, value).map_err(|e| invalid(&file, key, &e))?;
+            }
             let scenario: ScenarioSpec = doc
                 .try_into()
                 .map_err(|e: toml::de::Error| invalid(&file, "scenario", &e))?;
@@ -312,84 +317,5 @@ fn invalid(path: &Path, key: &str, message: &dyn std::fmt::Display) -> ScenarioE
         path: path.to_owned(),
         key: key.to_owned(),
         message: message.to_string(),
-    }
-}
-
-/// One step of a dotted key: a table field, optionally indexed.
-fn steps(key: &str) -> Vec<(&str, Option<usize>)> {
-    key.split('.')
-        .map(|part| match part.split_once('[') {
-            Some((name, rest)) => (name, rest.trim_end_matches(']').parse().ok()),
-            None => (part, None),
-        })
-        .collect()
-}
-
-/// The number at `key` in `doc`, if there is one.
-fn get(doc: &toml::Value, key: &str) -> Option<f64> {
-    let mut value = doc;
-    for (name, index) in steps(key) {
-        value = value.get(name)?;
-        if let Some(i) = index {
-            value = value.get(i)?;
-        }
-    }
-    value
-        .as_float()
-        .or_else(|| value.as_integer().map(|i| i as f64))
-}
-
-/// Writes `value` at `key`, creating missing tables and the leaf; an index must name an
-/// existing array element. An integer key gets the value rounded.
-fn set(doc: &mut toml::Value, key: &str, value: f64) -> Result<(), String> {
-    let path = steps(key);
-    let mut node = doc;
-    for (depth, (name, index)) in path.iter().enumerate() {
-        let table = node
-            .as_table_mut()
-            .ok_or_else(|| format!("`{key}`: `{name}` is not inside a table"))?;
-        let last = depth + 1 == path.len();
-        if last && index.is_none() {
-            let integer = matches!(table.get(*name), Some(toml::Value::Integer(_)));
-            let leaf = if integer {
-                toml::Value::Integer(value.round() as i64)
-            } else {
-                toml::Value::Float(value)
-            };
-            table.insert((*name).to_owned(), leaf);
-            return Ok(());
-        }
-        let child = table
-            .entry(*name)
-            .or_insert_with(|| toml::Value::Table(Default::default()));
-        node = match index {
-            Some(i) => {
-                let len = child.as_array().map_or(0, Vec::len);
-                child
-                    .as_array_mut()
-                    .and_then(|a| a.get_mut(*i))
-                    .ok_or_else(|| format!("`{key}`: `{name}` has no element {i} (it has {len})"))?
-            }
-            None => child,
-        };
-        if last {
-            *node = toml::Value::Float(value);
-        }
-    }
-    Ok(())
-}
-
-fn set_text(doc: &mut toml::Value, key: &str, text: String) {
-    if let Some(table) = doc.as_table_mut() {
-        table.insert(key.to_owned(), toml::Value::String(text));
-    }
-}
-
-fn set_integer(doc: &mut toml::Value, key: &str, value: u64) {
-    if let Some(table) = doc.as_table_mut() {
-        table.insert(
-            key.to_owned(),
-            toml::Value::Integer(i64::try_from(value).unwrap_or(i64::MAX)),
-        );
     }
 }
