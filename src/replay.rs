@@ -6,12 +6,14 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3, Vector3};
 
-use crate::controller::{BoxedController, FrictionCompensation};
+use crate::controller::{
+    BoxedController, CartesianCommand, FrictionCompensation, HardwareInterface, Measurement,
+};
 use crate::plant::{SpringWallPlant, ToolPathWall};
 use crate::report::{self, FrictionSetting, RunCost};
-use crate::runner::{self, RunRecord, TraceRow};
+use crate::runner::{self, GroundTruth, RunRecord, TraceRow};
 use crate::scenario::{PlantKind, ReportSpec, Scenario};
 use crate::world::{World, WorldError};
 
@@ -100,30 +102,14 @@ pub fn replay_with(
             let compensation = controller.friction_compensation();
             let controller = controller.as_mut();
             let started = Instant::now();
-            let (record, physics_steps) = match scenario.spec.plant.kind {
-                PlantKind::Ideal => {
-                    let mut plant = ideal_plant(scenario);
-                    let record =
-                        runner::run(controller, &mut plant, scenario.max_duration_s, |row, _| {
-                            observer.period(row, &[])
-                        });
-                    (record, 0)
-                }
-                PlantKind::Rapier => {
-                    let mut world = world(scenario)?;
-                    let record = runner::run(
-                        controller,
-                        &mut world,
-                        scenario.max_duration_s,
-                        |row, world| {
-                            let links = world.link_poses_b();
-                            observer.period(row, &links);
-                        },
-                    );
-                    let steps = world.physics_steps();
-                    (record, steps)
-                }
-            };
+            let mut plant = plant(scenario)?;
+            let record = runner::run(
+                controller,
+                &mut plant,
+                scenario.max_duration_s,
+                |row, plant| observer.period(row, &plant.link_poses_b()),
+            );
+            let physics_steps = plant.physics_steps();
             let cost = RunCost {
                 physics_steps,
                 wall_time_s: started.elapsed().as_secs_f64(),
@@ -131,6 +117,75 @@ pub fn replay_with(
             Ok(law_run(scenario, law, compensation, record, Some(cost)))
         })
         .collect()
+}
+
+/// The plant of a scenario, of either kind, behind the one hardware interface.
+pub enum ScenarioPlant {
+    /// `[plant] kind = "ideal"`: the spring wall.
+    Ideal(Box<SpringWallPlant<ToolPathWall>>),
+    /// `[plant] kind = "rapier"`: the arm in the rapier world.
+    Rapier(Box<World>),
+}
+
+impl ScenarioPlant {
+    /// Every robot link's simulated pose in the robot base frame, m (none on the ideal
+    /// plant).
+    pub fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)> {
+        match self {
+            Self::Ideal(_) => Vec::new(),
+            Self::Rapier(world) => world.link_poses_b(),
+        }
+    }
+
+    /// The physics steps taken so far (none on the ideal plant).
+    pub fn physics_steps(&self) -> u64 {
+        match self {
+            Self::Ideal(_) => 0,
+            Self::Rapier(world) => world.physics_steps(),
+        }
+    }
+}
+
+impl HardwareInterface for ScenarioPlant {
+    type Error = WorldError;
+
+    fn read(&mut self) -> Result<Measurement, WorldError> {
+        match self {
+            Self::Ideal(plant) => plant.read().map_err(|never| match never {}),
+            Self::Rapier(world) => world.read(),
+        }
+    }
+
+    fn write(&mut self, command: &CartesianCommand) -> Result<(), WorldError> {
+        match self {
+            Self::Ideal(plant) => plant.write(command).map_err(|never| match never {}),
+            Self::Rapier(world) => world.write(command),
+        }
+    }
+}
+
+impl GroundTruth for ScenarioPlant {
+    fn true_contact_force_t(&self) -> Vector3<f64> {
+        match self {
+            Self::Ideal(plant) => plant.true_contact_force_t(),
+            Self::Rapier(world) => world.true_contact_force_t(),
+        }
+    }
+
+    fn true_probe_centre_t(&self) -> Point3<f64> {
+        match self {
+            Self::Ideal(plant) => plant.true_probe_centre_t(),
+            Self::Rapier(world) => world.true_probe_centre_t(),
+        }
+    }
+}
+
+/// The plant of `scenario`'s kind, at its start (the rapier world settled and tared).
+pub fn plant(scenario: &Scenario) -> Result<ScenarioPlant, WorldError> {
+    Ok(match scenario.spec.plant.kind {
+        PlantKind::Ideal => ScenarioPlant::Ideal(Box::new(ideal_plant(scenario))),
+        PlantKind::Rapier => ScenarioPlant::Rapier(Box::new(world(scenario)?)),
+    })
 }
 
 /// The ideal plant of `scenario`, at its start.

@@ -9,8 +9,8 @@ use std::panic::{self, AssertUnwindSafe};
 use nalgebra::{Point3, Vector2, Vector3};
 
 use crate::controller::{
-    CartesianCommand, Controller, FinishReason, FrictionEstimate, HardwareInterface, Phase,
-    PhaseKind, StopReason,
+    CartesianCommand, ControlStep, Controller, FinishReason, FrictionEstimate, HardwareInterface,
+    Measurement, Phase, PhaseKind, StopReason,
 };
 
 /// The fastest the rig moves the tool centre, m/s: the SCORBOT-ER VII's maximum path speed
@@ -28,6 +28,16 @@ pub trait GroundTruth {
     fn true_contact_force_t(&self) -> Vector3<f64>;
     /// Where the probe's centre really is, task frame, m.
     fn true_probe_centre_t(&self) -> Point3<f64>;
+}
+
+impl<G: GroundTruth + ?Sized> GroundTruth for &mut G {
+    fn true_contact_force_t(&self) -> Vector3<f64> {
+        (**self).true_contact_force_t()
+    }
+
+    fn true_probe_centre_t(&self) -> Point3<f64> {
+        (**self).true_probe_centre_t()
+    }
 }
 
 /// One control period as recorded.
@@ -88,6 +98,11 @@ pub enum RunEnd {
     /// period long, faster than [`MAX_TOOL_SPEED_M_S`]), a period or set point that is no
     /// number a run can use, or a panic in `update`.
     Controller(String),
+    /// Not ended yet: the run was scored while it went on (a session scored mid-way).
+    Unfinished {
+        /// The simulated time reached, s.
+        at_s: f64,
+    },
     /// The end as a trace recorded elsewhere states it (`scorbot-sim score`): whether the
     /// run met its goal, and why not.
     Recorded {
@@ -124,6 +139,7 @@ impl RunEnd {
             Self::TimeLimit { limit_s } => Some(format!("time limit of {limit_s} s reached")),
             Self::Hardware(message) => Some(format!("hardware: {message}")),
             Self::Controller(message) => Some(format!("controller: {message}")),
+            Self::Unfinished { at_s } => Some(format!("not finished: scored at t = {at_s:.3} s")),
             Self::Recorded { reason, .. } => reason.clone(),
         }
     }
@@ -144,18 +160,6 @@ pub struct RunRecord {
     pub ground_truth: bool,
 }
 
-impl RunRecord {
-    /// A run that ended before its first period, for `reason`.
-    fn ended_before_start(setpoint_n: f64, end: RunEnd) -> Self {
-        Self {
-            rows: Vec::new(),
-            end,
-            setpoint_n,
-            ground_truth: true,
-        }
-    }
-}
-
 /// Drives `controller` on `hardware` until the run ends or simulated time reaches
 /// `max_duration_s`, handing every recorded period and the hardware to `observe`.
 pub fn run<H>(
@@ -168,54 +172,157 @@ where
     H: HardwareInterface + GroundTruth,
     H::Error: std::fmt::Display,
 {
-    let period = controller.period_s();
-    let setpoint_n = controller.setpoint_n();
-    if !(period.is_finite() && period > 0.0) {
-        let reason = format!("its period {period} s is not a finite number > 0");
-        return RunRecord::ended_before_start(setpoint_n, RunEnd::Controller(reason));
-    }
-    if !(setpoint_n.is_finite() && setpoint_n > 0.0) {
-        let reason = format!("its set point {setpoint_n} N is not a finite number > 0");
-        return RunRecord::ended_before_start(setpoint_n, RunEnd::Controller(reason));
-    }
-    // Grown as the run goes: a run that finishes early never holds its time limit's rows.
-    let mut rows = Vec::new();
-    let end = loop {
-        // The controller's read → update → write, with the ground truth taken at the
-        // measurement, before the command moves the plant on.
-        let measurement = match hardware.read() {
-            Ok(measurement) => measurement,
-            Err(error) => break RunEnd::Hardware(error.to_string()),
-        };
-        // No command runs past the limit: the period starting now must end by it (within
-        // a part per billion of a period, for a limit a whole number of periods long).
-        if measurement.time_s + period > max_duration_s + 1e-9 * period {
-            break RunEnd::TimeLimit {
-                limit_s: max_duration_s,
-            };
+    let mut session = Session::new(
+        hardware,
+        controller.period_s(),
+        controller.setpoint_n(),
+        max_duration_s,
+    );
+    while let Ok(measurement) = session.read() {
+        match panic::catch_unwind(AssertUnwindSafe(|| controller.update(&measurement))) {
+            Ok(step) => {
+                if let Ok(row) = session.apply(&step) {
+                    let row = *row;
+                    observe(&row, &**session.hardware());
+                }
+            }
+            Err(payload) => session.fail(RunEnd::Controller(format!(
+                "panicked at t = {:.3} s: {}",
+                measurement.time_s,
+                panic_message(payload.as_ref())
+            ))),
         }
-        let true_force_t = hardware.true_contact_force_t();
-        let probe_centre_t = hardware.true_probe_centre_t();
-        let step = match panic::catch_unwind(AssertUnwindSafe(|| controller.update(&measurement))) {
-            Ok(step) => step,
-            Err(payload) => {
-                break RunEnd::Controller(format!(
-                    "panicked at t = {:.3} s: {}",
-                    measurement.time_s,
-                    panic_message(payload.as_ref())
-                ));
+    }
+    session.into_record()
+}
+
+/// A run in progress, one period at a time: whoever holds it reads a measurement, decides a
+/// step (a controller in this process, in another language, a learning agent) and applies
+/// it. It keeps the rig's rules whoever decides: no command runs past the time limit, every
+/// command is checked before the hardware sees it ([`check_command`]), the ground truth is
+/// taken at each measurement, and every applied period is recorded. [`run`] is its loop.
+#[derive(Debug)]
+pub struct Session<H> {
+    hardware: H,
+    period_s: f64,
+    setpoint_n: f64,
+    max_duration_s: f64,
+    rows: Vec<TraceRow>,
+    /// The measurement read and not yet answered, with the ground truth at it.
+    pending: Option<Reading>,
+    end: Option<RunEnd>,
+}
+
+/// A measurement and the ground truth taken with it.
+#[derive(Debug, Clone, Copy)]
+struct Reading {
+    measurement: Measurement,
+    true_force_t: Vector3<f64>,
+    probe_centre_t: Point3<f64>,
+}
+
+impl<H> Session<H>
+where
+    H: HardwareInterface + GroundTruth,
+    H::Error: std::fmt::Display,
+{
+    /// A run of a controller with period `period_s` and set point `setpoint_n` on
+    /// `hardware`, limited to `max_duration_s` of simulated time. A period or set point that
+    /// no run can use ends it before its first period.
+    pub fn new(hardware: H, period_s: f64, setpoint_n: f64, max_duration_s: f64) -> Self {
+        let end = if !(period_s.is_finite() && period_s > 0.0) {
+            Some(format!(
+                "its period {period_s} s is not a finite number > 0"
+            ))
+        } else if !(setpoint_n.is_finite() && setpoint_n > 0.0) {
+            Some(format!(
+                "its set point {setpoint_n} N is not a finite number > 0"
+            ))
+        } else {
+            None
+        };
+        Self {
+            hardware,
+            period_s,
+            setpoint_n,
+            max_duration_s,
+            // Grown as the run goes: a run that finishes early never holds its limit's rows.
+            rows: Vec::new(),
+            pending: None,
+            end: end.map(RunEnd::Controller),
+        }
+    }
+
+    /// Reads the next measurement (the same one again while it is unanswered), or how the
+    /// run ended: the hardware failed, or the period starting now would end past the time
+    /// limit (within a part per billion of a period, for a limit a whole number of periods
+    /// long).
+    pub fn read(&mut self) -> Result<Measurement, &RunEnd> {
+        match self.next_measurement() {
+            Some(measurement) => Ok(measurement),
+            None => Err(self.ended()),
+        }
+    }
+
+    fn next_measurement(&mut self) -> Option<Measurement> {
+        if self.end.is_some() {
+            return None;
+        }
+        if let Some(reading) = &self.pending {
+            return Some(reading.measurement);
+        }
+        let measurement = match self.hardware.read() {
+            Ok(measurement) => measurement,
+            Err(error) => {
+                self.fail(RunEnd::Hardware(error.to_string()));
+                return None;
             }
         };
-        if let Err(reason) = check_command(&step.command, period) {
-            break RunEnd::Controller(format!(
-                "its command at t = {:.3} s {reason}",
-                measurement.time_s
-            ));
+        if measurement.time_s + self.period_s > self.max_duration_s + 1e-9 * self.period_s {
+            let limit_s = self.max_duration_s;
+            self.fail(RunEnd::TimeLimit { limit_s });
+            return None;
         }
-        if let Err(error) = hardware.write(&step.command) {
-            break RunEnd::Hardware(error.to_string());
+        self.pending = Some(Reading {
+            measurement,
+            true_force_t: self.hardware.true_contact_force_t(),
+            probe_centre_t: self.hardware.true_probe_centre_t(),
+        });
+        Some(measurement)
+    }
+
+    /// Applies `step`, the answer to the last measurement read: checks its command, writes
+    /// it to the hardware and records the period. A step whose phase finishes or stops ends
+    /// the run after it is recorded; a command the rig cannot apply ends it unapplied.
+    pub fn apply(&mut self, step: &ControlStep) -> Result<&TraceRow, &RunEnd> {
+        if self.record_step(step) {
+            Ok(self.rows.last().expect("a recorded step is the last row"))
+        } else {
+            Err(self.ended())
         }
-        let row = TraceRow {
+    }
+
+    /// Applies and records `step`; `false` when the run has ended, or ends now unapplied.
+    fn record_step(&mut self, step: &ControlStep) -> bool {
+        if self.end.is_some() {
+            return false;
+        }
+        let Some(reading) = self.pending.take() else {
+            let reason = "applied a step with no measurement read before it".to_owned();
+            self.fail(RunEnd::Controller(reason));
+            return false;
+        };
+        let measurement = &reading.measurement;
+        if let Err(reason) = check_command(&step.command, self.period_s) {
+            let reason = format!("its command at t = {:.3} s {reason}", measurement.time_s);
+            self.fail(RunEnd::Controller(reason));
+            return false;
+        }
+        if let Err(error) = self.hardware.write(&step.command) {
+            self.fail(RunEnd::Hardware(error.to_string()));
+            return false;
+        }
+        self.rows.push(TraceRow {
             time_s: step.time_s,
             phase: step.phase.kind(),
             tool_centre_t: measurement.tool_centre_t,
@@ -226,22 +333,80 @@ where
             normal_step_m: step.normal_step_m,
             feed_m_s: step.feed_m_s,
             friction: step.friction,
-            true_force_t,
-            probe_centre_t,
-        };
-        observe(&row, hardware);
-        rows.push(row);
+            true_force_t: reading.true_force_t,
+            probe_centre_t: reading.probe_centre_t,
+        });
         match step.phase {
-            Phase::Finished(reason) => break RunEnd::Finished(reason),
-            Phase::Stopped(reason) => break RunEnd::Stopped(reason),
+            Phase::Finished(reason) => self.end = Some(RunEnd::Finished(reason)),
+            Phase::Stopped(reason) => self.end = Some(RunEnd::Stopped(reason)),
             _ => {}
         }
-    };
-    RunRecord {
-        rows,
-        end,
-        setpoint_n,
-        ground_truth: true,
+        true
+    }
+
+    /// Ends the run for a reason of the caller's (a controller that failed), unless it has
+    /// ended already.
+    pub fn fail(&mut self, end: RunEnd) {
+        if self.end.is_none() {
+            self.end = Some(end);
+        }
+    }
+
+    /// How the run ended, once it has.
+    fn ended(&self) -> &RunEnd {
+        self.end
+            .as_ref()
+            .expect("a session refuses to read or apply only once its run has ended")
+    }
+
+    /// How the run ended, or `None` while it goes on.
+    pub fn end(&self) -> Option<&RunEnd> {
+        self.end.as_ref()
+    }
+
+    /// The control period, s.
+    pub fn period_s(&self) -> f64 {
+        self.period_s
+    }
+
+    /// The periods recorded so far.
+    pub fn rows(&self) -> &[TraceRow] {
+        &self.rows
+    }
+
+    /// The hardware the run drives.
+    pub fn hardware(&self) -> &H {
+        &self.hardware
+    }
+
+    /// The record so far: a run still going is [`RunEnd::Unfinished`] at its last period.
+    pub fn record(&self) -> RunRecord {
+        RunRecord {
+            rows: self.rows.clone(),
+            end: self.end.clone().unwrap_or_else(|| self.unfinished()),
+            setpoint_n: self.setpoint_n,
+            ground_truth: true,
+        }
+    }
+
+    /// The whole record, the session ended.
+    pub fn into_record(self) -> RunRecord {
+        let end = self.end.clone().unwrap_or_else(|| self.unfinished());
+        RunRecord {
+            rows: self.rows,
+            end,
+            setpoint_n: self.setpoint_n,
+            ground_truth: true,
+        }
+    }
+
+    fn unfinished(&self) -> RunEnd {
+        RunEnd::Unfinished {
+            at_s: self
+                .rows
+                .last()
+                .map_or(0.0, |row| row.time_s + self.period_s),
+        }
     }
 }
 

@@ -201,10 +201,7 @@ impl RigFactory for Plants<'_> {
     type Error = WorldError;
 
     fn build(&mut self, _run_index: u32) -> Result<Box<dyn ServedRig>, WorldError> {
-        Ok(match self.0.spec.plant.kind {
-            PlantKind::Ideal => Box::new(replay::ideal_plant(self.0)),
-            PlantKind::Rapier => Box::new(replay::world(self.0)?),
-        })
+        Ok(Box::new(replay::plant(self.0)?))
     }
 }
 

@@ -33,6 +33,7 @@ use super::stats::LinkStats;
 use super::watchdog::Watchdog;
 use crate::controller::{CartesianCommand, HardwareInterface};
 use crate::plant::{SpringWallPlant, Wall};
+use crate::replay::ScenarioPlant;
 use crate::runner::GroundTruth;
 use crate::world::World;
 
@@ -75,6 +76,19 @@ impl<W: Wall> Rig for SpringWallPlant<W> {
 
     fn physics_steps(&self) -> u64 {
         0
+    }
+}
+
+impl Rig for ScenarioPlant {
+    fn joint_angles_rad(&self) -> Option<[f64; 5]> {
+        match self {
+            Self::Ideal(_) => None,
+            Self::Rapier(world) => Some(world.joint_angles()),
+        }
+    }
+
+    fn physics_steps(&self) -> u64 {
+        ScenarioPlant::physics_steps(self)
     }
 }
 

@@ -96,3 +96,16 @@ pub trait HardwareInterface {
     /// Sends the command for the next control period.
     fn write(&mut self, command: &CartesianCommand) -> Result<(), Self::Error>;
 }
+
+/// A borrowed arm is an arm: the rig's run loop drives hardware it does not own.
+impl<H: HardwareInterface + ?Sized> HardwareInterface for &mut H {
+    type Error = H::Error;
+
+    fn read(&mut self) -> Result<Measurement, Self::Error> {
+        (**self).read()
+    }
+
+    fn write(&mut self, command: &CartesianCommand) -> Result<(), Self::Error> {
+        (**self).write(command)
+    }
+}
