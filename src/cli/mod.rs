@@ -5,7 +5,7 @@ mod check;
 mod curve;
 mod equivalence;
 mod link;
-mod outputs;
+pub mod outputs;
 mod run;
 mod score;
 mod stdout;

@@ -23,6 +23,19 @@ pub struct Column {
     pub meaning: &'static str,
     /// What `score` does with it.
     pub role: Role,
+    /// What its cells hold.
+    pub kind: CellKind,
+}
+
+/// What a column's cells hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CellKind {
+    /// Words (possibly empty).
+    Text,
+    /// Numbers in the column's unit (possibly empty).
+    Number,
+    /// Counts.
+    Count,
 }
 
 /// What `score` does with a column.
@@ -55,18 +68,33 @@ const fn column(name: &'static str, role: Role, meaning: &'static str) -> Column
         name,
         meaning,
         role,
+        kind: CellKind::Number,
+    }
+}
+
+const fn text(name: &'static str, role: Role, meaning: &'static str) -> Column {
+    Column {
+        kind: CellKind::Text,
+        ..column(name, role, meaning)
+    }
+}
+
+const fn count(name: &'static str, role: Role, meaning: &'static str) -> Column {
+    Column {
+        kind: CellKind::Count,
+        ..column(name, role, meaning)
     }
 }
 
 /// The columns, in the order `run` writes them. A trace made elsewhere may hold them in any
 /// order, and leave out every one that is not [`Role::Required`].
 pub const COLUMNS: [Column; 33] = [
-    column(
+    text(
         "scenario",
         Role::Optional,
         "the scenario's name; `score` refuses a trace of another scenario",
     ),
-    column(
+    text(
         "law",
         Role::Optional,
         "the controller's name; consecutive rows of one name are one run (default: one run named `trace`)",
@@ -76,12 +104,12 @@ pub const COLUMNS: [Column; 33] = [
         Role::Required,
         "time stamp of the measurement, s; increasing within a run",
     ),
-    column(
+    text(
         "phase",
         Role::Optional,
         "the controller's phase after the update: approach, tracking, recovering, finished or stopped; the path is rebuilt from the tracking rows (default: the paper's rule on the in-plane |F|, tracking from the scenario's contact_threshold_n until it falls below contact_lost_n, the last row finished or stopped as `end` says)",
     ),
-    column(
+    text(
         "end",
         Role::Optional,
         "on a run's last row, how it ended: `loop closed`, `travel done` or `completed`, `stopped: <reason>` (the controller's safety stop), `not completed: <reason>` (any other end); empty elsewhere (default: completed if the last phase is finished)",
@@ -161,7 +189,7 @@ pub const COLUMNS: [Column; 33] = [
         Role::Optional,
         "μ̂'s standard error; empty before two sliding samples (default empty)",
     ),
-    column(
+    count(
         "mu_samples",
         Role::Optional,
         "sliding samples behind μ̂ (default 0)",
@@ -181,7 +209,7 @@ pub const COLUMNS: [Column; 33] = [
         Role::Derived,
         "the rebuilt wall point of a tracking row of the loop, y, m, T",
     ),
-    column(
+    text(
         "path_sample",
         Role::Derived,
         "the rejection filter's verdict on that point: kept, rejected:<reason>, or empty outside the loop's contact",
@@ -232,32 +260,32 @@ pub const COLUMNS: [Column; 33] = [
 /// the trace's own (scenario, law, time, end, the measured tool centre and force, the ground
 /// truth): what it did each period. `score` reads a robot trace and ignores these.
 pub const LINK_COLUMNS: [Column; 8] = [
-    column(
+    count(
         "run",
         Role::Derived,
         "the run's index among the scenario's controllers",
     ),
-    column(
+    count(
         "period",
         Role::Derived,
         "the period, the sequence number of its state",
     ),
-    column(
+    text(
         "applied",
         Role::Derived,
         "whether a command was applied (`false`: the arm held)",
     ),
-    column(
+    count(
         "answered",
         Role::Derived,
         "the state the applied command answered (empty when the arm held)",
     ),
-    column(
+    count(
         "missed_periods",
         Role::Derived,
         "periods in a row without a valid command, this one included",
     ),
-    column(
+    text(
         "slipped",
         Role::Derived,
         "whether the paced schedule slipped this period because the robot side ran late",
@@ -303,9 +331,46 @@ pub fn write(path: &Path, scenario: &Scenario, runs: &[LawRun]) -> Result<(), Ou
 }
 
 fn write_rows(out: &mut dyn Write, scenario: &Scenario, runs: &[LawRun]) -> std::io::Result<()> {
-    let contour = scenario.workpiece.contour();
     let mut writer = ::csv::Writer::from_writer(out);
     writer.write_record(COLUMNS.iter().map(|c| c.name))?;
+    for row in rows(scenario, runs) {
+        writer.write_record(row.iter().map(Cell::text))?;
+    }
+    writer.flush()
+}
+
+/// One cell of the trace, typed: what `trace.csv` writes as text, and what the Python
+/// package hands over as arrays.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// Words: a name, a phase, an end, a verdict (possibly empty).
+    Text(String),
+    /// A number in its column's unit.
+    Number(f64),
+    /// A count.
+    Count(u64),
+    /// No value on this row (no kept point, no ground truth, no standard error yet).
+    Empty,
+}
+
+impl Cell {
+    /// The cell as `trace.csv` writes it: numbers in the shortest form that reads back to
+    /// the same `f64`, an empty cell as nothing.
+    pub fn text(&self) -> String {
+        match self {
+            Self::Text(text) => text.clone(),
+            Self::Number(value) => value.to_string(),
+            Self::Count(count) => count.to_string(),
+            Self::Empty => String::new(),
+        }
+    }
+}
+
+/// Every period of `runs` of `scenario` as the trace's rows, one cell per column of
+/// [`COLUMNS`], in order.
+pub fn rows(scenario: &Scenario, runs: &[LawRun]) -> Vec<[Cell; COLUMNS.len()]> {
+    let contour = scenario.workpiece.contour();
+    let mut rows = Vec::with_capacity(runs.iter().map(|r| r.record.rows.len()).sum());
     for run in runs {
         let mut samples = run.path.samples.iter().peekable();
         let truth = run.record.ground_truth;
@@ -324,52 +389,45 @@ fn write_rows(out: &mut dyn Write, scenario: &Scenario, runs: &[LawRun]) -> std:
             } else {
                 String::new()
             };
-            let truth_cell = |value: f64| {
-                if truth {
-                    value.to_string()
-                } else {
-                    String::new()
-                }
-            };
-            let record: [String; COLUMNS.len()] = [
-                scenario.name().to_owned(),
-                run.law.clone(),
-                row.time_s.to_string(),
-                row.phase.name().to_owned(),
-                end,
-                run.record.setpoint_n.to_string(),
-                row.tool_centre_t.x.to_string(),
-                row.tool_centre_t.y.to_string(),
-                row.tool_centre_t.z.to_string(),
-                row.force_t.x.to_string(),
-                row.force_t.y.to_string(),
-                row.force_t.z.to_string(),
-                row.normal_force_n.to_string(),
-                row.wall_normal_t.x.to_string(),
-                row.wall_normal_t.y.to_string(),
-                row.error_n.to_string(),
-                row.normal_step_m.to_string(),
-                row.feed_m_s.to_string(),
-                row.friction.mu.to_string(),
-                row.friction
-                    .std_error
-                    .map_or(String::new(), |e| e.to_string()),
-                row.friction.samples.to_string(),
-                row.friction.steering_mu.to_string(),
-                compensated.map_or(String::new(), |p| p.x.to_string()),
-                compensated.map_or(String::new(), |p| p.y.to_string()),
-                verdict,
+            let number = Cell::Number;
+            let optional = |value: Option<f64>| value.map_or(Cell::Empty, Cell::Number);
+            let truth_cell = |value: f64| optional(truth.then_some(value));
+            rows.push([
+                Cell::Text(scenario.name().to_owned()),
+                Cell::Text(run.law.clone()),
+                number(row.time_s),
+                Cell::Text(row.phase.name().to_owned()),
+                Cell::Text(end),
+                number(run.record.setpoint_n),
+                number(row.tool_centre_t.x),
+                number(row.tool_centre_t.y),
+                number(row.tool_centre_t.z),
+                number(row.force_t.x),
+                number(row.force_t.y),
+                number(row.force_t.z),
+                number(row.normal_force_n),
+                number(row.wall_normal_t.x),
+                number(row.wall_normal_t.y),
+                number(row.error_n),
+                number(row.normal_step_m),
+                number(row.feed_m_s),
+                number(row.friction.mu),
+                optional(row.friction.std_error),
+                Cell::Count(row.friction.samples as u64),
+                number(row.friction.steering_mu),
+                optional(compensated.map(|p| p.x)),
+                optional(compensated.map(|p| p.y)),
+                Cell::Text(verdict),
                 truth_cell(row.true_force_t.x),
                 truth_cell(row.true_force_t.y),
                 truth_cell(row.true_force_t.z),
                 truth_cell(row.probe_centre_t.x),
                 truth_cell(row.probe_centre_t.y),
                 truth_cell(row.probe_centre_t.z),
-                row.force_t.xy().norm().to_string(),
-                path_error.map_or(String::new(), |e| e.to_string()),
-            ];
-            writer.write_record(&record)?;
+                number(row.force_t.xy().norm()),
+                optional(path_error),
+            ]);
         }
     }
-    writer.flush()
+    rows
 }
