@@ -1,0 +1,64 @@
+"""A planned sweep run with a Python controller, on every core.
+
+Plan the sweep with the CLI (``scorbot-sim sweep plan SWEEP.toml --out DIR``), then::
+
+    import scorbot_sim
+    scorbot_sim.run_sweep("DIR", MyController)   # MyController(scenario) -> a controller
+
+Each variant's result goes to ``DIR/results/<index>.json``, written by the same code as
+``scorbot-sim sweep run-one``, so ``scorbot-sim sweep status DIR`` and ``sweep report DIR``
+read them as their own. A variant with a result is skipped, so a sweep stopped half-way
+resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+from typing import Callable, Optional
+
+from . import _core
+
+
+def sweep_status(directory: str | os.PathLike) -> dict:
+    """The sweep's state as ``scorbot-sim sweep status`` counts it: ``count``, ``done``
+    (variants whose run was made), ``passed`` (of those), ``failed`` (indices whose run could
+    not be made) and ``missing`` (indices without a result)."""
+    return _core.sweep_status(os.fspath(directory))
+
+
+def _run_variant(directory: str, index: int, factory: Callable) -> tuple[int, bool, bool]:
+    result, ran = _core.sweep_run_one(directory, index, factory)
+    return index, bool(result["pass"]), ran
+
+
+def run_sweep(
+    directory: str | os.PathLike,
+    factory: Callable,
+    workers: Optional[int] = None,
+) -> dict:
+    """Runs every variant of the sweep planned in ``directory`` that has no result yet, with
+    the controller ``factory(scenario)`` makes for each variant's :class:`Scenario`, on
+    ``workers`` processes (default: one per core; 1 runs them in this process). Returns
+    :func:`sweep_status` afterwards.
+
+    ``factory`` must be picklable for ``workers > 1`` (a class or a function defined at a
+    module's top level), as for any process pool. A controller that raises or answers with
+    a command the rig cannot apply makes a variant that could not run (listed under
+    ``failed``); the rest go on.
+    """
+    directory = os.fspath(directory)
+    missing = _core.sweep_status(directory)["missing"]
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, not {workers}")
+    if workers == 1 or len(missing) <= 1:
+        for index in missing:
+            _run_variant(directory, index, factory)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(_run_variant, directory, i, factory) for i in missing]
+            for future in futures:
+                future.result()
+    return sweep_status(directory)

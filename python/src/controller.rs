@@ -1,0 +1,158 @@
+//! A controller written in Python, run by the rig's own loop: an object with an
+//! `update(measurement)` method returning a `Command`, seen by the rig as any other
+//! [`Controller`], so its timing, trace, metrics, figures and recording are the ones
+//! `scorbot-sim run` makes.
+
+use std::panic;
+use std::sync::{Arc, Mutex};
+
+use pyo3::prelude::*;
+use scorbot_sim::controller::{BoxedController, ControlStep, Controller, Measurement};
+use scorbot_sim::replay::ControllerSource;
+
+use crate::command::{Context, RecoveringSince, read_step};
+use crate::measurement;
+use crate::scenario::Scenario;
+
+/// The first failure of a Python controller: the exception its `update` raised, or the
+/// error its answer made, kept for whoever started the run to raise.
+pub type Failure = Arc<Mutex<Option<PyErr>>>;
+
+/// A Python object driven as a [`Controller`].
+///
+/// Read once, when the run starts: `name` (default: the object's class name), `period_s`
+/// (default: the scenario's) and `setpoint_n` (default: the scenario's). Every period:
+/// `update(measurement)`. When `update` raises or answers with no command, the period's
+/// failure is kept in [`Failure`] and the run ends there as any controller that fails the
+/// rig does (`controller: panicked at t = … s: …`, the rig's words for it).
+pub struct PyController {
+    object: Py<PyAny>,
+    name: String,
+    period_s: f64,
+    setpoint_n: f64,
+    since: RecoveringSince,
+    failure: Failure,
+}
+
+impl PyController {
+    /// Wraps `object` for a run of `scenario`; `failure` receives its first failure.
+    pub fn new(
+        py: Python<'_>,
+        object: Py<PyAny>,
+        scenario: &scorbot_sim::scenario::Scenario,
+        failure: Failure,
+    ) -> PyResult<Self> {
+        let bound = object.bind(py);
+        if !bound.hasattr("update")? {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "a controller needs an update(measurement) method; {} has none",
+                type_name(bound)
+            )));
+        }
+        let name = match bound.getattr("name") {
+            Ok(name) if !name.is_none() => name.str()?.to_string(),
+            _ => type_name(bound),
+        };
+        let number = |attribute: &str, default: f64| -> PyResult<f64> {
+            match bound.getattr(attribute) {
+                Ok(value) if !value.is_none() => value.extract(),
+                _ => Ok(default),
+            }
+        };
+        Ok(Self {
+            name,
+            period_s: number("period_s", scenario.period_s())?,
+            setpoint_n: number("setpoint_n", scenario.setpoint_n())?,
+            since: RecoveringSince::default(),
+            failure,
+            object,
+        })
+    }
+}
+
+fn type_name(object: &Bound<'_, PyAny>) -> String {
+    object
+        .get_type()
+        .name()
+        .map_or_else(|_| "object".to_owned(), |n| n.to_string())
+}
+
+impl Controller for PyController {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn period_s(&self) -> f64 {
+        self.period_s
+    }
+
+    fn setpoint_n(&self) -> f64 {
+        self.setpoint_n
+    }
+
+    fn update(&mut self, m: &Measurement) -> ControlStep {
+        let answered = Python::attach(|py| {
+            let context = Context {
+                measurement: m,
+                setpoint_n: self.setpoint_n,
+                period_s: self.period_s,
+            };
+            self.object
+                .bind(py)
+                .call_method1("update", (measurement::Measurement { inner: *m },))
+                .and_then(|answer| read_step(&answer, &context, &mut self.since))
+                .map_err(|error| {
+                    let message = describe(py, &error);
+                    let mut failure = self.failure.lock().unwrap_or_else(|p| p.into_inner());
+                    failure.get_or_insert(error);
+                    message
+                })
+        });
+        match answered {
+            Ok(step) => step,
+            // The run loop ends the run on a controller that unwinds, with this message; no
+            // panic hook runs, and the unwinding stays inside the run loop's guard.
+            Err(message) => panic::resume_unwind(Box::new(message)),
+        }
+    }
+}
+
+/// A Python exception in one line: `TypeName: message`.
+pub fn describe(py: Python<'_>, error: &PyErr) -> String {
+    let kind = error
+        .get_type(py)
+        .name()
+        .map_or_else(|_| "Exception".to_owned(), |n| n.to_string());
+    format!("{kind}: {}", error.value(py)).replace('\n', " ")
+}
+
+/// Python controllers for sweeps: `factory(scenario)` makes a fresh controller for each
+/// variant's scenario.
+pub struct PyControllerSource {
+    pub factory: Py<PyAny>,
+}
+
+impl ControllerSource for PyControllerSource {
+    fn controllers(
+        &self,
+        scenario: &scorbot_sim::scenario::Scenario,
+    ) -> Result<Vec<BoxedController>, String> {
+        Python::attach(|py| {
+            let made = self
+                .factory
+                .bind(py)
+                .call1((Scenario::new(scenario.clone()),))
+                .and_then(|object| {
+                    let failure = Failure::default();
+                    PyController::new(py, object.unbind(), scenario, failure)
+                });
+            match made {
+                Ok(controller) => Ok(vec![Box::new(controller) as BoxedController]),
+                Err(error) => Err(format!(
+                    "the controller factory raised {}",
+                    describe(py, &error)
+                )),
+            }
+        })
+    }
+}

@@ -1,0 +1,59 @@
+//! A planned sweep's variants run with a Python controller, into the sweep folder's own
+//! `results/<index>.json`, so `scorbot-sim sweep status` and `sweep report` read them as their
+//! own. The package's `run_sweep` spreads the variants over processes, one per core.
+
+use std::path::PathBuf;
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use scorbot_sim::sweep::outcome::SweepDir;
+
+use crate::boundary::{RigError, ScenarioError, guarded};
+use crate::controller::PyControllerSource;
+
+/// Runs variant `index` of the sweep planned in `directory` (by `scorbot-sim sweep plan`)
+/// with the controller `factory(scenario)` makes, unless it has a result already; writes
+/// `results/<index>.json` as `sweep run-one` does. Returns `(result, ran_now)`, `result` the
+/// JSON document as a dict. A controller that raises or fails the rig counts as a variant
+/// whose run could not be made, as in `sweep run`.
+#[pyfunction]
+pub fn sweep_run_one(
+    py: Python<'_>,
+    directory: PathBuf,
+    index: usize,
+    factory: Py<PyAny>,
+) -> PyResult<(Py<PyDict>, bool)> {
+    guarded(|| {
+        let sweep = SweepDir::open_for_one(&directory)
+            .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+        let source = PyControllerSource { factory };
+        let (result, ran) = py
+            .detach(|| sweep.run_one(index, &source))
+            .map_err(|e| RigError::new_err(e.to_string()))?;
+        let text = serde_json::to_string(&result).map_err(|e| RigError::new_err(e.to_string()))?;
+        let dict = py
+            .import("json")?
+            .call_method1("loads", (text,))?
+            .cast_into::<PyDict>()?;
+        Ok((dict.unbind(), ran))
+    })
+}
+
+/// The state of the sweep planned in `directory`, as `sweep status` counts it: `count`,
+/// `done` (variants whose run was made), `passed` (of those), `failed` (indices whose run
+/// could not be made) and `missing` (indices without a result).
+#[pyfunction]
+pub fn sweep_status(py: Python<'_>, directory: PathBuf) -> PyResult<Py<PyDict>> {
+    guarded(|| {
+        let sweep =
+            SweepDir::open(&directory).map_err(|e| ScenarioError::new_err(e.to_string()))?;
+        let status = sweep.status();
+        let dict = PyDict::new(py);
+        dict.set_item("count", sweep.sweep.count)?;
+        dict.set_item("done", status.done)?;
+        dict.set_item("passed", status.passed)?;
+        dict.set_item("failed", status.failed)?;
+        dict.set_item("missing", status.missing)?;
+        Ok(dict.unbind())
+    })
+}

@@ -1,0 +1,84 @@
+"""A planned sweep run with a Python controller on every core: results that the CLI's
+`sweep status` and `sweep report` read as their own, resumable, with a failing controller
+counted as a variant that could not run."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import scorbot_sim
+from conftest import ROOT, run_cli
+from scorbot_sim.pi_law import PiLaw
+
+SWEEP = """
+name = "py_sweep"
+base = "{base}"
+count = {count}
+seed = 11
+
+[[perturbation]]
+key = "plant.friction"
+set = {{ uniform = [0.0, 0.2] }}
+
+[[perturbation]]
+key = "tool.calibrated_radius_mm"
+relative_to = "tool.radius_mm"
+offset = {{ uniform = [-0.01, 0.01] }}
+"""
+
+
+def plan(tmp_path, cli, count, base="ideal"):
+    scenario = scorbot_sim.Scenario.load(ROOT / "scenarios" / "fig08_path.toml")
+    base_file = tmp_path / "base.toml"
+    text = scenario.with_changes({"plant.kind": base, "run.max_duration_s": 60.0}).to_toml()
+    base_file.write_text(text)
+    sweep_file = tmp_path / "sweep.toml"
+    sweep_file.write_text(SWEEP.format(base=base_file, count=count))
+    run_cli(cli, "sweep", "plan", str(sweep_file), "--out", str(tmp_path / "sweep"))
+    return tmp_path / "sweep"
+
+
+class Failing:
+    """Raises on its first update, in variant 1 only."""
+
+    def __init__(self, scenario):
+        self.law = PiLaw(scenario)
+        self.fails = scenario.name.endswith("_1")
+        self.name = self.law.name
+
+    def update(self, m):
+        if self.fails:
+            raise RuntimeError("variant 1's law broke")
+        return self.law.update(m)
+
+
+def test_a_python_sweep_is_one_the_cli_reads_as_its_own(tmp_path, cli):
+    directory = plan(tmp_path, cli, count=4)
+    status = scorbot_sim.run_sweep(directory, Failing, workers=2)
+    assert status == {"count": 4, "done": 3, "passed": 3, "failed": [1], "missing": []}
+    cli_status = run_cli(cli, "sweep", "status", str(directory), check=False)
+    assert "4 variants; done 3 (passed 3, did not pass 0), could not run 1, missing 0" in cli_status.stdout
+    result = json.loads((directory / "results" / "1.json").read_text())
+    assert "variant 1's law broke" in result["error"]
+    for index in (0, 2, 3):
+        done = json.loads((directory / "results" / f"{index}.json").read_text())
+        assert done["completed"] and done["error"] is None, done
+    run_cli(cli, "sweep", "report", str(directory))
+    assert (directory / "report.md").exists()
+
+
+def test_a_sweep_resumes_where_it_stopped(tmp_path, cli):
+    directory = plan(tmp_path, cli, count=3)
+    first, ran = scorbot_sim._core.sweep_run_one(str(directory), 0, PiLaw)
+    assert ran
+    again, ran = scorbot_sim._core.sweep_run_one(str(directory), 0, PiLaw)
+    assert not ran and again == first
+    status = scorbot_sim.run_sweep(directory, PiLaw, workers=1)
+    assert status["done"] == 3 and status["missing"] == [] and status["failed"] == []
+
+
+def test_a_folder_that_is_no_sweep_is_a_scenario_error(tmp_path):
+    with pytest.raises(scorbot_sim.ScenarioError, match="sweep.json: cannot read"):
+        scorbot_sim.run_sweep(tmp_path, PiLaw)
