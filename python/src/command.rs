@@ -54,7 +54,7 @@ pub struct Command {
 impl Command {
     #[new]
     #[pyo3(signature = (
-        displacement_t, phase = "tracking".to_owned(), *, duration_s = None, stop_reason = None,
+        displacement_t, phase, *, duration_s = None, stop_reason = None,
         wall_normal_t = None, normal_force_n = None, error_n = None, normal_step_m = None,
         feed_m_s = None, travelled_m = None
     ))]
