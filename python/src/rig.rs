@@ -177,10 +177,11 @@ impl Rig {
     /// What only a simulator knows, now (at the measurement `read` gives next), task frame T:
     /// `contact_force_t` (the force the wall exerts on the probe, N, shape (3,)),
     /// `probe_centre_t` (where the probe's centre really is, m, shape (3,)), and against the
-    /// exact wall: `wall_s_m` (the arc length along the contour of the wall point nearest the
-    /// probe, m), `wall_gap_m` (the probe surface's distance from the wall, m: 0 on the exact
-    /// tool path, negative into the wall) and `wall_normal_t` (the wall's unit normal there,
-    /// into the pocket, shape (2,)).
+    /// exact wall: `wall_point_t` (the wall point nearest the probe's centre, m, shape (2,):
+    /// where the probe touches the wall when in contact), `wall_s_m` (its arc length along
+    /// the contour, m), `wall_gap_m` (the probe surface's distance from the wall, m: 0 on the
+    /// exact tool path, negative into the wall) and `wall_normal_t` (the wall's unit normal
+    /// there, into the pocket, shape (2,)).
     fn truth<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let scenario = self.scenario.get().inner.clone();
         let session = self.session()?;
@@ -196,6 +197,10 @@ impl Rig {
         truth.set_item(
             "probe_centre_t",
             PyArray1::from_slice(py, centre.coords.as_slice()),
+        )?;
+        truth.set_item(
+            "wall_point_t",
+            PyArray1::from_slice(py, nearest.point.coords.as_slice()),
         )?;
         truth.set_item("wall_s_m", nearest.s)?;
         truth.set_item(

@@ -58,6 +58,10 @@ def test_measurements_and_truth_are_in_the_task_frame(fig08_ideal):
     k = fig08_ideal.stiffness_n_per_m
     assert np.allclose(m.force_t[:2], -search * k * 1e-4, rtol=1e-6)
     assert np.allclose(truth["contact_force_t"], m.force_t)
+    # The probe touches the wall one radius from its centre, along the wall's normal.
+    touch = truth["probe_centre_t"][:2] - truth["wall_normal_t"] * fig08_ideal.tool_radius_m
+    assert np.allclose(truth["wall_point_t"], touch, atol=1e-12)
+    assert abs(truth["wall_gap_m"]) < 1e-12, "the ideal plant holds the probe on the wall"
     assert math.isclose(m.time_s, steps * fig08_ideal.period_s)
 
 
