@@ -293,7 +293,7 @@ impl SweepDir {
 /// Where a sweep stands.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Status {
-    /// Variants with a result.
+    /// Variants whose run was made (a result without an error).
     pub done: usize,
     /// Of those, the ones that passed.
     pub passed: usize,
