@@ -15,6 +15,7 @@ pub mod link;
 pub mod output;
 pub mod parallel;
 pub mod plant;
+pub mod qualify;
 pub mod replay;
 pub mod report;
 pub mod robot;

@@ -12,7 +12,7 @@ use crate::controller::{
     BoxedController, CartesianCommand, FrictionCompensation, HardwareInterface, Measurement,
 };
 use crate::plant::{SpringWallPlant, ToolPathWall};
-use crate::report::{self, FrictionSetting, RunCost};
+use crate::report::{self, RigSetting, RunCost};
 use crate::runner::{self, GroundTruth, RunRecord, TraceRow};
 use crate::scenario::{PlantKind, ReportSpec, Scenario};
 use crate::world::{World, WorldError};
@@ -73,12 +73,15 @@ pub trait Observer {
 /// An observer that sees nothing.
 impl Observer for () {}
 
-/// The plant's friction and the scenario's own controller's compensation, as the metrics
-/// report them.
-pub fn friction_setting(scenario: &Scenario) -> FrictionSetting {
-    FrictionSetting {
+/// The plant's friction and stiffness, the believed stiffness and the scenario's own
+/// controller's compensation, as the metrics report them.
+pub fn rig_setting(scenario: &Scenario) -> RigSetting {
+    RigSetting {
         mu: scenario.spec.plant.friction,
         compensation: scenario.controller.config().friction.compensation,
+        stiffness_n_per_m: scenario.stiffness_n_per_m,
+        believed_stiffness_n_per_m: 1.0 / scenario.compensation.compliance_m_per_n,
+        stiffness_source: scenario.compensation.stiffness,
     }
 }
 
@@ -219,11 +222,11 @@ pub fn law_run(
     cost: Option<RunCost>,
 ) -> LawRun {
     let path = report::judge(&record, &scenario.filter, &scenario.compensation);
-    let friction = FrictionSetting {
-        mu: scenario.spec.plant.friction,
+    let rig = RigSetting {
         compensation,
+        ..rig_setting(scenario)
     };
-    let metrics = report::compute(&record, &path, &scenario.workpiece, friction);
+    let metrics = report::compute(&record, &path, &scenario.workpiece, rig);
     LawRun {
         law,
         record,

@@ -10,7 +10,7 @@ use nalgebra::{Point3, Vector2, Vector3};
 
 use crate::controller::{
     CartesianCommand, ControlStep, Controller, FinishReason, FrictionEstimate, HardwareInterface,
-    Measurement, Phase, PhaseKind, StopReason,
+    Measurement, Phase, PhaseKind, StiffnessEstimate, StopReason,
 };
 
 /// The fastest the rig moves the tool centre, m/s: the SCORBOT-ER VII's maximum path speed
@@ -66,6 +66,8 @@ pub struct TraceRow {
     pub feed_m_s: f64,
     /// The controller's friction estimate.
     pub friction: FrictionEstimate,
+    /// The controller's contact-stiffness estimate.
+    pub stiffness: StiffnessEstimate,
     /// Ground truth: the force the wall exerts on the probe, task frame, N.
     pub true_force_t: Vector3<f64>,
     /// Ground truth: the probe's centre, task frame, m.
@@ -333,6 +335,7 @@ where
             normal_step_m: step.normal_step_m,
             feed_m_s: step.feed_m_s,
             friction: step.friction,
+            stiffness: step.stiffness,
             true_force_t: reading.true_force_t,
             probe_centre_t: reading.probe_centre_t,
         });

@@ -103,6 +103,7 @@ fn row(time_s: f64, force_n: f64) -> TraceRow {
         normal_step_m: 0.0,
         feed_m_s: 0.0,
         friction: Default::default(),
+        stiffness: Default::default(),
         true_force_t: Vector3::new(0.0, force_n, 0.0),
         probe_centre_t: Point3::origin(),
     }

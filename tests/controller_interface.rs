@@ -270,7 +270,7 @@ fn a_bad_trace_is_one_line_naming_the_line_and_the_column() {
     );
 
     let (output, out) = score_edited("ragged", |t| t + "1,2,3\n");
-    assert_refused(&output, &out, &["fields where the header has 33"]);
+    assert_refused(&output, &out, &["fields where the header has 37"]);
 
     let (output, out) = score_edited("empty", |_| String::new());
     assert_refused(&output, &out, &["empty"]);

@@ -108,6 +108,7 @@ fn rapier_replay_records_every_entity_in_a_valid_file() {
         "world/normal",
         "plots/friction/fuzzy",
         "plots/friction/fuzzy/steering",
+        "plots/stiffness/fuzzy",
         "part/contour",
         "part/tool_centre",
         "part/compensated",

@@ -130,7 +130,7 @@ fn paper_fig8_closes_the_loop_with_the_force_in_its_band() {
         &record,
         &path,
         &scenario.workpiece,
-        scorbot_sim::replay::friction_setting(&scenario),
+        scorbot_sim::replay::rig_setting(&scenario),
     );
     assert!(metrics.completed, "{:?}", metrics.stop_reason);
     // A frictionless wall pushes along its normal at the probe: on straight walls, on the
@@ -243,7 +243,7 @@ fn the_double_contact_in_corner_a_never_passes_the_filter() {
             &record,
             &path,
             &scenario.workpiece,
-            scorbot_sim::replay::friction_setting(&scenario),
+            scorbot_sim::replay::rig_setting(&scenario),
         );
         assert!(
             metrics.features.contains_key("A"),

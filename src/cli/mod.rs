@@ -6,6 +6,7 @@ mod curve;
 mod equivalence;
 mod link;
 pub mod outputs;
+mod qualify;
 mod run;
 mod score;
 mod stdout;
@@ -69,6 +70,16 @@ enum Command {
         seed: Option<u64>,
         #[command(flatten)]
         viewer: ViewerArgs,
+    },
+    /// Qualify the probe: trace the scenario's ring gauge ([qualification]) at two forces,
+    /// fit the effective tool radius and the contact stiffness, write qualification.json
+    /// (which `tool.qualification` reads) and print them.
+    Qualify {
+        /// The scenario file (TOML) with a [qualification] table.
+        scenario: PathBuf,
+        /// Output folder. Default: runs/<scenario name>_qualification/.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Score a trace recorded anywhere (run's own trace.csv, the robot side of a link, the
     /// real arm, another simulator) against a scenario's exact geometry: write what `run`
@@ -211,6 +222,23 @@ pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
                 Ok(true) => ExitCode::SUCCESS,
                 Ok(false) => ExitCode::from(EXIT_RUN_FAILED),
                 Err(error) => bad_input(&error),
+            }
+        }
+        Command::Qualify { scenario, out } => {
+            let scenario = match Scenario::load(&scenario) {
+                Ok(scenario) => scenario,
+                Err(error) => return bad_input(&error),
+            };
+            let dir = out.unwrap_or_else(|| {
+                Path::new("runs").join(format!("{}_qualification", scenario.name()))
+            });
+            match qualify::qualify(&scenario, &dir) {
+                Ok(_) => ExitCode::SUCCESS,
+                Err(error) if error.is_bad_input() => bad_input(&error),
+                Err(error) => {
+                    eprintln!("scorbot-sim: {error}");
+                    ExitCode::from(EXIT_RUN_FAILED)
+                }
             }
         }
         Command::Score(args) => {

@@ -56,7 +56,7 @@ pub fn score(args: &ScoreArgs, scenario: &Scenario) -> Result<bool, ScoreError> 
         return Err(ScoreError::WouldOverwrite { dir });
     }
     let traced = read::read(&args.trace, scenario)?;
-    let compensation = replay::friction_setting(scenario).compensation;
+    let compensation = replay::rig_setting(scenario).compensation;
     let progress = ProgressBar::hidden();
     let replayed = outputs::runs_into(
         scenario,

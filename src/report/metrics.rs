@@ -16,7 +16,7 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::path::{JudgedPath, PathSample, first_contact, loop_start};
-use crate::controller::{FrictionCompensation, PhaseKind, RejectReason};
+use crate::controller::{FrictionCompensation, PhaseKind, RejectReason, StiffnessSource};
 use crate::runner::{RunRecord, TraceRow};
 use crate::workpiece::Workpiece;
 
@@ -47,6 +47,8 @@ pub struct Metrics {
     pub features: BTreeMap<String, FeatureStats>,
     /// The wall's friction and the controller's estimate of it.
     pub friction: FrictionStats,
+    /// The contact stiffness: true, believed, identified, and the one the path used.
+    pub stiffness: StiffnessStats,
     /// The controller's wall normal against the exact one at the true contact, away from
     /// sharp corners (`None` without the ground truth: a trace recorded without it).
     pub normal: Option<NormalStats>,
@@ -67,6 +69,30 @@ pub struct FrictionStats {
     /// Path travelled in contact before μ̂ came within 0.02 of μ for good, mm (`None` if it
     /// never did, or without the estimate).
     pub mu_estimate_settle_mm: Option<f64>,
+}
+
+/// The contact stiffness and its online estimate, N/mm.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct StiffnessStats {
+    /// Where radius compensation took it from: `believed` or `estimated`.
+    pub source: &'static str,
+    /// The plant's stiffness, N/mm.
+    pub true_n_per_mm: f64,
+    /// The stiffness the scenario believes, N/mm.
+    pub believed_n_per_mm: f64,
+    /// The controller's final estimate k̂, N/mm (`None` if it identified none).
+    pub estimate_n_per_mm: Option<f64>,
+    /// k̂'s standard error, N/mm.
+    pub estimate_std_error_n_per_mm: Option<f64>,
+    /// (k̂ − k)/k, %.
+    pub estimate_error_percent: Option<f64>,
+    /// Whether k̂ became sure.
+    pub sure: bool,
+    /// From first contact to the period k̂ became sure, s.
+    pub time_to_sure_s: Option<f64>,
+    /// The stiffness the path was rebuilt with, N/mm: k̂ with `estimated` once sure, the
+    /// believed one otherwise (the stated fallback when k̂ never became sure).
+    pub used_n_per_mm: f64,
 }
 
 /// How far the controller's wall normal was from the exact one.
@@ -94,13 +120,20 @@ pub struct TrueForceStats {
 /// μ̂ counts as settled once within this of μ for the rest of the run.
 const MU_SETTLED_BAND: f64 = 0.02;
 
-/// The plant's friction and the controller's compensation, for the metrics.
+/// What the metrics need of the rig beyond the record: the plant's friction and stiffness,
+/// what the scenario believes, and how the controller compensates.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrictionSetting {
+pub struct RigSetting {
     /// μ of the plant.
     pub mu: f64,
-    /// The controller's compensation.
+    /// The controller's friction compensation.
     pub compensation: FrictionCompensation,
+    /// The plant's contact stiffness, N/m.
+    pub stiffness_n_per_m: f64,
+    /// The stiffness the scenario believes, N/m.
+    pub believed_stiffness_n_per_m: f64,
+    /// Where radius compensation takes the stiffness from.
+    pub stiffness_source: StiffnessSource,
 }
 
 /// The approach and the first contact.
@@ -201,7 +234,7 @@ pub fn compute(
     record: &RunRecord,
     path: &JudgedPath,
     workpiece: &Workpiece,
-    friction: FrictionSetting,
+    rig: RigSetting,
 ) -> Metrics {
     let rows = &record.rows;
     let setpoint = record.setpoint_n;
@@ -377,7 +410,8 @@ pub fn compute(
         contact_loss,
         path: stats,
         features,
-        friction: friction_stats(loop_rows, friction),
+        friction: friction_stats(loop_rows, rig),
+        stiffness: stiffness_stats(rows, rig),
         normal: record.ground_truth.then_some(normal),
         true_force: record.ground_truth.then_some(true_force),
     }
@@ -385,7 +419,7 @@ pub fn compute(
 
 /// μ̂ at the end and the in-contact path travelled before it settled within
 /// [`MU_SETTLED_BAND`] of μ for good.
-fn friction_stats(rows: &[TraceRow], setting: FrictionSetting) -> FrictionStats {
+fn friction_stats(rows: &[TraceRow], setting: RigSetting) -> FrictionStats {
     let estimated = setting.compensation == FrictionCompensation::Estimated;
     let mut travelled = 0.0;
     let mut settled_at = None;
@@ -405,5 +439,34 @@ fn friction_stats(rows: &[TraceRow], setting: FrictionSetting) -> FrictionStats 
         compensation: setting.compensation.name(),
         mu_estimate_final: rows.last().map_or(0.0, |r| r.friction.mu),
         mu_estimate_settle_mm: settled_at.filter(|_| estimated).map(|m| m * 1e3),
+    }
+}
+
+/// The final stiffness estimate against the truth, when it became sure, and the stiffness
+/// the path was rebuilt with (the same rule as [`super::path::judge`]).
+fn stiffness_stats(rows: &[TraceRow], rig: RigSetting) -> StiffnessStats {
+    const N_PER_MM: f64 = 1e3;
+    let last = rows.last().map(|r| r.stiffness).unwrap_or_default();
+    let first_contact_s = first_contact(rows).map(|i| rows[i].time_s);
+    let sure_at_s = rows.iter().find(|r| r.stiffness.sure).map(|r| r.time_s);
+    let believed_compliance = 1.0 / rig.believed_stiffness_n_per_m;
+    let used_compliance = match rig.stiffness_source {
+        StiffnessSource::Believed => believed_compliance,
+        StiffnessSource::Estimated => last.compliance_or(believed_compliance),
+    };
+    StiffnessStats {
+        source: rig.stiffness_source.name(),
+        true_n_per_mm: rig.stiffness_n_per_m / N_PER_MM,
+        believed_n_per_mm: rig.believed_stiffness_n_per_m / N_PER_MM,
+        estimate_n_per_mm: last.stiffness_n_per_m.map(|k| k / N_PER_MM),
+        estimate_std_error_n_per_mm: last.std_error_n_per_m.map(|e| e / N_PER_MM),
+        estimate_error_percent: last
+            .stiffness_n_per_m
+            .map(|k| (k - rig.stiffness_n_per_m) / rig.stiffness_n_per_m * 100.0),
+        sure: last.sure,
+        time_to_sure_s: sure_at_s
+            .zip(first_contact_s)
+            .map(|(sure, first)| sure - first),
+        used_n_per_mm: 1.0 / used_compliance / N_PER_MM,
     }
 }

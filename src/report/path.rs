@@ -56,8 +56,9 @@ pub struct JudgedPath {
     pub report: FilterReport,
 }
 
-/// Rebuilds the wall points of the loop's in-contact periods with `compensation` and judges
-/// them with `filter`.
+/// Rebuilds the wall points of the loop's in-contact periods with `compensation` (its
+/// compliance replaced by the run's identified stiffness where it says so) and judges them
+/// with `filter`.
 pub fn judge(
     record: &RunRecord,
     filter: &RejectionFilter,
@@ -65,6 +66,9 @@ pub fn judge(
 ) -> JudgedPath {
     let rows = &record.rows;
     let identified_mu = rows.last().map_or(0.0, |r| r.friction.mu);
+    let compensation = &rows.last().map_or(*compensation, |r| {
+        compensation.with_identified_stiffness(&r.stiffness)
+    });
     let start = loop_start(rows, record.setpoint_n).unwrap_or(rows.len());
     let indices: Vec<usize> = (start..rows.len())
         .filter(|&i| rows[i].phase == PhaseKind::Tracking)

@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{
     AdmittanceGains, AdmittanceLaw, ConfigError, ConstantStep, FeedConfig, FrictionCompensation,
     FrictionConfig, FuzzySets, FuzzyStepLaw, LoopClosure, NormalLaw, OperatingPoint, PiGains,
-    PiLaw, StepLaw, TrackingConfig, TrackingController, Trapezoid, TravelDirection,
+    PiLaw, StepLaw, StiffnessConfig, StiffnessSource, TrackingConfig, TrackingController,
+    Trapezoid, TravelDirection,
 };
 use crate::units::STANDARD_GRAVITY;
 
@@ -80,6 +81,26 @@ impl From<FrictionCompensationSpec> for FrictionCompensation {
     }
 }
 
+/// Where radius compensation takes the contact stiffness from, as written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StiffnessSourceSpec {
+    /// The believed stiffness (`plant.calibrated_stiffness_n_per_mm`).
+    #[default]
+    Believed,
+    /// The stiffness the controller identifies online, once sure.
+    Estimated,
+}
+
+impl From<StiffnessSourceSpec> for StiffnessSource {
+    fn from(spec: StiffnessSourceSpec) -> Self {
+        match spec {
+            StiffnessSourceSpec::Believed => Self::Believed,
+            StiffnessSourceSpec::Estimated => Self::Estimated,
+        }
+    }
+}
+
 /// `[controller]`: every field is optional; the defaults are the paper's set-up.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -119,6 +140,15 @@ pub struct ControllerSpec {
     pub friction_min_speed_mm_s: f64,
     /// Forgetting factor of the μ estimate per control period. Default 0.995.
     pub friction_forgetting: f64,
+    /// `believed` or `estimated`: the contact stiffness radius compensation uses. Default
+    /// `believed`.
+    pub stiffness: StiffnessSourceSpec,
+    /// While the stiffness estimate is unsure, the fastest motion toward the wall until
+    /// contact first settles, mm/s. Default 2.
+    pub stiffness_loading_speed_mm_s: f64,
+    /// The stiffness estimate is sure once its standard error is at most this fraction of
+    /// it. Default 0.01.
+    pub stiffness_sure_relative_error: f64,
     /// The adaptive feed.
     pub feed: FeedSpec,
     /// When the run is complete.
@@ -185,6 +215,9 @@ impl Default for ControllerSpec {
             friction_compensation: FrictionCompensationSpec::None,
             friction_min_speed_mm_s: c.friction.min_speed_m_s * 1e3,
             friction_forgetting: c.friction.forgetting,
+            stiffness: StiffnessSourceSpec::Believed,
+            stiffness_loading_speed_mm_s: c.stiffness.loading_speed_m_s * 1e3,
+            stiffness_sure_relative_error: c.stiffness.sure_relative_error,
             feed: FeedSpec::default(),
             loop_closure: LoopClosureSpec::default(),
             fuzzy: None,
@@ -429,6 +462,12 @@ impl ControllerSpec {
                 min_speed_m_s: self.friction_min_speed_mm_s * 1e-3,
                 forgetting: self.friction_forgetting,
             },
+            stiffness: StiffnessConfig {
+                source: self.stiffness.into(),
+                loading_speed_m_s: self.stiffness_loading_speed_mm_s * 1e-3,
+                sure_relative_error: self.stiffness_sure_relative_error,
+                ..StiffnessConfig::default()
+            },
             loop_closure: LoopClosure {
                 arm_distance_m: self.loop_closure.arm_distance_mm * 1e-3,
                 close_distance_m: self.loop_closure.close_distance_mm * 1e-3,
@@ -460,6 +499,16 @@ fn scenario_key(parameter: &str) -> (String, Option<f64>) {
         ("approach_smoothing_s", "approach_smoothing_ms", 1e3),
         ("friction.min_speed_m_s", "friction_min_speed_mm_s", 1e3),
         ("friction.forgetting", "friction_forgetting", 1.0),
+        (
+            "stiffness.loading_speed_m_s",
+            "stiffness_loading_speed_mm_s",
+            1e3,
+        ),
+        (
+            "stiffness.sure_relative_error",
+            "stiffness_sure_relative_error",
+            1.0,
+        ),
         ("feed.max_speed_m_s", "feed.max_speed_mm_s", 1e3),
         ("feed.smoothing_s", "feed.smoothing_ms", 1e3),
         (

@@ -9,6 +9,7 @@ mod changes;
 mod controller_spec;
 mod error;
 pub mod keys;
+mod qualification_spec;
 mod ranges;
 mod report_spec;
 mod sensor_spec;
@@ -32,6 +33,9 @@ pub use controller_spec::{
     FrictionCompensationSpec, FuzzySetsSpec, LawKind, LoopClosureSpec, PiSpec,
 };
 pub use error::ScenarioError;
+pub use qualification_spec::{
+    OTHER_TOOL_MM, QUALIFICATION_FORMAT, QualificationRecord, QualificationSpec, QualificationTruth,
+};
 pub use ranges::{KeyRange, RANGES};
 pub use report_spec::{FigureKind, ReportSpec};
 pub use sensor_spec::SensorSpec;
@@ -69,6 +73,9 @@ pub struct ScenarioSpec {
     /// What the report shows.
     #[serde(default)]
     pub report: ReportSpec,
+    /// The ring gauge `scorbot-sim qualify` (and a sweep's `qualify`) traces the probe on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub qualification: Option<QualificationSpec>,
 }
 
 /// `[tool]`.
@@ -85,6 +92,11 @@ pub struct ToolSpec {
     /// probe's true `radius_mm`. Default: the true radius.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub calibrated_radius_mm: Option<f64>,
+    /// A `qualification.json` (relative to the scenario file's folder) whose radius and
+    /// stiffness the rig believes instead of `calibrated_radius_mm` and
+    /// `plant.calibrated_stiffness_n_per_mm` (give one or the other).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qualification: Option<PathBuf>,
 }
 
 impl Default for ToolSpec {
@@ -93,6 +105,7 @@ impl Default for ToolSpec {
             radius_mm: 5.0,
             centre_height_mm: 10.0,
             calibrated_radius_mm: None,
+            qualification: None,
         }
     }
 }
@@ -289,14 +302,37 @@ impl Scenario {
             positive("plant.stiffness_n_per_mm", spec.plant.stiffness_n_per_mm)? * 1e3;
         // What the controller and the compensation believe: the calibrations, by default the
         // true values (the ranges check them).
-        let calibrated_stiffness_n_per_m = spec
+        let mut calibrated_stiffness_n_per_m = spec
             .plant
             .calibrated_stiffness_n_per_mm
             .map_or(stiffness_n_per_m, |k| k * 1e3);
-        let calibrated_radius_m = spec
+        let mut calibrated_radius_m = spec
             .tool
             .calibrated_radius_mm
             .map_or(tool_radius_m, |r| r * 1e-3);
+        if let Some(file) = &spec.tool.qualification {
+            let both = |key: &str| {
+                invalid(
+                    "tool.qualification",
+                    format!("give either tool.qualification or {key}, not both"),
+                )
+            };
+            if spec.tool.calibrated_radius_mm.is_some() {
+                return Err(both("tool.calibrated_radius_mm"));
+            }
+            if spec.plant.calibrated_stiffness_n_per_mm.is_some() {
+                return Err(both("plant.calibrated_stiffness_n_per_mm"));
+            }
+            let file = path.parent().unwrap_or(Path::new("")).join(file);
+            let record = QualificationRecord::read(&file)
+                .and_then(|r| {
+                    r.check_fits(&file, &rig_name(&spec.plant), calibrated_radius_m * 1e3)
+                        .map(|()| r)
+                })
+                .map_err(|message| invalid("tool.qualification", message))?;
+            calibrated_radius_m = record.tool_radius_mm * 1e-3;
+            calibrated_stiffness_n_per_m = record.stiffness_n_per_mm * 1e3;
+        }
         let max_duration_s = positive("run.max_duration_s", spec.run.max_duration_s)?;
         let physics_step_s = positive("plant.physics_step_ms", spec.plant.physics_step_ms)? * 1e-3;
         for (key, count) in [
@@ -393,6 +429,7 @@ impl Scenario {
                 direction: controller.config().direction,
             },
         };
+        let stiffness = spec.controller.stiffness.into();
         let urdf = match &spec.plant.urdf {
             None => UrdfSource::Bundled,
             Some(file) => UrdfSource::File(path.parent().unwrap_or(Path::new("")).join(file)),
@@ -416,6 +453,7 @@ impl Scenario {
                 tool_radius_m: calibrated_radius_m,
                 compliance_m_per_n: 1.0 / calibrated_stiffness_n_per_m,
                 normal,
+                stiffness,
             },
         })
     }
@@ -571,5 +609,17 @@ fn validate_report(
             "the `feature` figure needs the feature's name".to_owned(),
         )),
         _ => Ok(()),
+    }
+}
+
+/// The rig a qualification belongs to: `<plant kind>/<arm>/<sensor>`.
+pub fn rig_name(plant: &PlantSpec) -> String {
+    let sensor = match plant.sensor {
+        SensorKind::Realistic => "realistic",
+        SensorKind::Ideal => "ideal",
+    };
+    match plant.kind {
+        PlantKind::Ideal => "ideal".to_owned(),
+        PlantKind::Rapier => format!("rapier/{}/{sensor}", plant.arm.key()),
     }
 }

@@ -158,6 +158,18 @@ pub const RANGES: &[KeyRange] = &[
     range!("controller.friction_min_speed_mm_s", 0.01, 100.0, |s| {
         one(s.controller.friction_min_speed_mm_s)
     }),
+    range!(
+        "controller.stiffness_loading_speed_mm_s",
+        0.01,
+        100.0,
+        |s| { one(s.controller.stiffness_loading_speed_mm_s) }
+    ),
+    range!(
+        "controller.stiffness_sure_relative_error",
+        0.0001,
+        0.5,
+        |s| { one(s.controller.stiffness_sure_relative_error) }
+    ),
     range!("controller.friction_forgetting", 0.9, 1.0, |s| one(s
         .controller
         .friction_forgetting)),

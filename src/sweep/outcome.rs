@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::plan::{MANIFEST, SWEEP, Variant, scenario_file};
 use super::spec::{PassCriterion, SweepSpec};
 use crate::output::{self, OutputError};
+use crate::qualify;
 use crate::replay::{ControllerSource, LawRun, replay_with};
 use crate::runner::RunEnd;
 use crate::scenario::{Scenario, ScenarioError};
@@ -246,9 +247,18 @@ impl SweepDir {
             return Ok((done, false));
         }
         let scenario = Scenario::load(&self.dir.join(scenario_file(index)))?;
-        let runs = source
-            .controllers(&scenario)
-            .and_then(|controllers| {
+        let qualified = if self.sweep.qualify {
+            qualified(&scenario)
+        } else {
+            Ok(scenario)
+        };
+        let runs = qualified
+            .and_then(|scenario| {
+                source
+                    .controllers(&scenario)
+                    .map(|controllers| (scenario, controllers))
+            })
+            .and_then(|(scenario, controllers)| {
                 replay_with(&scenario, controllers, &mut ()).map_err(|error| error.to_string())
             })
             .and_then(|runs| {
@@ -399,4 +409,22 @@ mod tests {
         assert_eq!(array_syntax(&[]), "");
         assert_eq!(array_syntax(&[0, 1, 2, 3]), "0-3");
     }
+}
+
+/// `scenario` believing what a qualification on its own rig found: the qualified radius and
+/// stiffness in place of its calibrations.
+fn qualified(scenario: &Scenario) -> Result<Scenario, String> {
+    let record = qualify::qualify(scenario).map_err(|e| format!("qualification: {e}"))?;
+    scenario
+        .with_changes(&[
+            (
+                "tool.calibrated_radius_mm".to_owned(),
+                toml::Value::Float(record.tool_radius_mm),
+            ),
+            (
+                "plant.calibrated_stiffness_n_per_mm".to_owned(),
+                toml::Value::Float(record.stiffness_n_per_mm),
+            ),
+        ])
+        .map_err(|e| format!("qualification: {e}"))
 }

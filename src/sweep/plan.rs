@@ -74,7 +74,11 @@ pub fn variants(
         }
         Err(error) => return Err(error),
     };
-    let base_doc = toml::Value::try_from(&base).map_err(|e| invalid(sweep_path, "base", &e))?;
+    let mut base_doc = toml::Value::try_from(&base).map_err(|e| invalid(sweep_path, "base", &e))?;
+    for (key, value) in &sweep.set {
+        keys::set(&mut base_doc, key, value.clone())
+            .map_err(|message| invalid(sweep_path, &format!("set.{key}"), &message))?;
+    }
     let grids: Vec<usize> = sweep
         .perturbations
         .iter()

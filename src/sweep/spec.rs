@@ -23,6 +23,7 @@
 //! max_path_away_mm = 0.05
 //! ```
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -42,12 +43,22 @@ pub struct SweepSpec {
     /// Seed of every draw; each variant's draws depend on it and on the variant's index only.
     #[serde(default)]
     pub seed: u64,
+    /// Keys set on the base scenario before any draw, in the key's own unit (e.g.
+    /// `"controller.stiffness" = "estimated"`): the same variants on another setting.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub set: BTreeMap<String, toml::Value>,
     /// The perturbed keys.
     #[serde(default, rename = "perturbation")]
     pub perturbations: Vec<Perturbation>,
     /// What counts as a pass.
     #[serde(default)]
     pub pass: PassCriterion,
+    /// Each variant qualifies its probe first (`scorbot-sim qualify` on its own rig, the
+    /// base scenario's `[qualification]` gauge) and believes what it found: the qualified
+    /// radius and stiffness replace `tool.calibrated_radius_mm` and
+    /// `plant.calibrated_stiffness_n_per_mm`. Default false.
+    #[serde(default)]
+    pub qualify: bool,
 }
 
 /// The most variants a sweep may have.

@@ -88,7 +88,7 @@ const fn count(name: &'static str, role: Role, meaning: &'static str) -> Column 
 
 /// The columns, in the order `run` writes them. A trace made elsewhere may hold them in any
 /// order, and leave out every one that is not [`Role::Required`].
-pub const COLUMNS: [Column; 33] = [
+pub const COLUMNS: [Column; 37] = [
     text(
         "scenario",
         Role::Optional,
@@ -198,6 +198,26 @@ pub const COLUMNS: [Column; 33] = [
         "mu_steering",
         Role::Optional,
         "the μ that turned the normal: μ̂ once sure, the reading off the first slide's start before, 0 before either (default 0)",
+    ),
+    column(
+        "stiffness_n_per_m",
+        Role::Optional,
+        "the controller's contact-stiffness estimate k̂, N/m; empty before any stretch of wall has counted (default empty)",
+    ),
+    column(
+        "stiffness_std_error_n_per_m",
+        Role::Optional,
+        "k̂'s standard error, N/m (default empty)",
+    ),
+    count(
+        "stiffness_samples",
+        Role::Optional,
+        "samples behind k̂ (default 0)",
+    ),
+    count(
+        "stiffness_sure",
+        Role::Optional,
+        "1 from the period k̂ became sure on, else 0 (default 0); the last row's k̂, if sure, is the stiffness `estimated` compensation uses",
     ),
     column(
         "compensated_x_m",
@@ -415,6 +435,10 @@ pub fn rows(scenario: &Scenario, runs: &[LawRun]) -> Vec<[Cell; COLUMNS.len()]> 
                 optional(row.friction.std_error),
                 Cell::Count(row.friction.samples as u64),
                 number(row.friction.steering_mu),
+                optional(row.stiffness.stiffness_n_per_m),
+                optional(row.stiffness.std_error_n_per_m),
+                Cell::Count(row.stiffness.samples as u64),
+                Cell::Count(u64::from(row.stiffness.sure)),
                 optional(compensated.map(|p| p.x)),
                 optional(compensated.map(|p| p.y)),
                 Cell::Text(verdict),

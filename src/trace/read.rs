@@ -14,7 +14,7 @@ use nalgebra::{Point3, Vector2, Vector3};
 use thiserror::Error;
 
 use super::csv::{COLUMNS, Column, LINK_COLUMNS, NOT_COMPLETED, Role, STOPPED};
-use crate::controller::{FinishReason, FrictionEstimate, PhaseKind};
+use crate::controller::{FinishReason, FrictionEstimate, PhaseKind, StiffnessEstimate};
 use crate::runner::{RunEnd, RunRecord, TraceRow};
 use crate::scenario::Scenario;
 
@@ -384,6 +384,12 @@ impl<'a> Reader<'a> {
                 samples: cells.count_or("mu_samples", 0)?,
                 steering_mu: cells.number_or("mu_steering", 0.0)?,
             },
+            stiffness: StiffnessEstimate {
+                stiffness_n_per_m: cells.optional_number("stiffness_n_per_m")?,
+                std_error_n_per_m: cells.optional_number("stiffness_std_error_n_per_m")?,
+                samples: cells.count_or("stiffness_samples", 0)?,
+                sure: cells.flag_or("stiffness_sure", false)?,
+            },
             true_force_t,
             probe_centre_t,
         };
@@ -500,6 +506,16 @@ impl Line<'_> {
     }
 
     /// The whole number in `column`, or `default` if the column is absent or the cell empty.
+    /// A 0/1 cell as a bool, `default` when absent.
+    fn flag_or(&self, column: &str, default: bool) -> Result<bool, TraceError> {
+        match self.text(column) {
+            None => Ok(default),
+            Some("0") => Ok(false),
+            Some("1") => Ok(true),
+            Some(text) => Err(self.error(column, format!("`{text}` is not 0 or 1"))),
+        }
+    }
+
     fn count_or(&self, column: &str, default: usize) -> Result<usize, TraceError> {
         let Some(text) = self.text(column) else {
             return Ok(default);

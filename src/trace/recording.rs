@@ -29,6 +29,7 @@
 //! | `plots/error/<law>` | force error e(k) = F_set − F·n̂, N | every period from the settled contact on (the first contact's swing would flatten the plot) |
 //! | `plots/friction/<law>` | the controller's friction estimate μ̂ | every period |
 //! | `plots/friction/<law>/steering` | the μ that turned the normal: μ̂ once sure, the reading off the first slide's start before | every period |
+//! | `plots/stiffness/<law>` | the controller's contact-stiffness estimate k̂, N/mm | every period with an estimate |
 //! | `part/…` | the top-down view of the part, workpiece frame, mm (see [`super::part_view`]) | |
 //! | `plots/step/<law>` | normal step Δx, mm (positive toward the wall) | every period |
 //!
@@ -273,12 +274,13 @@ struct RunState {
     index: usize,
     /// `plots/force/<law>` (N), `plots/error/<law>` (N), `plots/step/<law>` (mm),
     /// `plots/friction/<law>` (μ̂), `plots/friction/<law>/steering` (the μ that turned
-    /// the normal), buffered.
+    /// the normal), `plots/stiffness/<law>` (k̂, N/mm), buffered.
     force: Track<f64>,
     error: Track<f64>,
     step: Track<f64>,
     friction: Track<f64>,
     steering_mu: Track<f64>,
+    stiffness: Track<f64>,
     /// Whether the contact has settled: the error plot starts there.
     settled: bool,
     /// Periods seen so far.
@@ -294,7 +296,8 @@ impl RunState {
         self.error.send_scalars(rec)?;
         self.step.send_scalars(rec)?;
         self.friction.send_scalars(rec)?;
-        self.steering_mu.send_scalars(rec)
+        self.steering_mu.send_scalars(rec)?;
+        self.stiffness.send_scalars(rec)
     }
 }
 
@@ -634,6 +637,9 @@ impl Recorder {
         run.step.push(t, row.normal_step_m * 1e3);
         run.friction.push(t, row.friction.mu);
         run.steering_mu.push(t, row.friction.steering_mu);
+        if let Some(k) = row.stiffness.stiffness_n_per_m {
+            run.stiffness.push(t, k * 1e-3);
+        }
         if t > self.setpoint_until_s {
             self.setpoint.push(t, self.setpoint_n);
             self.setpoint_until_s = t;
@@ -814,6 +820,7 @@ impl Observer for Recorder {
                 law.into(),
                 "steering".into(),
             ])),
+            stiffness: Track::new(plot("stiffness")),
             settled: false,
             periods: 0,
             path_w: Vec::new(),
@@ -825,6 +832,7 @@ impl Observer for Recorder {
             (&run.step.path, format!("Δx {law} (mm)")),
             (&run.friction.path, format!("μ̂ {law}")),
             (&run.steering_mu.path, format!("μ steering {law}")),
+            (&run.stiffness.path, format!("k̂ {law} (N/mm)")),
         ];
         let result = styles.into_iter().try_for_each(|(path, name)| {
             self.stream.log_static(
@@ -920,8 +928,16 @@ fn blueprint() -> Blueprint {
         TimeSeriesView::new("force error e(k), settled contact (N)").with_origin("plots/error");
     let step = TimeSeriesView::new("normal step Δx (mm)").with_origin("plots/step");
     let friction = TimeSeriesView::new("friction estimate μ̂").with_origin("plots/friction");
+    let stiffness =
+        TimeSeriesView::new("stiffness estimate k̂ (N/mm)").with_origin("plots/stiffness");
     let views = Vertical::new([scene.into(), part_3d.into()]);
-    let plots = Vertical::new([force.into(), error.into(), step.into(), friction.into()]);
+    let plots = Vertical::new([
+        force.into(),
+        error.into(),
+        step.into(),
+        friction.into(),
+        stiffness.into(),
+    ]);
     Blueprint::new(
         Horizontal::new([views.into(), part_2d.into(), plots.into()])
             .with_column_shares([0.35, 0.3, 0.35]),

@@ -7,6 +7,7 @@ use nalgebra::{Point2, Vector2};
 
 use super::direction::TravelDirection;
 use super::error::{ConfigError, check};
+use super::stiffness::{StiffnessEstimate, StiffnessSource};
 
 /// One recorded sample of a tracking run, in the task plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,6 +55,9 @@ pub struct RadiusCompensation {
     pub compliance_m_per_n: f64,
     /// Where the normal of each sample comes from.
     pub normal: NormalSource,
+    /// Where the compliance comes from: the believed one above, or the run's identified
+    /// stiffness once sure ([`Self::with_identified_stiffness`]).
+    pub stiffness: StiffnessSource,
 }
 
 /// Where radius compensation takes each sample's wall normal from.
@@ -73,6 +77,21 @@ pub enum NormalSource {
 }
 
 impl RadiusCompensation {
+    /// The compensation a run's path is rebuilt with, given the stiffness the run identified
+    /// (its final estimate): with [`StiffnessSource::Estimated`], 1/k̂ in place of the
+    /// believed compliance once k̂ is sure; otherwise, and while it is not, unchanged. Like
+    /// the identified friction, the path is rebuilt after the run, so every sample gets the
+    /// estimate the whole run gave.
+    pub fn with_identified_stiffness(&self, estimate: &StiffnessEstimate) -> Self {
+        match self.stiffness {
+            StiffnessSource::Believed => *self,
+            StiffnessSource::Estimated => Self {
+                compliance_m_per_n: estimate.compliance_or(self.compliance_m_per_n),
+                ..*self
+            },
+        }
+    }
+
     /// The compensated workpiece point of `sample`, or `None` without force.
     pub fn contact_point(&self, sample: &ContactSample) -> Option<Point2<f64>> {
         let normal = sample.contact_normal()?;
@@ -370,6 +389,7 @@ mod tests {
             tool_radius_m: r,
             compliance_m_per_n: 0.0,
             normal: NormalSource::Force,
+            stiffness: StiffnessSource::Believed,
         };
         for sample in circle_run(centre, wall, r, 5.39, 720) {
             let point = rigid.contact_point(&sample).unwrap();
@@ -387,6 +407,7 @@ mod tests {
             tool_radius_m: r,
             compliance_m_per_n: 1.0 / k,
             normal: NormalSource::Force,
+            stiffness: StiffnessSource::Believed,
         };
         for sample in circle_run(centre, wall + f / k, r, f, 360) {
             let point = compliant.contact_point(&sample).unwrap();

@@ -13,6 +13,7 @@ use nalgebra::Vector2;
 use super::friction::{FrictionCompensation, FrictionEstimate};
 use super::interface::{CartesianCommand, Measurement};
 use super::phase::Phase;
+use super::stiffness::StiffnessEstimate;
 
 /// A controller the rig can drive.
 ///
@@ -87,6 +88,8 @@ pub struct ControlStep {
     pub travelled_m: f64,
     /// The friction estimate (μ̂ = 0 unless the law estimates friction).
     pub friction: FrictionEstimate,
+    /// The contact-stiffness estimate (nothing identified unless the law identifies it).
+    pub stiffness: StiffnessEstimate,
     /// The command sent for the next period.
     pub command: CartesianCommand,
 }
@@ -96,7 +99,8 @@ impl ControlStep {
     /// controlled force is the in-plane force's magnitude |F| (task frame), e = F_set − |F|,
     /// the wall normal is the force's direction (zero without force), the normal step and
     /// the feed are the command's parts along −n̂ and across it, and there is no friction
-    /// estimate and no travelled length. Override any field the law knows better.
+    /// or stiffness estimate and no travelled length. Override any field the law knows
+    /// better.
     pub fn from_command(
         measurement: &Measurement,
         setpoint_n: f64,
@@ -124,6 +128,7 @@ impl ControlStep {
             wall_normal_t,
             travelled_m: 0.0,
             friction: FrictionEstimate::default(),
+            stiffness: StiffnessEstimate::default(),
             command,
         }
     }

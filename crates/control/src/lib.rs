@@ -15,6 +15,10 @@
 //!   [`PiLaw`] (PI force control) and [`AdmittanceLaw`] (a virtual mass–damper) are the
 //!   classical laws beside them; [`NormalLaw`] is any of the four.
 //! - [`TrackingController`]: approach, tracking, recovery, loop closure and safety stops.
+//! - [`StiffnessEstimator`]: the contact stiffness identified online, for radius
+//!   compensation to use in place of the believed one once it is sure.
+//! - [`fit_ring_gauge`]: probe qualification, the effective tool radius and the contact
+//!   stiffness from a ring gauge of certified size.
 //! - [`ContactSample`] and [`RejectionFilter`]: radius compensation of the recorded tool path
 //!   into the workpiece path, and the filter that drops improper samples first.
 //!
@@ -29,6 +33,7 @@ mod error;
 mod feed;
 mod friction;
 mod fuzzy;
+mod gauge_fit;
 mod interface;
 mod membership;
 mod normal_law;
@@ -37,6 +42,7 @@ mod phase;
 mod pi_law;
 mod sliding_onset;
 mod step_law;
+mod stiffness;
 mod tracking;
 pub mod units;
 
@@ -54,6 +60,7 @@ pub use friction::{
     normal_under_friction,
 };
 pub use fuzzy::{ErrorTerm, FuzzySets, FuzzyStepLaw, RULES, StepTerm};
+pub use gauge_fit::{GaugeFit, GaugeFitError, GaugeSample, fit_ring_gauge};
 pub use interface::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 pub use membership::Trapezoid;
 pub use normal_law::NormalLaw;
@@ -61,6 +68,7 @@ pub use operating_point::{GainRange, OperatingPoint};
 pub use phase::{FinishReason, Phase, PhaseKind, StopReason};
 pub use pi_law::{PiGains, PiLaw};
 pub use step_law::{ConstantStep, StepLaw};
+pub use stiffness::{StiffnessConfig, StiffnessEstimate, StiffnessEstimator, StiffnessSource};
 pub use tracking::{
     LoopClosure, SETPOINT_MATCH_FRACTION, SETTLED_FRACTION, TrackingConfig, TrackingController,
 };

@@ -14,6 +14,7 @@ use super::interface::{CartesianCommand, HardwareInterface, Measurement};
 use super::normal_law::NormalLaw;
 use super::phase::{FinishReason, Phase, StopReason};
 use super::sliding_onset::OnsetInput;
+use super::stiffness::{StiffnessConfig, StiffnessEstimator, StiffnessSource};
 use super::units::STANDARD_GRAVITY;
 
 /// When the contour counts as traced.
@@ -92,6 +93,8 @@ pub struct TrackingConfig {
     pub loop_closure: LoopClosure,
     /// How the wall normal is found when the wall has friction.
     pub friction: FrictionConfig,
+    /// Whether and how the contact stiffness is identified online.
+    pub stiffness: StiffnessConfig,
 }
 
 impl Default for TrackingConfig {
@@ -111,6 +114,7 @@ impl Default for TrackingConfig {
             feed: FeedConfig::default(),
             loop_closure: LoopClosure::default(),
             friction: FrictionConfig::default(),
+            stiffness: StiffnessConfig::default(),
         }
     }
 }
@@ -191,6 +195,7 @@ impl TrackingConfig {
         )?;
         self.feed.validate()?;
         self.friction.validate()?;
+        self.stiffness.validate()?;
         let closure = &self.loop_closure;
         check(
             "loop_closure.close_distance_m",
@@ -281,6 +286,7 @@ pub struct TrackingController {
     /// sliding along the wall only while the tool was fed along it on a steady contact.
     last_feed_m_s: f64,
     last_error_n: f64,
+    stiffness: StiffnessEstimator,
 }
 
 /// The contact counts as steady for the sliding detector while |e| is within this fraction
@@ -322,6 +328,7 @@ impl TrackingController {
             slide: SlideDetector::new(),
             last_feed_m_s: 0.0,
             last_error_n: f64::INFINITY,
+            stiffness: StiffnessEstimator::new(config.stiffness, config.setpoint_n),
         })
     }
 
@@ -440,6 +447,9 @@ impl TrackingController {
             if self.config.friction.compensation != FrictionCompensation::None {
                 normal_force_n = force_t.dot(&self.wall_normal_t);
             }
+            if self.estimating_stiffness() {
+                self.stiffness.update(position, force_t, self.wall_normal_t);
+            }
             if self.first_contact_t.is_none() {
                 self.first_contact_t = Some(position);
             }
@@ -457,6 +467,7 @@ impl TrackingController {
             }
         } else {
             self.friction.onset.lose_contact();
+            self.stiffness.end_stretch();
             match self.phase {
                 Phase::Approach if excursion > self.config.max_approach_distance_m => {
                     let reason = StopReason::NoContactFound {
@@ -479,8 +490,11 @@ impl TrackingController {
         }
 
         let error_n = self.force_error_n(normal_force_n);
-        let law_step_m = self.law.step_m(error_n, self.phase == Phase::Tracking);
+        let mut law_step_m = self.law.step_m(error_n, self.phase == Phase::Tracking);
         let period = self.config.period_s;
+        if self.loading_gently() {
+            law_step_m = law_step_m.min(self.config.stiffness.loading_speed_m_s * period);
+        }
         let (displacement, normal_step_m, feed_m_s) = match self.phase {
             Phase::Tracking => {
                 let feed = self.feed.update(error_n, period);
@@ -517,11 +531,27 @@ impl TrackingController {
             wall_normal_t: self.wall_normal_t,
             travelled_m: self.travelled_m,
             friction: self.friction.estimate(),
+            stiffness: self.stiffness.estimate(),
             command: CartesianCommand {
                 displacement_t: Vector3::new(displacement.x, displacement.y, 0.0),
                 duration_s: self.config.period_s,
             },
         }
+    }
+
+    /// Whether the contact stiffness is being identified.
+    fn estimating_stiffness(&self) -> bool {
+        self.config.stiffness.source == StiffnessSource::Estimated
+    }
+
+    /// Whether the law loads the contact at the bounded rate: identifying the stiffness, not
+    /// sure yet, in contact and before contact first settled (the rise the estimate learns
+    /// from). Later, a bound on the step toward the wall would cost contact at convex corners.
+    fn loading_gently(&self) -> bool {
+        self.estimating_stiffness()
+            && !self.stiffness.is_sure()
+            && self.phase == Phase::Tracking
+            && self.closure_reference_t.is_none()
     }
 
     /// Whether the run is complete at `position` (in contact).
@@ -583,6 +613,7 @@ impl TrackingController {
             wall_normal_t: self.wall_normal_t,
             travelled_m: self.travelled_m,
             friction: self.friction.estimate(),
+            stiffness: self.stiffness.estimate(),
             command: CartesianCommand::hold(self.config.period_s),
         }
     }

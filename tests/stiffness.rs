@@ -1,0 +1,156 @@
+//! The contact stiffness identified online (`controller.stiffness = "estimated"`), on the
+//! rapier world with the realistic sensor, against the plant's true stiffness.
+//!
+//! | what | test |
+//! |---|---|
+//! | after 20 mm of tracking on the paper's part k̂ is within 2 % of the truth, and sure; the path uses it | `after_20_mm_the_estimate_is_within_2_percent_and_the_path_uses_it` |
+//! | a belief 20 % off moves the path; the estimate takes the error out | `the_estimate_takes_out_a_wrong_belief` |
+//! | an estimate that never becomes sure never steers the compensation: the believed stiffness, stated | `an_estimate_never_sure_falls_back_to_the_belief` |
+//! | a bad key is one line naming it | `a_bad_stiffness_key_is_one_line_naming_it` |
+
+use std::path::Path;
+
+use scorbot_sim::controller::PhaseKind;
+use scorbot_sim::replay::{LawRun, replay};
+use scorbot_sim::scenario::Scenario;
+
+mod common;
+use common::{scorbot, scratch};
+
+fn friction_scenario(changes: &[(&str, toml::Value)]) -> Scenario {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_friction.toml");
+    let changes: Vec<(String, toml::Value)> = changes
+        .iter()
+        .map(|(k, v)| ((*k).to_owned(), v.clone()))
+        .collect();
+    Scenario::load(&file)
+        .unwrap()
+        .with_changes(&changes)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(scenario: &Scenario) -> LawRun {
+    replay(scenario, &mut ())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .remove(0)
+}
+
+fn estimated() -> (&'static str, toml::Value) {
+    (
+        "controller.stiffness",
+        toml::Value::String("estimated".into()),
+    )
+}
+
+#[test]
+fn after_20_mm_the_estimate_is_within_2_percent_and_the_path_uses_it() {
+    for k_n_per_mm in [2.0, 5.0, 20.0] {
+        let scenario = friction_scenario(&[
+            estimated(),
+            ("plant.stiffness_n_per_mm", toml::Value::Float(k_n_per_mm)),
+        ]);
+        let run = run(&scenario);
+        assert!(run.metrics.completed, "{:?}", run.metrics.stop_reason);
+        let truth = k_n_per_mm * 1e3;
+        let mut travelled = 0.0;
+        let at_20_mm = run
+            .record
+            .rows
+            .windows(2)
+            .find_map(|pair| {
+                if pair[1].phase == PhaseKind::Tracking {
+                    travelled += (pair[1].tool_centre_t - pair[0].tool_centre_t).norm();
+                }
+                (travelled >= 0.020).then_some(pair[1].stiffness)
+            })
+            .expect("20 mm of tracking");
+        let k = at_20_mm.stiffness_n_per_m.expect("an estimate after 20 mm");
+        assert!(at_20_mm.sure, "k = {k_n_per_mm} N/mm: {at_20_mm:?}");
+        assert!(
+            (k - truth).abs() <= 0.02 * truth,
+            "k = {k_n_per_mm} N/mm: k̂ = {k} N/m after 20 mm"
+        );
+        let stats = &run.metrics.stiffness;
+        assert_eq!(stats.source, "estimated");
+        assert!(stats.sure);
+        let final_k = stats.estimate_n_per_mm.unwrap();
+        assert!(
+            (final_k - k_n_per_mm).abs() <= 0.02 * k_n_per_mm,
+            "{stats:?}"
+        );
+        assert!(
+            (stats.used_n_per_mm - final_k).abs() <= 1e-12 * final_k,
+            "the path uses k̂: {stats:?}"
+        );
+    }
+}
+
+#[test]
+fn the_estimate_takes_out_a_wrong_belief() {
+    // Believed 20 % stiffer than it is: the rebuilt wall lies 0.2·F/k ≈ 0.18 mm off.
+    let believed = (
+        "plant.calibrated_stiffness_n_per_mm",
+        toml::Value::Float(6.0),
+    );
+    let believing = run(&friction_scenario(std::slice::from_ref(&believed)));
+    let estimating = run(&friction_scenario(&[believed, estimated()]));
+    let away = |r: &LawRun| r.metrics.path.max_error_away_from_sharp_corners_mm;
+    assert!(away(&believing) > 0.1, "believing: {}", away(&believing));
+    assert!(
+        away(&estimating) <= 0.05,
+        "estimating: {}",
+        away(&estimating)
+    );
+    assert_eq!(believing.metrics.stiffness.used_n_per_mm, 6.0);
+}
+
+#[test]
+fn an_estimate_never_sure_falls_back_to_the_belief() {
+    // A standard error of 0.01 % of k̂ is more than the rise can give.
+    let scenario = friction_scenario(&[
+        estimated(),
+        (
+            "controller.stiffness_sure_relative_error",
+            toml::Value::Float(1e-4),
+        ),
+        (
+            "plant.calibrated_stiffness_n_per_mm",
+            toml::Value::Float(6.0),
+        ),
+    ]);
+    let run = run(&scenario);
+    let stats = &run.metrics.stiffness;
+    assert!(!stats.sure, "{stats:?}");
+    assert!(
+        stats.estimate_n_per_mm.is_some(),
+        "an estimate, not sure: {stats:?}"
+    );
+    assert_eq!(stats.used_n_per_mm, 6.0, "the believed stiffness");
+    assert!(run.record.rows.iter().all(|r| !r.stiffness.sure));
+}
+
+#[test]
+fn a_bad_stiffness_key_is_one_line_naming_it() {
+    let dir = scratch("stiffness_bad_key");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml"),
+    )
+    .unwrap()
+    .replace("[controller]\n", "[controller]\nstiffness = \"guessed\"\n");
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, text).unwrap();
+    let output = scorbot(&[
+        "run",
+        file.to_str().unwrap(),
+        "--no-rrd",
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("bad.toml") && stderr.contains("stiffness"),
+        "{stderr}"
+    );
+}
