@@ -134,11 +134,9 @@ pub fn fit_ring_gauge(
         });
     let mean_force = forces.iter().sum::<f64>() / n;
     let needed_n = MIN_FORCE_SPAN_FRACTION * mean_force.abs();
-    if !(high - low >= needed_n) {
-        return Err(GaugeFitError::ForcesTooAlike {
-            span_n: high - low,
-            needed_n,
-        });
+    let span_n = high - low;
+    if span_n.is_nan() || span_n < needed_n {
+        return Err(GaugeFitError::ForcesTooAlike { span_n, needed_n });
     }
     let mut reach = samples
         .iter()
@@ -203,12 +201,12 @@ pub fn fit_ring_gauge(
         })?
         * variance;
     let tool_radius_m = gauge_radius_m - reach;
-    if !(tool_radius_m > 0.0) {
+    if tool_radius_m.is_nan() || tool_radius_m <= 0.0 {
         return Err(GaugeFitError::Unphysical {
             what: format!("a tool radius of {:.4} mm", tool_radius_m * 1e3),
         });
     }
-    if !(compliance > 0.0) {
+    if compliance.is_nan() || compliance <= 0.0 {
         return Err(GaugeFitError::Unphysical {
             what: format!("a compliance of {compliance:.3e} m/N"),
         });

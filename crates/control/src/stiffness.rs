@@ -341,7 +341,10 @@ impl StiffnessEstimator {
         force_t: Vector2<f64>,
         wall_normal_t: Vector2<f64>,
     ) {
-        if !(force_t.dot(&wall_normal_t) >= self.config.min_force_fraction * self.setpoint_n) {
+        let along_normal_n = force_t.dot(&wall_normal_t);
+        if along_normal_n.is_nan()
+            || along_normal_n < self.config.min_force_fraction * self.setpoint_n
+        {
             self.end_stretch();
             return;
         }
@@ -389,7 +392,7 @@ impl StiffnessEstimator {
         if let Some(stretch) = self.current.as_ref().filter(|s| self.counts(s)) {
             pooled += stretch.reduced();
         }
-        if pooled.samples == 0 || !(pooled.dd > 0.0) {
+        if pooled.samples == 0 || pooled.dd.is_nan() || pooled.dd <= 0.0 {
             return StiffnessEstimate {
                 sure: self.sure,
                 ..StiffnessEstimate::default()
