@@ -399,18 +399,6 @@ fn judge(index: usize, run: &LawRun, pass: &PassCriterion) -> VariantResult {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::array_syntax;
-
-    #[test]
-    fn indices_fold_into_ranges() {
-        assert_eq!(array_syntax(&[12, 3, 10, 7, 11]), "3,7,10-12");
-        assert_eq!(array_syntax(&[]), "");
-        assert_eq!(array_syntax(&[0, 1, 2, 3]), "0-3");
-    }
-}
-
 /// `scenario` believing what a qualification on its own rig found: the qualified radius and
 /// stiffness in place of its calibrations.
 fn qualified(scenario: &Scenario) -> Result<Scenario, String> {
@@ -427,4 +415,16 @@ fn qualified(scenario: &Scenario) -> Result<Scenario, String> {
             ),
         ])
         .map_err(|e| format!("qualification: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::array_syntax;
+
+    #[test]
+    fn indices_fold_into_ranges() {
+        assert_eq!(array_syntax(&[12, 3, 10, 7, 11]), "3,7,10-12");
+        assert_eq!(array_syntax(&[]), "");
+        assert_eq!(array_syntax(&[0, 1, 2, 3]), "0-3");
+    }
 }
