@@ -84,8 +84,11 @@ proptest! {
     ) {
         let mut changes = probe(radius_mm, stiffness);
         changes.push(("plant.kind", toml::Value::String("ideal".into())));
-        // The ideal plant without friction: with μ = 0.3 its qualification is 12–14 µm off at
-        // 2 N/mm (not understood yet; the rapier world, with the flexure, is within 5 µm).
+        // Without friction: the ideal plant takes its force from the commanded centre's
+        // penetration and shears the probe along the wall only to first order, so on a ring
+        // under friction its probe sits (μ·N/k)²/2(R − r) inside the wall (41 µm at μ = 0.3,
+        // 8.1 N, 2 N/mm), which no probe does; the rapier world, whose flexure carries the
+        // whole force, is the test with friction above.
         changes.push(("plant.friction", toml::Value::Float(0.0)));
         changes.push(("seed", toml::Value::Integer(seed as i64)));
         let scenario = changed("fig08_friction.toml", &changes);
