@@ -92,7 +92,24 @@ pub fn qualify(scenario: &Scenario) -> Result<QualificationRecord, QualifyError>
     }
     let mut samples = Vec::new();
     for &setpoint_kgf in &setpoints_kgf {
-        let gauge = gauge_scenario(scenario, spec, setpoint_kgf)?;
+        let gauge = gauge_scenario(scenario, spec, setpoint_kgf).map_err(|error| match error {
+            // The gauge scenario is the scenario's rig on the table's gauge: what is wrong with
+            // its pocket or its force is the table's key to mend.
+            ScenarioError::Invalid { key, message, .. } => {
+                let table_key = if key.starts_with("workpiece.") || key.starts_with("run.") {
+                    "qualification.gauge_origin_mm"
+                } else if key == "controller.setpoint_kgf" {
+                    "qualification.setpoints_kgf"
+                } else {
+                    "qualification"
+                };
+                gauge_error(
+                    table_key,
+                    format!("{message} (the gauge at {setpoint_kgf} kgf)"),
+                )
+            }
+            other => QualifyError::Scenario(other),
+        })?;
         let runs = replay::replay(&gauge, &mut ()).map_err(|e| {
             gauge_error(
                 "qualification.gauge_origin_mm",

@@ -6,7 +6,7 @@
 //! | on the rapier world with the realistic sensor, across radius 2–9.5 mm and stiffness 2–20 N/mm: radius within 5 µm, stiffness within 2 % | `qualification_finds_the_true_probe_on_the_rapier_world` |
 //! | on the ideal plant, any radius and stiffness of the range: the same (property test) | `qualification_finds_the_true_probe_on_the_ideal_plant` |
 //! | `qualify` writes qualification.json; `tool.qualification` reads it in place of the beliefs | `qualify_writes_the_file_a_scenario_believes` |
-//! | a gauge too small, no gauge, a file from another rig or another tool, both a file and a calibration: one line each, exit 2 | `every_bad_qualification_is_one_line` |
+//! | a gauge too small, no gauge, a gauge out of reach, one force, a file from another rig or another tool, a missing file, both a file and a calibration: one line each, exit 2 | `every_bad_qualification_is_one_line` |
 
 use std::path::{Path, PathBuf};
 
@@ -189,6 +189,24 @@ fn every_bad_qualification_is_one_line() {
             base[..base.find("# The ring gauge").unwrap()].to_owned(),
             "qualify",
             "[qualification]",
+        ),
+        (
+            "far.toml",
+            base.replace(
+                "gauge_origin_mm = [440.0, 110.0]",
+                "gauge_origin_mm = [2000.0, 0.0]",
+            ),
+            "qualify",
+            "qualification.gauge_origin_mm",
+        ),
+        (
+            "one_force.toml",
+            base.replace(
+                "gauge_origin_mm = [440.0, 110.0]",
+                "gauge_origin_mm = [440.0, 110.0]\nsetpoints_kgf = [0.5, 0.5]",
+            ),
+            "qualify",
+            "qualification.setpoints_kgf",
         ),
         ("rig.toml", uses("other_rig.json"), "run", "another rig"),
         ("tool.toml", uses("other_tool.json"), "run", "another tool"),

@@ -7,7 +7,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::outputs::{self, ReplayError, Replayed, Viewer};
 use super::stdout::{out, outln};
+use crate::controller::StiffnessSource;
 use crate::replay::{ControllerSource, LawRun};
+use crate::report::StiffnessStats;
 use crate::scenario::Scenario;
 
 /// Runs `scenario` with the controllers `source` makes into `dir`, prints each run's summary
@@ -68,6 +70,34 @@ fn closing_note(scenario: &Scenario) -> Option<String> {
     ))
 }
 
+/// With the stiffness identified online: the estimate against the plant's, and the stiffness
+/// the path was rebuilt with (the stated fallback when the estimate never became sure).
+fn stiffness_line(s: &StiffnessStats) -> Option<String> {
+    if s.source != StiffnessSource::Estimated.name() {
+        return None;
+    }
+    let estimate = match (
+        s.estimate_n_per_mm,
+        s.estimate_std_error_n_per_mm,
+        s.estimate_error_percent,
+    ) {
+        (Some(k), Some(se), Some(error)) => format!(
+            "k̂ {k:.4} ± {se:.4} N/mm ({error:+.2} % against the plant's {} N/mm)",
+            s.true_n_per_mm
+        ),
+        (Some(k), _, _) => format!("k̂ {k:.4} N/mm"),
+        _ => "no estimate".to_owned(),
+    };
+    let used = match s.time_to_sure_s {
+        Some(t) if s.sure => format!("sure {t:.2} s after first contact; the path used k̂"),
+        _ => format!(
+            "never sure; the path used the believed {} N/mm",
+            s.used_n_per_mm
+        ),
+    };
+    Some(format!("  stiffness         {estimate}, {used}\n"))
+}
+
 /// A short, human-readable summary of a run.
 pub(super) fn summary(scenario: &Scenario, run: &LawRun) -> String {
     let m = &run.metrics;
@@ -122,6 +152,9 @@ pub(super) fn summary(scenario: &Scenario, run: &LawRun) -> String {
         m.path.samples,
         m.path.rejected
     );
+    if let Some(line) = stiffness_line(&m.stiffness) {
+        text += &line;
+    }
     for (name, f) in &m.features {
         text += &format!(
             "  feature {name:<9} force {:.3}–{:.3} N, RMS error {:.4} N, path max {:.4} mm\n",
