@@ -143,8 +143,8 @@ pub struct ControllerSpec {
     /// `believed` or `estimated`: the contact stiffness radius compensation uses. Default
     /// `believed`.
     pub stiffness: StiffnessSourceSpec,
-    /// While the stiffness estimate is unsure, the fastest motion toward the wall until
-    /// contact first settles, mm/s. Default 2.
+    /// While the stiffness estimate is unsure, the fastest motion toward the wall (with no
+    /// feed along it) until contact first settles, mm/s. Default 1.
     pub stiffness_loading_speed_mm_s: f64,
     /// The stiffness estimate is sure once its standard error is at most this fraction of
     /// it. Default 0.01.

@@ -23,9 +23,9 @@
 //!   quantised reading barely moves with it, and a fit over it reads k far too low. Loading
 //!   the contact from the threshold to the set point spans fifty counts.
 //!
-//! The tracking law loads the first contact at a bounded rate while the estimate is unsure
-//! ([`StiffnessConfig::loading_speed_m_s`]), so that the rise gives tens of samples
-//! instead of the two or three of a fast approach.
+//! The tracking law loads the first contact straight into the wall at a bounded rate while
+//! the estimate is unsure ([`StiffnessConfig::loading_speed_m_s`]), so that the rise gives
+//! a hundred samples instead of the two or three of a fast approach, with nothing sliding.
 
 use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 
@@ -84,10 +84,10 @@ pub struct StiffnessConfig {
     pub sure_relative_error: f64,
     /// …and at least this many samples are behind it. Default 10.
     pub min_samples: usize,
-    /// While unsure, the law moves toward the wall no faster than this until contact first
-    /// settles, m/s: the contact loads gradually and the rise gives the estimate tens of
-    /// samples. Default 2 mm/s: 10 N/s on a 5 N/mm contact, the paper's 0.55 kgf in about
-    /// half a second, fifty samples at 100 Hz.
+    /// While unsure, the law moves toward the wall no faster than this, and does not feed
+    /// along it, until contact first settles, m/s: the contact loads gradually and the rise
+    /// gives the estimate tens of samples. Default 1 mm/s: 5 N/s on a 5 N/mm contact, the
+    /// paper's 0.55 kgf in about a second, a hundred samples at 100 Hz.
     pub loading_speed_m_s: f64,
 }
 
@@ -101,7 +101,7 @@ impl Default for StiffnessConfig {
             min_span_fraction: 0.5,
             sure_relative_error: 0.01,
             min_samples: 10,
-            loading_speed_m_s: 0.002,
+            loading_speed_m_s: 0.001,
         }
     }
 }

@@ -492,12 +492,18 @@ impl TrackingController {
         let error_n = self.force_error_n(normal_force_n);
         let mut law_step_m = self.law.step_m(error_n, self.phase == Phase::Tracking);
         let period = self.config.period_s;
-        if self.loading_gently() {
+        let loading_gently = self.loading_gently();
+        if loading_gently {
             law_step_m = law_step_m.min(self.config.stiffness.loading_speed_m_s * period);
         }
         let (displacement, normal_step_m, feed_m_s) = match self.phase {
             Phase::Tracking => {
-                let feed = self.feed.update(error_n, period);
+                let feed = if loading_gently {
+                    self.feed.halt();
+                    0.0
+                } else {
+                    self.feed.update(error_n, period)
+                };
                 let tangent = self.config.direction.tangent(self.wall_normal_t);
                 let d = -self.wall_normal_t * law_step_m + tangent * feed * period;
                 (d, law_step_m, feed)
@@ -544,9 +550,10 @@ impl TrackingController {
         self.config.stiffness.source == StiffnessSource::Estimated
     }
 
-    /// Whether the law loads the contact at the bounded rate: identifying the stiffness, not
-    /// sure yet, in contact and before contact first settled (the rise the estimate learns
-    /// from). Later, a bound on the step toward the wall would cost contact at convex corners.
+    /// Whether the law loads the contact at the bounded rate, straight into the wall and
+    /// without feeding along it: identifying the stiffness, not sure yet, in contact and
+    /// before contact first settled (the rise the estimate learns from, free of sliding).
+    /// Later, a bound on the step toward the wall would cost contact at convex corners.
     fn loading_gently(&self) -> bool {
         self.estimating_stiffness()
             && !self.stiffness.is_sure()
