@@ -7,10 +7,11 @@
 //! | a belief 20 % off moves the path; the estimate takes the error out | `the_estimate_takes_out_a_wrong_belief` |
 //! | an estimate that never becomes sure never steers the compensation: the believed stiffness, stated | `an_estimate_never_sure_falls_back_to_the_belief` |
 //! | a bad key is one line naming it | `a_bad_stiffness_key_is_one_line_naming_it` |
+//! | the stick before the first slide (inside the loop once loading holds the feed) is left out of the path, not misplaced | `the_stick_before_the_first_slide_is_left_out_of_the_path` |
 
 use std::path::Path;
 
-use scorbot_sim::controller::PhaseKind;
+use scorbot_sim::controller::{PhaseKind, RejectReason, Verdict};
 use scorbot_sim::replay::{LawRun, replay};
 use scorbot_sim::scenario::Scenario;
 
@@ -153,4 +154,31 @@ fn a_bad_stiffness_key_is_one_line_naming_it() {
         stderr.contains("bad.toml") && stderr.contains("stiffness"),
         "{stderr}"
     );
+}
+
+#[test]
+fn the_stick_before_the_first_slide_is_left_out_of_the_path() {
+    // Loading gently holds the feed until contact settles, so the loop starts with the probe
+    // sticking while the flexure's shear builds up: μ = 0.35 on a 4 N/mm flexure, where F̂
+    // turned by the full atan μ̂ put those samples 0.18 mm off the wall.
+    let scenario = friction_scenario(&[
+        estimated(),
+        ("plant.friction", toml::Value::Float(0.35)),
+        ("plant.stiffness_n_per_mm", toml::Value::Float(4.0)),
+    ]);
+    let run = run(&scenario);
+    let unslid = run.metrics.path.rejected_by_reason["before_sliding"];
+    assert!(unslid > 0, "{:?}", run.metrics.path.rejected_by_reason);
+    let first_slide = run
+        .record
+        .rows
+        .iter()
+        .position(|r| r.friction.samples > 0 || r.friction.steering_mu != 0.0)
+        .expect("the tool slides");
+    for sample in &run.path.samples {
+        let before = sample.verdict == Verdict::Rejected(RejectReason::BeforeSliding);
+        assert_eq!(before, sample.row < first_slide, "row {}", sample.row);
+    }
+    let away = run.metrics.path.max_error_away_from_sharp_corners_mm;
+    assert!(away <= 0.05, "path away from sharp corners {away} mm");
 }

@@ -306,6 +306,7 @@ pub fn compute(
             (RejectReason::NormalJump, report.normal_jump),
             (RejectReason::BackwardStep, report.backward_step),
             (RejectReason::Unconfirmed, report.unconfirmed),
+            (RejectReason::BeforeSliding, report.before_sliding),
         ]
         .into_iter()
         .map(|(reason, count)| (reason.name(), count))

@@ -90,7 +90,17 @@ pub fn judge(
             },
         })
         .collect();
-    let report = filter.apply(&contact);
+    // With the identified friction, the samples before the tool first slid have no known
+    // normal (the controller counts a slide once its μ estimate takes a sample or it reads μ
+    // off the slide's start); a run that never slid keeps them all.
+    let unslid = match compensation.normal {
+        NormalSource::IdentifiedFriction { .. } => indices
+            .iter()
+            .position(|&i| rows[i].friction.samples > 0 || rows[i].friction.steering_mu != 0.0)
+            .unwrap_or(0),
+        NormalSource::Force | NormalSource::Controller => 0,
+    };
+    let report = filter.apply(&contact[unslid..]).after_unslid(unslid);
     let samples = indices
         .iter()
         .zip(&contact)

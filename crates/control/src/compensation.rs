@@ -122,6 +122,10 @@ pub enum RejectReason {
     BackwardStep,
     /// The first sample in contact, not confirmed by the samples after it.
     Unconfirmed,
+    /// Before the tool first slid, with the normal found from the identified friction:
+    /// while the probe sticks, the flexure's shear builds up and the force leans by less than
+    /// atan μ̂, by an angle the force alone does not tell, so the normal is not known.
+    BeforeSliding,
 }
 
 impl RejectReason {
@@ -132,6 +136,7 @@ impl RejectReason {
             Self::NormalJump => "normal_jump",
             Self::BackwardStep => "backward_step",
             Self::Unconfirmed => "unconfirmed",
+            Self::BeforeSliding => "before_sliding",
         }
     }
 }
@@ -193,12 +198,27 @@ pub struct FilterReport {
     pub backward_step: usize,
     /// First contact samples rejected as unconfirmed.
     pub unconfirmed: usize,
+    /// Samples rejected as before the tool first slid.
+    pub before_sliding: usize,
 }
 
 impl FilterReport {
     /// Samples rejected for any reason.
     pub fn rejected(&self) -> usize {
-        self.no_contact + self.normal_jump + self.backward_step + self.unconfirmed
+        self.no_contact
+            + self.normal_jump
+            + self.backward_step
+            + self.unconfirmed
+            + self.before_sliding
+    }
+
+    /// This report (of the samples after the first `count`) with those `count` in front,
+    /// rejected as [`RejectReason::BeforeSliding`].
+    pub fn after_unslid(mut self, count: usize) -> Self {
+        let unslid = std::iter::repeat_n(Verdict::Rejected(RejectReason::BeforeSliding), count);
+        self.verdicts = unslid.chain(self.verdicts).collect();
+        self.before_sliding += count;
+        self
     }
 }
 
@@ -303,6 +323,7 @@ impl RejectionFilter {
                 Verdict::Rejected(RejectReason::NormalJump) => report.normal_jump += 1,
                 Verdict::Rejected(RejectReason::BackwardStep) => report.backward_step += 1,
                 Verdict::Rejected(RejectReason::Unconfirmed) => report.unconfirmed += 1,
+                Verdict::Rejected(RejectReason::BeforeSliding) => report.before_sliding += 1,
             }
             report.verdicts.push(verdict);
         }
