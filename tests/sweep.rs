@@ -408,3 +408,82 @@ fn a_sweep_through_real_hyperqueue_equals_the_local_backend() {
     );
     assert_eq!(results(&hq), results(&local));
 }
+
+/// `[set]` changes every variant alike, `qualify = true` has each variant qualify its probe
+/// first and believe it, and `sweep compare` puts the sweeps side by side: on the ideal plant
+/// a probe believed 0.2 mm too large rebuilds the wall 0.2 mm off in every variant, and the
+/// same variants qualified first rebuild it within 0.05 mm.
+#[test]
+fn set_and_qualify_change_every_variant_and_compare_puts_them_side_by_side() {
+    let dir = scratch("sweep_qualify");
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml"),
+    )
+    .unwrap()
+    .replace("kind = \"rapier\"", "kind = \"ideal\"")
+    .replace("[tool]\n", "[tool]\ncalibrated_radius_mm = 5.2\n")
+        + "\n[qualification]\nring_gauge_diameter_mm = 40.0\ngauge_origin_mm = [440.0, 110.0]\n";
+    std::fs::write(dir.join("base.toml"), base).unwrap();
+    let sweep_file = |name: &str, extra: &str| {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &file,
+            format!(
+                "name = \"{name}\"\nbase = \"base.toml\"\ncount = 4\nseed = 5\n{extra}\n\
+                 [[perturbation]]\nkey = \"sensor.force_noise_n\"\nscale = {{ uniform = [0.5, 2.0] }}\n\
+                 [pass]\nmax_path_away_mm = 0.05\n"
+            ),
+        )
+        .unwrap();
+        file
+    };
+    let believing = sweep_file(
+        "believing",
+        "[set]\n\"controller.feed.max_speed_mm_s\" = 20.0\n",
+    );
+    let qualified = sweep_file(
+        "qualified",
+        "qualify = true\n[set]\n\"controller.feed.max_speed_mm_s\" = 20.0\n",
+    );
+    let mut dirs = Vec::new();
+    for file in [&believing, &qualified] {
+        let planned = dir.join(file.file_stem().unwrap());
+        plan(file, &planned);
+        let scenario = std::fs::read_to_string(planned.join("scenarios/0.toml")).unwrap();
+        assert!(
+            scenario.contains("max_speed_mm_s = 20.0"),
+            "[set] reaches the variant"
+        );
+        let output = scorbot(&["sweep", "run", planned.to_str().unwrap()]);
+        assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+        dirs.push(planned);
+    }
+    let believing_results = results(&dirs[0]);
+    let qualified_results = results(&dirs[1]);
+    assert!(
+        believing_results.iter().all(|r| !r.pass),
+        "{believing_results:?}"
+    );
+    assert!(
+        qualified_results.iter().all(|r| r.pass),
+        "{qualified_results:?}"
+    );
+    let output = scorbot(&[
+        "sweep",
+        "compare",
+        dirs[0].to_str().unwrap(),
+        dirs[1].to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+    let table = text(&output);
+    let believing_row = table
+        .lines()
+        .find(|l| l.starts_with("| believing |"))
+        .unwrap();
+    let qualified_row = table
+        .lines()
+        .find(|l| l.starts_with("| qualified |"))
+        .unwrap();
+    assert!(believing_row.contains("| 4 of 4 | 0 | 0.0 %"), "{table}");
+    assert!(qualified_row.contains("| 4 of 4 | 4 | 100.0 %"), "{table}");
+}

@@ -59,6 +59,14 @@ pub enum SweepCommand {
         /// The sweep folder.
         dir: PathBuf,
     },
+    /// Print one Markdown table of several sweeps side by side (the same variants on other
+    /// settings, say): pass rate with its 95 % interval, path away and force RMS at p50 and
+    /// p95. Writes nothing.
+    Compare {
+        /// The sweep folders, in the table's order.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+    },
 }
 
 /// Runs a `sweep` subcommand, its variants with the controllers `source` makes.
@@ -74,6 +82,7 @@ pub fn sweep(
         SweepCommand::Run { dir, jobs } => run(&dir, jobs.unwrap_or(jobs_default), source),
         SweepCommand::Status { dir } => status(&dir),
         SweepCommand::Report { dir } => report(&dir, &exe),
+        SweepCommand::Compare { dirs } => compare(&dirs, &exe),
     }
 }
 
@@ -233,6 +242,20 @@ fn status(dir: &Path) -> ExitCode {
     } else {
         ExitCode::from(EXIT_RUN_FAILED)
     }
+}
+
+fn compare(dirs: &[PathBuf], exe: &Path) -> ExitCode {
+    let mut reports = Vec::with_capacity(dirs.len());
+    for dir in dirs {
+        let sweep = match open(dir) {
+            Ok(sweep) => sweep,
+            Err(code) => return code,
+        };
+        let results = sweep.results();
+        reports.push(sweep::report::build(&sweep, &results, exe));
+    }
+    out!("{}", sweep::report::comparison(&reports));
+    ExitCode::SUCCESS
 }
 
 fn report(dir: &Path, exe: &Path) -> ExitCode {
