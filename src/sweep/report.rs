@@ -426,6 +426,37 @@ fn ranks(values: &[f64]) -> Vec<f64> {
     ranks
 }
 
+/// The Markdown table that puts sweeps side by side: for each, its variants done, the pass
+/// rate with its 95 % interval, and the path away from sharp corners and the force RMS at
+/// their median and 95th percentile.
+pub fn comparison(reports: &[SweepReport]) -> String {
+    let mut text = String::from(
+        "| sweep | done | passed | pass rate (95 % CI) | path away max p50 / p95 mm | force RMS p50 / p95 N |\n|---|---|---|---|---|---|\n",
+    );
+    let percentiles = |report: &SweepReport, figure: &str| {
+        report
+            .figures
+            .get(figure)
+            .map_or("—".to_owned(), |p| format!("{:.4} / {:.4}", p.p50, p.p95))
+    };
+    for report in reports {
+        let [low, high] = report.pass_rate_ci95;
+        text += &format!(
+            "| {} | {} of {} | {} | {:.1} % ({:.1}–{:.1} %) | {} | {} |\n",
+            report.name,
+            report.done,
+            report.variants,
+            report.passed,
+            report.pass_rate * 100.0,
+            low * 100.0,
+            high * 100.0,
+            percentiles(report, "path_away_max_mm"),
+            percentiles(report, "force_rms_error_n"),
+        );
+    }
+    text
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -462,35 +493,4 @@ mod tests {
         let p = percentiles(&values);
         assert_eq!((p.p50, p.p95, p.p99, p.max), (50.0, 95.0, 99.0, 100.0));
     }
-}
-
-/// The Markdown table that puts sweeps side by side: for each, its variants done, the pass
-/// rate with its 95 % interval, and the path away from sharp corners and the force RMS at
-/// their median and 95th percentile.
-pub fn comparison(reports: &[SweepReport]) -> String {
-    let mut text = String::from(
-        "| sweep | done | passed | pass rate (95 % CI) | path away max p50 / p95 mm | force RMS p50 / p95 N |\n|---|---|---|---|---|---|\n",
-    );
-    let percentiles = |report: &SweepReport, figure: &str| {
-        report
-            .figures
-            .get(figure)
-            .map_or("—".to_owned(), |p| format!("{:.4} / {:.4}", p.p50, p.p95))
-    };
-    for report in reports {
-        let [low, high] = report.pass_rate_ci95;
-        text += &format!(
-            "| {} | {} of {} | {} | {:.1} % ({:.1}–{:.1} %) | {} | {} |\n",
-            report.name,
-            report.done,
-            report.variants,
-            report.passed,
-            report.pass_rate * 100.0,
-            low * 100.0,
-            high * 100.0,
-            percentiles(report, "path_away_max_mm"),
-            percentiles(report, "force_rms_error_n"),
-        );
-    }
-    text
 }
