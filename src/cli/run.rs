@@ -89,7 +89,10 @@ fn stiffness_line(s: &StiffnessStats) -> Option<String> {
         _ => "no estimate".to_owned(),
     };
     let used = match s.time_to_sure_s {
-        Some(t) if s.sure => format!("sure {t:.2} s after first contact; the path used k̂"),
+        Some(t) if s.sure => format!(
+            "sure {t:.2} s after first contact; the path used {:.4} N/mm",
+            s.used_n_per_mm
+        ),
         _ => format!(
             "never sure; the path used the believed {} N/mm",
             s.used_n_per_mm

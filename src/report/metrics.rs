@@ -90,8 +90,9 @@ pub struct StiffnessStats {
     pub sure: bool,
     /// From first contact to the period k̂ became sure, s.
     pub time_to_sure_s: Option<f64>,
-    /// The stiffness the path was rebuilt with, N/mm: k̂ with `estimated` once sure, the
-    /// believed one otherwise (the stated fallback when k̂ never became sure).
+    /// The stiffness the path was rebuilt with, N/mm: with `estimated` once sure, k̂ (or k̂
+    /// and a qualified belief weighted by their variances); the believed one otherwise (the
+    /// stated fallback when k̂ never became sure).
     pub used_n_per_mm: f64,
 }
 
@@ -412,7 +413,7 @@ pub fn compute(
         path: stats,
         features,
         friction: friction_stats(loop_rows, rig),
-        stiffness: stiffness_stats(rows, rig),
+        stiffness: stiffness_stats(rows, path, rig),
         normal: record.ground_truth.then_some(normal),
         true_force: record.ground_truth.then_some(true_force),
     }
@@ -444,17 +445,12 @@ fn friction_stats(rows: &[TraceRow], setting: RigSetting) -> FrictionStats {
 }
 
 /// The final stiffness estimate against the truth, when it became sure, and the stiffness
-/// the path was rebuilt with (the same rule as [`super::path::judge`]).
-fn stiffness_stats(rows: &[TraceRow], rig: RigSetting) -> StiffnessStats {
+/// `path` was rebuilt with.
+fn stiffness_stats(rows: &[TraceRow], path: &JudgedPath, rig: RigSetting) -> StiffnessStats {
     const N_PER_MM: f64 = 1e3;
     let last = rows.last().map(|r| r.stiffness).unwrap_or_default();
     let first_contact_s = first_contact(rows).map(|i| rows[i].time_s);
     let sure_at_s = rows.iter().find(|r| r.stiffness.sure).map(|r| r.time_s);
-    let believed_compliance = 1.0 / rig.believed_stiffness_n_per_m;
-    let used_compliance = match rig.stiffness_source {
-        StiffnessSource::Believed => believed_compliance,
-        StiffnessSource::Estimated => last.compliance_or(believed_compliance),
-    };
     StiffnessStats {
         source: rig.stiffness_source.name(),
         true_n_per_mm: rig.stiffness_n_per_m / N_PER_MM,
@@ -468,6 +464,6 @@ fn stiffness_stats(rows: &[TraceRow], rig: RigSetting) -> StiffnessStats {
         time_to_sure_s: sure_at_s
             .zip(first_contact_s)
             .map(|(sure, first)| sure - first),
-        used_n_per_mm: 1.0 / used_compliance / N_PER_MM,
+        used_n_per_mm: 1.0 / path.compliance_m_per_n / N_PER_MM,
     }
 }

@@ -54,6 +54,9 @@ pub struct JudgedPath {
     pub samples: Vec<PathSample>,
     /// The filter's counts.
     pub report: FilterReport,
+    /// The compliance the points were rebuilt with, m/N (the run's identified stiffness's,
+    /// where the compensation takes it).
+    pub compliance_m_per_n: f64,
 }
 
 /// Rebuilds the wall points of the loop's in-contact periods with `compensation` (its
@@ -111,5 +114,9 @@ pub fn judge(
             verdict,
         })
         .collect();
-    JudgedPath { samples, report }
+    JudgedPath {
+        samples,
+        report,
+        compliance_m_per_n: compensation.compliance_m_per_n,
+    }
 }

@@ -165,6 +165,11 @@ pub struct PlantSpec {
     /// sets are scaled to it. Default: the true stiffness.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub calibrated_stiffness_n_per_mm: Option<f64>,
+    /// The calibration's standard error, N/mm, when it states one (a qualification does).
+    /// With `controller.stiffness = "estimated"` the online estimate is then weighted with
+    /// the calibration by their inverse variances instead of replacing it. Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibrated_stiffness_std_error_n_per_mm: Option<f64>,
     /// Coulomb friction coefficient μ between the probe and the wall (one coefficient: no
     /// static/dynamic split). Default 0 (the paper's frictionless contact).
     pub friction: f64,
@@ -195,6 +200,7 @@ impl Default for PlantSpec {
             kind: PlantKind::Rapier,
             stiffness_n_per_mm: 5.0,
             calibrated_stiffness_n_per_mm: None,
+            calibrated_stiffness_std_error_n_per_mm: None,
             friction: 0.0,
             urdf: None,
             physics_step_ms: 1.0,
@@ -306,6 +312,10 @@ impl Scenario {
             .plant
             .calibrated_stiffness_n_per_mm
             .map_or(stiffness_n_per_m, |k| k * 1e3);
+        let mut calibrated_stiffness_std_error = spec
+            .plant
+            .calibrated_stiffness_std_error_n_per_mm
+            .map(|e| e * 1e3);
         let mut calibrated_radius_m = spec
             .tool
             .calibrated_radius_mm
@@ -323,6 +333,9 @@ impl Scenario {
             if spec.plant.calibrated_stiffness_n_per_mm.is_some() {
                 return Err(both("plant.calibrated_stiffness_n_per_mm"));
             }
+            if spec.plant.calibrated_stiffness_std_error_n_per_mm.is_some() {
+                return Err(both("plant.calibrated_stiffness_std_error_n_per_mm"));
+            }
             let file = path.parent().unwrap_or(Path::new("")).join(file);
             let record = QualificationRecord::read(&file)
                 .and_then(|r| {
@@ -332,6 +345,7 @@ impl Scenario {
                 .map_err(|message| invalid("tool.qualification", message))?;
             calibrated_radius_m = record.tool_radius_mm * 1e-3;
             calibrated_stiffness_n_per_m = record.stiffness_n_per_mm * 1e3;
+            calibrated_stiffness_std_error = Some(record.stiffness_std_error_n_per_mm * 1e3);
         }
         let max_duration_s = positive("run.max_duration_s", spec.run.max_duration_s)?;
         let physics_step_s = positive("plant.physics_step_ms", spec.plant.physics_step_ms)? * 1e-3;
@@ -454,6 +468,7 @@ impl Scenario {
                 compliance_m_per_n: 1.0 / calibrated_stiffness_n_per_m,
                 normal,
                 stiffness,
+                stiffness_std_error_n_per_m: calibrated_stiffness_std_error,
             },
         })
     }

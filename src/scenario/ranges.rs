@@ -246,6 +246,12 @@ pub const RANGES: &[KeyRange] = &[
     range!("plant.calibrated_stiffness_n_per_mm", 0.1, 1000.0, |s| {
         vec![s.plant.calibrated_stiffness_n_per_mm]
     }),
+    range!(
+        "plant.calibrated_stiffness_std_error_n_per_mm",
+        0.0,
+        1000.0,
+        |s| vec![s.plant.calibrated_stiffness_std_error_n_per_mm]
+    ),
     range!("plant.friction", 0.0, 1.5, |s| one(s.plant.friction)),
     range!("plant.physics_step_ms", 0.1, 10.0, |s| one(s
         .plant

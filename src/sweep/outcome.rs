@@ -413,6 +413,10 @@ fn qualified(scenario: &Scenario) -> Result<Scenario, String> {
                 "plant.calibrated_stiffness_n_per_mm".to_owned(),
                 toml::Value::Float(record.stiffness_n_per_mm),
             ),
+            (
+                "plant.calibrated_stiffness_std_error_n_per_mm".to_owned(),
+                toml::Value::Float(record.stiffness_std_error_n_per_mm),
+            ),
         ])
         .map_err(|e| format!("qualification: {e}"))
 }

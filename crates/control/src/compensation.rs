@@ -58,6 +58,9 @@ pub struct RadiusCompensation {
     /// Where the compliance comes from: the believed one above, or the run's identified
     /// stiffness once sure ([`Self::with_identified_stiffness`]).
     pub stiffness: StiffnessSource,
+    /// The believed stiffness's standard error, N/m, when its calibration states one (a
+    /// qualification); `None` otherwise.
+    pub stiffness_std_error_n_per_m: Option<f64>,
 }
 
 /// Where radius compensation takes each sample's wall normal from.
@@ -78,15 +81,20 @@ pub enum NormalSource {
 
 impl RadiusCompensation {
     /// The compensation a run's path is rebuilt with, given the stiffness the run identified
-    /// (its final estimate): with [`StiffnessSource::Estimated`], 1/k̂ in place of the
-    /// believed compliance once k̂ is sure; otherwise, and while it is not, unchanged. Like
-    /// the identified friction, the path is rebuilt after the run, so every sample gets the
-    /// estimate the whole run gave.
+    /// (its final estimate): with [`StiffnessSource::Estimated`], once k̂ is sure, the
+    /// stiffness [`StiffnessEstimate::stiffness_to_use`] gives (k̂, or k̂ and a qualified
+    /// belief weighted by their variances) in place of the believed one; otherwise, and
+    /// while k̂ is not sure, unchanged. Like the identified friction, the path is rebuilt
+    /// after the run, so every sample gets the estimate the whole run gave.
     pub fn with_identified_stiffness(&self, estimate: &StiffnessEstimate) -> Self {
         match self.stiffness {
             StiffnessSource::Believed => *self,
             StiffnessSource::Estimated => Self {
-                compliance_m_per_n: estimate.compliance_or(self.compliance_m_per_n),
+                compliance_m_per_n: 1.0
+                    / estimate.stiffness_to_use(
+                        1.0 / self.compliance_m_per_n,
+                        self.stiffness_std_error_n_per_m,
+                    ),
                 ..*self
             },
         }
@@ -411,6 +419,7 @@ mod tests {
             compliance_m_per_n: 0.0,
             normal: NormalSource::Force,
             stiffness: StiffnessSource::Believed,
+            stiffness_std_error_n_per_m: None,
         };
         for sample in circle_run(centre, wall, r, 5.39, 720) {
             let point = rigid.contact_point(&sample).unwrap();
@@ -429,6 +438,7 @@ mod tests {
             compliance_m_per_n: 1.0 / k,
             normal: NormalSource::Force,
             stiffness: StiffnessSource::Believed,
+            stiffness_std_error_n_per_m: None,
         };
         for sample in circle_run(centre, wall + f / k, r, f, 360) {
             let point = compliant.contact_point(&sample).unwrap();

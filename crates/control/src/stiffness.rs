@@ -169,11 +169,26 @@ pub struct StiffnessEstimate {
 }
 
 impl StiffnessEstimate {
-    /// The compliance radius compensation should use, m/N: 1/k̂ once sure, else `believed`.
-    pub fn compliance_or(&self, believed_m_per_n: f64) -> f64 {
-        match (self.sure, self.stiffness_n_per_m) {
-            (true, Some(k)) => 1.0 / k,
-            _ => believed_m_per_n,
+    /// The stiffness radius compensation should use, N/m, given the believed one and, when
+    /// its calibration states it (a qualification), its standard error: the believed one
+    /// while k̂ is not sure; once it is, k̂ alone against a belief of unstated quality, or
+    /// else the two weighted by their inverse variances (k̂'s standard error its own), so
+    /// that a qualification a hundred times surer than the loading is not thrown away.
+    pub fn stiffness_to_use(&self, believed_n_per_m: f64, believed_std_error: Option<f64>) -> f64 {
+        let (true, Some(k)) = (self.sure, self.stiffness_n_per_m) else {
+            return believed_n_per_m;
+        };
+        match (believed_std_error, self.std_error_n_per_m) {
+            // A belief of no stated error, or an estimate exact, stands alone: k̂.
+            (None, _) => k,
+            (Some(_), Some(se)) if se <= 0.0 => k,
+            // A belief exact (a noiseless qualification) stands alone.
+            (Some(believed_se), _) if believed_se <= 0.0 => believed_n_per_m,
+            (Some(believed_se), Some(se)) => {
+                let (w_believed, w_estimate) = (believed_se.powi(-2), se.powi(-2));
+                (believed_n_per_m * w_believed + k * w_estimate) / (w_believed + w_estimate)
+            }
+            (Some(_), None) => k,
         }
     }
 }
@@ -412,5 +427,94 @@ impl StiffnessEstimator {
 
     fn counts(&self, stretch: &StretchSums) -> bool {
         stretch.samples >= 3 && stretch.span_n() >= self.config.min_span_fraction * self.setpoint_n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SETPOINT_N: f64 = 5.3937;
+    const K: f64 = 5000.0;
+
+    fn estimator() -> StiffnessEstimator {
+        StiffnessEstimator::new(StiffnessConfig::default(), SETPOINT_N)
+    }
+
+    /// A probe pressed into a straight wall along `normal` (from the wall into the pocket)
+    /// at the depth of each force, sliding `along_m` per sample; the force read through a
+    /// quantiser of `count_n`.
+    fn press(
+        estimator: &mut StiffnessEstimator,
+        normal: Vector2<f64>,
+        forces: impl Iterator<Item = f64>,
+        along_m: f64,
+        count_n: f64,
+    ) {
+        let tangent = Vector2::new(-normal.y, normal.x);
+        for (i, force) in forces.enumerate() {
+            let position =
+                Point2::new(0.4, 0.1) - normal * (force / K) + tangent * along_m * i as f64;
+            let read = (force / count_n).round() * count_n;
+            estimator.update(position, normal * read, normal);
+        }
+    }
+
+    fn rise(samples: usize) -> impl Iterator<Item = f64> {
+        (0..samples).map(move |i| SETPOINT_N * (0.3 + 0.7 * i as f64 / (samples - 1) as f64))
+    }
+
+    #[test]
+    fn a_rise_on_a_straight_wall_gives_the_stiffness_through_the_sensors_counts() {
+        let mut e = estimator();
+        let normal = Vector2::new(0.6, 0.8);
+        press(&mut e, normal, rise(80), 1e-6, 0.098);
+        let estimate = e.estimate();
+        let k = estimate.stiffness_n_per_m.unwrap();
+        assert!((k - K).abs() < 0.01 * K, "{estimate:?}");
+        assert!(estimate.sure, "{estimate:?}");
+        assert_eq!(estimate.samples, 80);
+    }
+
+    #[test]
+    fn steady_wander_below_a_count_never_counts() {
+        // Twenty µm of wander at 5 N/mm is 0.1 N: a stretch that never spans half the set
+        // point gives no estimate at all rather than a low one.
+        let mut e = estimator();
+        let wander = (0..500).map(|i| SETPOINT_N + 0.05 * ((i as f64) * 0.7).sin());
+        press(&mut e, Vector2::new(0.0, 1.0), wander, 1e-4, 0.098);
+        assert_eq!(e.estimate().stiffness_n_per_m, None);
+        assert!(!e.is_sure());
+    }
+
+    #[test]
+    fn a_corner_ends_the_stretch_and_neither_wall_biases_the_other() {
+        // Two rises on walls 90° apart, each with its own offset: pooled, one k.
+        let mut e = estimator();
+        press(&mut e, Vector2::new(0.0, 1.0), rise(40), 0.0, 1e-9);
+        press(&mut e, Vector2::new(-1.0, 0.0), rise(40), 0.0, 1e-9);
+        let k = e.estimate().stiffness_n_per_m.unwrap();
+        assert!((k - K).abs() < 1e-6 * K, "{k}");
+        assert_eq!(e.estimate().samples, 80);
+    }
+
+    #[test]
+    fn a_sure_estimate_is_weighted_with_a_qualified_belief_by_inverse_variance() {
+        let estimate = StiffnessEstimate {
+            stiffness_n_per_m: Some(4900.0),
+            std_error_n_per_m: Some(30.0),
+            samples: 100,
+            sure: true,
+        };
+        assert_eq!(estimate.stiffness_to_use(5000.0, None), 4900.0);
+        // Weights 1/10² and 1/30²: 9 parts the belief, 1 part the estimate.
+        let fused = estimate.stiffness_to_use(5000.0, Some(10.0));
+        assert!((fused - 4990.0).abs() < 1e-9, "{fused}");
+        assert_eq!(estimate.stiffness_to_use(5000.0, Some(0.0)), 5000.0, "an exact belief");
+        let unsure = StiffnessEstimate {
+            sure: false,
+            ..estimate
+        };
+        assert_eq!(unsure.stiffness_to_use(5000.0, Some(10.0)), 5000.0);
     }
 }
