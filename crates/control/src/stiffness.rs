@@ -510,7 +510,11 @@ mod tests {
         // Weights 1/10² and 1/30²: 9 parts the belief, 1 part the estimate.
         let fused = estimate.stiffness_to_use(5000.0, Some(10.0));
         assert!((fused - 4990.0).abs() < 1e-9, "{fused}");
-        assert_eq!(estimate.stiffness_to_use(5000.0, Some(0.0)), 5000.0, "an exact belief");
+        assert_eq!(
+            estimate.stiffness_to_use(5000.0, Some(0.0)),
+            5000.0,
+            "an exact belief"
+        );
         let unsure = StiffnessEstimate {
             sure: false,
             ..estimate
