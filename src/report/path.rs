@@ -61,7 +61,8 @@ pub struct JudgedPath {
 
 /// Rebuilds the wall points of the loop's in-contact periods with `compensation` (its
 /// compliance replaced by the run's identified stiffness where it says so) and judges them
-/// with `filter`.
+/// with `filter`: the filter sees each sample as measured, and the probe centres of the kept
+/// ones are smoothed over their stretch as the compensation says before the radius is added.
 pub fn judge(
     record: &RunRecord,
     filter: &RejectionFilter,
@@ -104,13 +105,21 @@ pub fn judge(
         NormalSource::Force | NormalSource::Controller => 0,
     };
     let report = filter.apply(&contact[unslid..]).after_unslid(unslid);
+    // The filter judges each sample as measured; the compensation may smooth the kept ones.
+    let times: Vec<f64> = indices.iter().map(|&i| rows[i].time_s).collect();
+    let kept: Vec<bool> = report
+        .verdicts
+        .iter()
+        .map(|v| *v == Verdict::Kept)
+        .collect();
+    let points = compensation.contact_points(&times, &contact, &kept);
     let samples = indices
         .iter()
-        .zip(&contact)
+        .zip(points)
         .zip(&report.verdicts)
-        .map(|((&row, sample), &verdict)| PathSample {
+        .map(|((&row, compensated_t), &verdict)| PathSample {
             row,
-            compensated_t: compensation.contact_point(sample),
+            compensated_t,
             verdict,
         })
         .collect();

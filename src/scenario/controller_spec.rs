@@ -149,6 +149,11 @@ pub struct ControllerSpec {
     /// The stiffness estimate is sure once its standard error is at most this fraction of
     /// it. Default 0.01.
     pub stiffness_sure_relative_error: f64,
+    /// Half-width of the window over which radius compensation smooths the probe centres
+    /// p + c·F of the kept samples, with no lag, before it adds the radius (a quadratic fit
+    /// in time within each stretch, [`crate::controller::PathSmoothing`]), s. Default 0: each
+    /// sample on its own, the paper's.
+    pub path_smoothing_s: f64,
     /// The adaptive feed.
     pub feed: FeedSpec,
     /// When the run is complete.
@@ -218,6 +223,7 @@ impl Default for ControllerSpec {
             stiffness: StiffnessSourceSpec::Believed,
             stiffness_loading_speed_mm_s: c.stiffness.loading_speed_m_s * 1e3,
             stiffness_sure_relative_error: c.stiffness.sure_relative_error,
+            path_smoothing_s: 0.0,
             feed: FeedSpec::default(),
             loop_closure: LoopClosureSpec::default(),
             fuzzy: None,

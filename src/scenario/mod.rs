@@ -20,8 +20,8 @@ use nalgebra::{Point2, Point3};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    BoxedController, NormalSource, RadiusCompensation, RejectionFilter, RejectionFilterConfig,
-    TrackingController,
+    BoxedController, NormalSource, PathSmoothing, RadiusCompensation, RejectionFilter,
+    RejectionFilterConfig, TrackingController,
 };
 use crate::robot::UrdfSource;
 use crate::sensor::SensorConfig;
@@ -444,6 +444,8 @@ impl Scenario {
             },
         };
         let stiffness = spec.controller.stiffness.into();
+        let path_smoothing = PathSmoothing::new(spec.controller.path_smoothing_s)
+            .map_err(|e| invalid("controller.path_smoothing_s", e.to_string()))?;
         let urdf = match &spec.plant.urdf {
             None => UrdfSource::Bundled,
             Some(file) => UrdfSource::File(path.parent().unwrap_or(Path::new("")).join(file)),
@@ -469,6 +471,7 @@ impl Scenario {
                 normal,
                 stiffness,
                 stiffness_std_error_n_per_m: calibrated_stiffness_std_error,
+                path_smoothing,
             },
         })
     }

@@ -170,6 +170,9 @@ pub const RANGES: &[KeyRange] = &[
         0.5,
         |s| { one(s.controller.stiffness_sure_relative_error) }
     ),
+    range!("controller.path_smoothing_s", 0.0, 1.0, |s| one(s
+        .controller
+        .path_smoothing_s)),
     range!("controller.friction_forgetting", 0.9, 1.0, |s| one(s
         .controller
         .friction_forgetting)),

@@ -7,6 +7,7 @@ use nalgebra::{Point2, Vector2};
 
 use super::direction::TravelDirection;
 use super::error::{ConfigError, check};
+use super::path_smoothing::PathSmoothing;
 use super::stiffness::{StiffnessEstimate, StiffnessSource};
 
 /// One recorded sample of a tracking run, in the task plane.
@@ -46,7 +47,10 @@ impl ContactSample {
 ///
 /// With the controller's own wall normal (friction compensation) the force no longer points
 /// along the normal, and the compliance moves the probe along the whole force: contact =
-/// p + c·F + r·n̂, the probe's centre p + c·F pushed out to the wall along the normal.
+/// p + c·F + r·n̂, the probe's centre p + c·F pushed out to the wall along the normal. Both
+/// are contact = q̂ + r·n̂ with q̂ = p + c·F the probe's centre ([`Self::probe_centre`]),
+/// which [`PathSmoothing`] may smooth over a stretch before the radius is added
+/// ([`Self::contact_points`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadiusCompensation {
     /// Probe radius r, m.
@@ -61,6 +65,9 @@ pub struct RadiusCompensation {
     /// The believed stiffness's standard error, N/m, when its calibration states one (a
     /// qualification); `None` otherwise.
     pub stiffness_std_error_n_per_m: Option<f64>,
+    /// How the probe centres of the kept samples are smoothed before the radius is added
+    /// ([`PathSmoothing::NONE`]: each sample on its own, the paper's).
+    pub path_smoothing: PathSmoothing,
 }
 
 /// Where radius compensation takes each sample's wall normal from.
@@ -114,6 +121,49 @@ impl RadiusCompensation {
                     + normal * self.tool_radius_m
             }
         })
+    }
+
+    /// Where the probe's centre was in `sample`, task plane, m, or `None` without force: the
+    /// measured tool centre moved by the flexure's deflection, q̂ = p + c·F.
+    pub fn probe_centre(&self, sample: &ContactSample) -> Option<Point2<f64>> {
+        sample.contact_normal()?;
+        Some(sample.tool_centre_t + sample.force_t * self.compliance_m_per_n)
+    }
+
+    /// The compensated points of a run's samples (`None` without force), with
+    /// [`Self::path_smoothing`]: the kept samples' probe centres smoothed over their stretch,
+    /// each then pushed out to the wall by the radius along its own normal. Without smoothing,
+    /// each sample's [`Self::contact_point`]. `times_s` (s, ascending), `samples` and `kept`
+    /// (the rejection filter's verdicts) are one entry per sample.
+    ///
+    /// # Panics
+    ///
+    /// If the three slices differ in length.
+    pub fn contact_points(
+        &self,
+        times_s: &[f64],
+        samples: &[ContactSample],
+        kept: &[bool],
+    ) -> Vec<Option<Point2<f64>>> {
+        if self.path_smoothing == PathSmoothing::NONE {
+            return samples.iter().map(|s| self.contact_point(s)).collect();
+        }
+        let centres: Vec<Option<Point2<f64>>> =
+            samples.iter().map(|s| self.probe_centre(s)).collect();
+        let known: Vec<Vector2<f64>> = centres
+            .iter()
+            .map(|centre| centre.map_or(Vector2::zeros(), |c| c.coords))
+            .collect();
+        let smoothed = self.path_smoothing.smooth(times_s, &known, kept);
+        samples
+            .iter()
+            .zip(centres.iter().zip(&smoothed))
+            .map(|(sample, (centre, smoothed))| {
+                centre
+                    .and(sample.contact_normal())
+                    .map(|normal| Point2::from(*smoothed) + normal * self.tool_radius_m)
+            })
+            .collect()
     }
 }
 
@@ -410,17 +460,24 @@ mod tests {
             .collect()
     }
 
+    /// The compensation of a probe of radius `r` through compliance `c`, the normal from the
+    /// force, believed, unsmoothed.
+    fn believed(r: f64, c: f64) -> RadiusCompensation {
+        RadiusCompensation {
+            tool_radius_m: r,
+            compliance_m_per_n: c,
+            normal: NormalSource::Force,
+            stiffness: StiffnessSource::Believed,
+            stiffness_std_error_n_per_m: None,
+            path_smoothing: PathSmoothing::NONE,
+        }
+    }
+
     #[test]
     fn compensation_rebuilds_an_exact_circle() {
         let centre = Point2::new(0.42, -0.03);
         let (wall, r) = (0.030, 0.005);
-        let rigid = RadiusCompensation {
-            tool_radius_m: r,
-            compliance_m_per_n: 0.0,
-            normal: NormalSource::Force,
-            stiffness: StiffnessSource::Believed,
-            stiffness_std_error_n_per_m: None,
-        };
+        let rigid = believed(r, 0.0);
         for sample in circle_run(centre, wall, r, 5.39, 720) {
             let point = rigid.contact_point(&sample).unwrap();
             assert!(((point - centre).norm() - wall).abs() < 1e-9);
@@ -433,13 +490,7 @@ mod tests {
         // probe's: a circle of radius R - r + F/k.
         let centre = Point2::new(0.0, 0.0);
         let (wall, r, k, f) = (0.030, 0.005, 5000.0, 5.39);
-        let compliant = RadiusCompensation {
-            tool_radius_m: r,
-            compliance_m_per_n: 1.0 / k,
-            normal: NormalSource::Force,
-            stiffness: StiffnessSource::Believed,
-            stiffness_std_error_n_per_m: None,
-        };
+        let compliant = believed(r, 1.0 / k);
         for sample in circle_run(centre, wall + f / k, r, f, 360) {
             let point = compliant.contact_point(&sample).unwrap();
             assert!(((point - centre).norm() - wall).abs() < 1e-9);
@@ -452,6 +503,28 @@ mod tests {
             }),
             None
         );
+    }
+
+    #[test]
+    fn smoothed_compensation_keeps_an_exact_circle_and_none_is_each_sample_s_own() {
+        // An r 30 wall traced through a 5 kN/m flexure, sampled at 100 Hz 0.075 mm apart
+        // (7.5 mm/s), 22 s around. The quadratic's error on the arc is of fourth order in the
+        // 29 mrad each side of its ±0.1 s window spans: R·(ωh)⁴ of a few nanometres.
+        let centre = Point2::new(0.1, 0.05);
+        let (wall, r, k, f) = (0.030, 0.005, 5000.0, 5.39);
+        let samples = circle_run(centre, wall + f / k, r, f, 2200);
+        let times: Vec<f64> = (0..samples.len()).map(|i| i as f64 * 0.01).collect();
+        let kept = vec![true; samples.len()];
+        let raw = believed(r, 1.0 / k);
+        let each: Vec<_> = samples.iter().map(|s| raw.contact_point(s)).collect();
+        assert_eq!(raw.contact_points(&times, &samples, &kept), each);
+        let smoothed = RadiusCompensation {
+            path_smoothing: PathSmoothing::new(0.1).unwrap(),
+            ..raw
+        };
+        for point in smoothed.contact_points(&times, &samples, &kept) {
+            assert!(((point.unwrap() - centre).norm() - wall).abs() < 1e-9);
+        }
     }
 
     #[test]

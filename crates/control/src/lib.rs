@@ -20,7 +20,9 @@
 //! - [`fit_ring_gauge`]: probe qualification, the effective tool radius and the contact
 //!   stiffness from a ring gauge of certified size.
 //! - [`ContactSample`] and [`RejectionFilter`]: radius compensation of the recorded tool path
-//!   into the workpiece path, and the filter that drops improper samples first.
+//!   into the workpiece path, and the filter that drops improper samples first;
+//!   [`PathSmoothing`] smooths the kept samples' probe centres, with no lag, before the
+//!   radius is added.
 //!
 //! SI units throughout (m, N, s, rad); [`units`] holds the one constant the paper's kgf needs.
 #![warn(missing_docs)]
@@ -38,6 +40,7 @@ mod interface;
 mod membership;
 mod normal_law;
 mod operating_point;
+mod path_smoothing;
 mod phase;
 mod pi_law;
 mod sliding_onset;
@@ -65,6 +68,7 @@ pub use interface::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 pub use membership::Trapezoid;
 pub use normal_law::NormalLaw;
 pub use operating_point::{GainRange, OperatingPoint};
+pub use path_smoothing::PathSmoothing;
 pub use phase::{FinishReason, Phase, PhaseKind, StopReason};
 pub use pi_law::{PiGains, PiLaw};
 pub use step_law::{ConstantStep, StepLaw};
