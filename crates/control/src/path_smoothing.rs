@@ -1,4 +1,4 @@
-//! Zero-phase smoothing of the probe centre before radius compensation adds the radius.
+//! Smoothing the probe centre, with no lag, before radius compensation adds the radius.
 //!
 //! Radius compensation finds each wall point from the probe's centre q̂ = p + c·F (the
 //! measured tool centre p and the flexure's deflection c·F), so the force sensor's noise σ_F
@@ -53,11 +53,6 @@ impl PathSmoothing {
         Ok(Self { half_window_s })
     }
 
-    /// The half-width h of the window, s.
-    pub fn half_window_s(&self) -> f64 {
-        self.half_window_s
-    }
-
     /// The probe centres of a run's samples (m, task plane), each kept one smoothed over its
     /// stretch; `times_s` (s, ascending), `centres` and `kept` (whether the rejection filter
     /// kept the sample) are one entry per sample.
@@ -102,12 +97,12 @@ impl PathSmoothing {
 
     /// Smooths one stretch of consecutive kept samples into `out`.
     fn smooth_stretch(&self, times_s: &[f64], centres: &[Vector2<f64>], out: &mut [Vector2<f64>]) {
+        let reach = self.half_window_s;
+        // The window's edges allow for rounding in the time stamps, so that a sample h away
+        // on either side is in it on both sides alike.
+        let edge = reach * (1.0 + EDGE_ROUNDING);
         let mut low = 0;
         for (i, &t) in times_s.iter().enumerate() {
-            let reach = self.half_window_s;
-            // The window's edges allow for rounding in the time stamps, so that a sample h
-            // away on either side is in it on both sides alike.
-            let edge = reach * (1.0 + EDGE_ROUNDING);
             while times_s[low] < t - edge {
                 low += 1;
             }
