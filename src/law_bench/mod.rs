@@ -145,7 +145,7 @@ pub fn bench(bases: &[Scenario], constraints: Constraints, workers: usize) -> Be
     let laws = LAWS
         .iter()
         .map(|&law| {
-            let name = law_name(law);
+            let name = law.name();
             let meets_at = |feed: f64| {
                 cells
                     .iter()
@@ -167,19 +167,9 @@ pub fn bench(bases: &[Scenario], constraints: Constraints, workers: usize) -> Be
     }
 }
 
-/// The name `controller.law` gives `law`.
-pub fn law_name(law: LawKind) -> &'static str {
-    match law {
-        LawKind::Fuzzy => "fuzzy",
-        LawKind::Constant => "constant",
-        LawKind::Pi => "pi",
-        LawKind::Admittance => "admittance",
-    }
-}
-
 fn run_cell(planned: &Planned, constraints: &Constraints) -> Cell {
     let failed = |reason: String| Cell {
-        law: law_name(planned.law),
+        law: planned.law.name(),
         scenario: planned.scenario.clone(),
         feed_mm_s: planned.feed_mm_s,
         completed: false,
@@ -206,7 +196,7 @@ fn run_cell(planned: &Planned, constraints: &Constraints) -> Cell {
     };
     let m = &run.metrics;
     let mut cell = Cell {
-        law: law_name(planned.law),
+        law: planned.law.name(),
         scenario: planned.scenario.clone(),
         feed_mm_s: planned.feed_mm_s,
         completed: m.completed,

@@ -28,6 +28,16 @@ pub enum LawKind {
 }
 
 impl LawKind {
+    /// The name as written in a scenario (`controller.law`), and as the law reports itself.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fuzzy => "fuzzy",
+            Self::Constant => "constant",
+            Self::Pi => "pi",
+            Self::Admittance => "admittance",
+        }
+    }
+
     /// The law `report.compare_laws` runs beside this one: the constant step beside the fuzzy
     /// law (the paper's Fig. 7), the paper's fuzzy law beside any other.
     pub fn compared(self) -> Self {
@@ -639,5 +649,32 @@ fn translate(error: ConfigError) -> ControllerSpecError {
             key: "fuzzy".to_owned(),
             message: error.to_string(),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_law_s_name_is_how_a_scenario_writes_it_and_how_the_law_reports_itself() {
+        #[derive(Deserialize)]
+        struct Written {
+            law: LawKind,
+        }
+        for kind in [
+            LawKind::Fuzzy,
+            LawKind::Constant,
+            LawKind::Pi,
+            LawKind::Admittance,
+        ] {
+            let written: Written = toml::from_str(&format!("law = \"{}\"", kind.name())).unwrap();
+            assert_eq!(written.law, kind);
+            let spec = ControllerSpec {
+                law: kind,
+                ..ControllerSpec::default()
+            };
+            assert_eq!(spec.normal_law(5000.0).unwrap().name(), kind.name());
+        }
     }
 }
