@@ -6,7 +6,7 @@ use std::process::Output;
 use scorbot_sim::controller::{FuzzySets, FuzzyStepLaw};
 
 mod common;
-use common::{scorbot, scorbot_in, scratch};
+use common::{run_without_recording, scorbot, scorbot_in, scratch};
 
 fn stdout(output: &Output) -> String {
     String::from_utf8_lossy(&output.stdout).into_owned()
@@ -21,12 +21,8 @@ fn run_text(test: &str, text: &str) -> (Output, String) {
     let dir = scratch(test);
     let path = dir.join("scenario.toml");
     std::fs::write(&path, text).unwrap();
-    let out = dir.join("out");
-    let path = path.to_str().unwrap().to_owned();
-    (
-        scorbot(&["run", &path, "--no-rrd", "--out", out.to_str().unwrap()]),
-        path,
-    )
+    let output = run_without_recording(&path, dir.join("out"));
+    (output, path.to_str().unwrap().to_owned())
 }
 
 const MINIMAL: &str =

@@ -15,7 +15,9 @@ use scorbot_sim::trace::csv::{COLUMNS, LINK_COLUMNS};
 use serde_json::Value;
 
 mod common;
-use common::{FIG08_OUTPUTS, file_names, ideal_fig08_sweep, scorbot, scratch};
+use common::{
+    FIG08_OUTPUTS, file_names, ideal_fig08_sweep, run_without_recording, scorbot, scratch,
+};
 
 /// The root of the repository.
 fn root() -> &'static Path {
@@ -60,20 +62,9 @@ fn without_cost(value: &Value) -> Value {
     }
 }
 
-/// Runs `scenario` into `out` without a recording; returns what it printed and its code.
-fn run_to(scenario: &Path, out: &Path) -> Output {
-    scorbot(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--no-rrd",
-    ])
-}
-
 /// [`run_to`], which must complete.
 fn run_completed(scenario: &Path, out: &Path) {
-    let run = run_to(scenario, out);
+    let run = run_without_recording(scenario, out);
     assert_eq!(run.status.code(), Some(0), "{}", text(&run));
 }
 
@@ -102,7 +93,7 @@ fn score_gives_every_scenario_its_own_metrics_exactly() {
         let name = scenario.file_stem().unwrap().to_str().unwrap();
         let ran = dir.join(name).join("run");
         let scored = dir.join(name).join("score");
-        let run = run_to(scenario, &ran);
+        let run = run_without_recording(scenario, &ran);
         let again = score(&ran.join("trace.csv"), scenario, &scored);
         assert_eq!(
             again.status.code(),

@@ -34,7 +34,7 @@ use scorbot_sim::link::{
 use serde_json::Value;
 
 mod common;
-use common::{scorbot, scratch};
+use common::{run_without_recording, scorbot, scratch};
 
 const FIG07: &str = "scenarios/fig07_fuzzy_vs_constant.toml";
 const FIG08: &str = "scenarios/fig08_path.toml";
@@ -153,13 +153,7 @@ fn lockstep_over_loopback_reproduces_run_bit_for_bit() {
     for (scenario, name) in [(FIG07, "fig07"), (FIG08, "fig08")] {
         let dir = scratch(&format!("lockstep_{name}"));
         let local = dir.join("run");
-        let output = scorbot(&[
-            "run",
-            scenario,
-            "--no-rrd",
-            "--out",
-            local.to_str().unwrap(),
-        ]);
+        let output = run_without_recording(scenario, &local);
         assert_eq!(output.status.code(), Some(0), "{output:?}");
 
         let served = serve(scenario, &dir.join("serve"), &["--lockstep"]);
@@ -927,7 +921,7 @@ fn lockstep_through_loss_reordering_and_jitter_still_reproduces_run() {
     // same order, so the trace is the in-process one bit for bit.
     let dir = scratch("lockstep_faults");
     let local = dir.join("run");
-    let output = scorbot(&["run", FIG07, "--no-rrd", "--out", local.to_str().unwrap()]);
+    let output = run_without_recording(FIG07, &local);
     assert_eq!(output.status.code(), Some(0), "{output:?}");
     // A watchdog of thirty silences (600 ms): three in a row (a lost command, then its
     // resends lost or held) come often enough at these rates to stop a run of 3000 periods,

@@ -10,12 +10,12 @@ use scorbot_sim::trace::csv::COLUMNS;
 use serde_json::Value;
 
 mod common;
-use common::{scorbot, scratch};
+use common::{run_without_recording, scorbot, scratch};
 
 /// Runs `scenario` (a path relative to the crate) into a scratch folder without a recording.
 fn run(scenario: &str, test: &str) -> (Output, PathBuf) {
     let dir = scratch(test);
-    let output = scorbot(&["run", scenario, "--no-rrd", "--out", dir.to_str().unwrap()]);
+    let output = run_without_recording(scenario, &dir);
     (output, dir)
 }
 
@@ -293,13 +293,7 @@ fn run_reports_how_a_typed_contour_was_closed() {
     .replace("[run]", "[plant]\nkind = \"ideal\"\n\n[run]");
     let file = dir.join("typed.toml");
     std::fs::write(&file, text).unwrap();
-    let output = scorbot(&[
-        "run",
-        file.to_str().unwrap(),
-        "--no-rrd",
-        "--out",
-        dir.join("out").to_str().unwrap(),
-    ]);
+    let output = run_without_recording(&file, dir.join("out"));
     assert_eq!(output.status.code(), Some(0), "{output:?}");
     let stdout = String::from_utf8_lossy(&output.stdout);
     let note = stdout

@@ -16,7 +16,7 @@ use scorbot_sim::replay::{LawRun, replay};
 use scorbot_sim::scenario::Scenario;
 
 mod common;
-use common::{scorbot, scratch};
+use common::{run_without_recording, scratch};
 
 fn friction_scenario(changes: &[(&str, toml::Value)]) -> Scenario {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_friction.toml");
@@ -140,13 +140,7 @@ fn a_bad_stiffness_key_is_one_line_naming_it() {
     .replace("[controller]\n", "[controller]\nstiffness = \"guessed\"\n");
     let file = dir.join("bad.toml");
     std::fs::write(&file, text).unwrap();
-    let output = scorbot(&[
-        "run",
-        file.to_str().unwrap(),
-        "--no-rrd",
-        "--out",
-        dir.join("out").to_str().unwrap(),
-    ]);
+    let output = run_without_recording(&file, dir.join("out"));
     assert_eq!(output.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");

@@ -30,6 +30,19 @@ pub fn scorbot_in(dir: &Path, args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// `scorbot-sim run SCENARIO --no-rrd --out OUT` from the crate's root: a run's every output
+/// but the recording.
+pub fn run_without_recording(scenario: impl AsRef<Path>, out: impl AsRef<Path>) -> Output {
+    let (scenario, out) = (scenario.as_ref(), out.as_ref());
+    scorbot(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--no-rrd",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 /// An empty scratch folder for one test, under this test crate's own folder.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
