@@ -505,7 +505,6 @@ impl Line<'_> {
         Ok(self.optional_number(column)?.unwrap_or(default))
     }
 
-    /// The whole number in `column`, or `default` if the column is absent or the cell empty.
     /// A 0/1 cell as a bool, `default` when absent.
     fn flag_or(&self, column: &str, default: bool) -> Result<bool, TraceError> {
         match self.text(column) {
@@ -516,6 +515,7 @@ impl Line<'_> {
         }
     }
 
+    /// The whole number in `column`, or `default` if the column is absent or the cell empty.
     fn count_or(&self, column: &str, default: usize) -> Result<usize, TraceError> {
         let Some(text) = self.text(column) else {
             return Ok(default);
