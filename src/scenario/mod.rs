@@ -151,6 +151,16 @@ pub enum SensorKind {
     Ideal,
 }
 
+impl SensorKind {
+    /// The value of `plant.sensor` that selects it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Realistic => "realistic",
+            Self::Ideal => "ideal",
+        }
+    }
+}
+
 /// `[plant]`: what the controller drives.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -632,12 +642,13 @@ fn validate_report(
 
 /// The rig a qualification belongs to: `<plant kind>/<arm>/<sensor>`.
 pub fn rig_name(plant: &PlantSpec) -> String {
-    let sensor = match plant.sensor {
-        SensorKind::Realistic => "realistic",
-        SensorKind::Ideal => "ideal",
-    };
     match plant.kind {
-        PlantKind::Ideal => "ideal".to_owned(),
-        PlantKind::Rapier => format!("rapier/{}/{sensor}", plant.arm.key()),
+        PlantKind::Ideal => plant.kind.key().to_owned(),
+        PlantKind::Rapier => format!(
+            "{}/{}/{}",
+            plant.kind.key(),
+            plant.arm.key(),
+            plant.sensor.key()
+        ),
     }
 }
