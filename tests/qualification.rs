@@ -171,6 +171,13 @@ fn every_bad_qualification_is_one_line() {
             ..record.clone()
         },
     );
+    write_record(
+        "negative_error.json",
+        &QualificationRecord {
+            stiffness_std_error_n_per_mm: -0.01,
+            ..record.clone()
+        },
+    );
     write_record("good.json", &record);
     let uses =
         |file: &str| base.replace("[tool]\n", &format!("[tool]\nqualification = \"{file}\"\n"));
@@ -211,6 +218,12 @@ fn every_bad_qualification_is_one_line() {
         ("rig.toml", uses("other_rig.json"), "run", "another rig"),
         ("tool.toml", uses("other_tool.json"), "run", "another tool"),
         ("missing.toml", uses("missing.json"), "run", "missing.json"),
+        (
+            "negative_error.toml",
+            uses("negative_error.json"),
+            "run",
+            "stiffness_std_error_n_per_mm",
+        ),
         (
             "both.toml",
             uses("good.json").replace("[tool]\n", "[tool]\ncalibrated_radius_mm = 5.0\n"),

@@ -98,18 +98,36 @@ impl QualificationRecord {
                 record.format
             ));
         }
-        let positive = |field: &str, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
+        // The radius and stiffness must be > 0; their standard errors, which weigh the
+        // stiffness against the online estimate, >= 0 (a negative one would pass for an
+        // exact calibration).
+        let checks = [
+            ("tool_radius_mm", record.tool_radius_mm, false),
+            ("stiffness_n_per_mm", record.stiffness_n_per_mm, false),
+            (
+                "tool_radius_std_error_mm",
+                record.tool_radius_std_error_mm,
+                true,
+            ),
+            (
+                "stiffness_std_error_n_per_mm",
+                record.stiffness_std_error_n_per_mm,
+                true,
+            ),
+        ];
+        for (field, value, zero_allowed) in checks {
+            let (ok, bound) = if zero_allowed {
+                (value >= 0.0, ">= 0")
             } else {
-                Err(format!(
-                    "{}: {field}: {value} must be a finite number > 0",
+                (value > 0.0, "> 0")
+            };
+            if !(value.is_finite() && ok) {
+                return Err(format!(
+                    "{}: {field}: {value} must be a finite number {bound}",
                     path.display()
-                ))
+                ));
             }
-        };
-        positive("tool_radius_mm", record.tool_radius_mm)?;
-        positive("stiffness_n_per_mm", record.stiffness_n_per_mm)?;
+        }
         Ok(record)
     }
 
