@@ -24,6 +24,7 @@ pub mod scenario;
 pub mod sensor;
 pub mod sweep;
 pub mod trace;
+pub mod tune;
 pub mod workpiece;
 pub mod world;
 

@@ -12,6 +12,7 @@ mod score;
 mod stdout;
 mod suite;
 mod sweep;
+mod tune;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -41,6 +42,7 @@ Examples:
   scorbot-sim control scenarios/fig08_path.toml --connect 127.0.0.1:7000
   scorbot-sim sweep plan sweeps/fig08_robustness.toml --out runs/sweep
   scorbot-sim sweep run runs/sweep && scorbot-sim sweep report runs/sweep
+  scorbot-sim tune tunings/pi_fig08_30.toml
 
 Exit codes: 0 success, 1 the run ended in a safety stop or did not meet its goal,
 2 bad input (the message names the file and the key or line), 3 nothing found to do
@@ -137,6 +139,10 @@ enum Command {
     /// 50 mm/s: report.md, report.json and plots, and each law's highest feed meeting the
     /// constraints.
     BenchLaws(bench_laws::BenchLawsArgs),
+    /// Tune a law's parameters with CMA-ES, each generation run as a sweep on the training
+    /// scenarios; judge the best against the hand defaults on held-out scenarios too:
+    /// best.toml, report.md, report.json, convergence.png.
+    Tune(tune::TuneArgs),
     /// Robustness sweeps: plan, run (one variant, or all here), status, report.
     Sweep {
         #[command(subcommand)]
@@ -306,6 +312,7 @@ pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
         Command::Serve(args) => link::serve(&args),
         Command::Control(args) => link::control(&args, source),
         Command::Sweep { command } => sweep::sweep(command, available_cores(), source),
+        Command::Tune(args) => tune::tune(&args, available_cores(), source),
         Command::BenchLaws(args) => match bench_laws::bench_laws(&args, available_cores()) {
             Ok(()) => ExitCode::SUCCESS,
             Err(error) => bad_input(&error),

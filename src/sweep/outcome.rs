@@ -43,18 +43,42 @@ pub struct VariantMetrics {
 }
 
 impl VariantMetrics {
+    /// The figures' names, in the order the report lists them.
+    pub fn figure_names() -> [&'static str; 8] {
+        [
+            "force_rms_error_n",
+            "force_max_error_n",
+            "path_away_rms_mm",
+            "path_away_max_mm",
+            "path_max_mm",
+            "true_normal_rms_n",
+            "normal_angle_rms_deg",
+            "sim_time_s",
+        ]
+    }
+
+    /// The value of the figure `name`, if there is one by that name.
+    pub fn figure(&self, name: &str) -> Option<f64> {
+        self.named()
+            .into_iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v)
+    }
+
     /// The names and values of the figures, in the order the report lists them.
     pub fn named(&self) -> [(&'static str, f64); 8] {
-        [
-            ("force_rms_error_n", self.force_rms_error_n),
-            ("force_max_error_n", self.force_max_error_n),
-            ("path_away_rms_mm", self.path_away_rms_mm),
-            ("path_away_max_mm", self.path_away_max_mm),
-            ("path_max_mm", self.path_max_mm),
-            ("true_normal_rms_n", self.true_normal_rms_n),
-            ("normal_angle_rms_deg", self.normal_angle_rms_deg),
-            ("sim_time_s", self.sim_time_s),
-        ]
+        let values = [
+            self.force_rms_error_n,
+            self.force_max_error_n,
+            self.path_away_rms_mm,
+            self.path_away_max_mm,
+            self.path_max_mm,
+            self.true_normal_rms_n,
+            self.normal_angle_rms_deg,
+            self.sim_time_s,
+        ];
+        let names = Self::figure_names();
+        std::array::from_fn(|i| (names[i], values[i]))
     }
 
     fn of(run: &LawRun) -> Self {
@@ -359,6 +383,12 @@ fn judge(index: usize, run: &LawRun, pass: &PassCriterion) -> VariantResult {
             "N",
             metrics.force_rms_error_n,
             pass.max_force_rms_n,
+        ),
+        (
+            "largest force error",
+            "N",
+            metrics.force_max_error_n,
+            pass.max_force_max_error_n,
         ),
         (
             "path away from sharp corners",

@@ -173,9 +173,7 @@ pub fn variants(
         .collect()
 }
 
-/// Plans `sweep` into `dir` (created): the manifest, each variant's scenario, the sweep as
-/// planned, the Slurm script and the HyperQueue job file, each written whole. `exe` is the
-/// binary the cluster tasks run.
+/// Plans `sweep` (read from `sweep_path`) into `dir`: its variants, written by [`write`].
 pub fn plan(
     sweep: &SweepSpec,
     sweep_path: &Path,
@@ -183,17 +181,32 @@ pub fn plan(
     exe: &Path,
 ) -> Result<Vec<Variant>, PlanError> {
     let variants = variants(sweep, sweep_path, dir)?;
+    write(sweep, &variants, dir, exe)?;
+    Ok(variants)
+}
+
+/// Writes a sweep's planned `variants` into `dir` (created): each variant's scenario, the
+/// manifest, the sweep as planned, the Slurm script and the HyperQueue job file, each whole.
+/// Whoever chose the variants (the sweep file's draws, or a tuner's candidates), the folder is
+/// one that `run`, `run-one`, `status` and `report` read alike. `exe` is the binary the
+/// cluster tasks run.
+pub fn write(
+    sweep: &SweepSpec,
+    variants: &[Variant],
+    dir: &Path,
+    exe: &Path,
+) -> Result<(), OutputError> {
     output::create_dir(&dir.join("scenarios"))?;
     output::create_dir(&dir.join("results"))?;
     output::create_dir(&dir.join("logs"))?;
-    for variant in &variants {
+    for variant in variants {
         let text = toml::to_string(&variant.scenario).unwrap_or_default();
         output::write_atomically(&dir.join(&variant.scenario_file), |out| {
             out.write_all(text.as_bytes())
         })?;
     }
     output::write_atomically(&dir.join(MANIFEST), |out| {
-        for variant in &variants {
+        for variant in variants {
             serde_json::to_writer(&mut *out, variant)?;
             writeln!(out)?;
         }
@@ -206,8 +219,7 @@ pub fn plan(
     })?;
     output::write_atomically(&dir.join("hq-job.toml"), |out| {
         out.write_all(hq_job(&sweep.name, variants.len(), exe, &dir_abs).as_bytes())
-    })?;
-    Ok(variants)
+    })
 }
 
 /// The manifest's file name in a sweep folder.

@@ -193,11 +193,8 @@ pub fn write(
         results
             .iter()
             .filter_map(|r| {
-                let m = r.metrics.as_ref()?;
-                m.named()
-                    .iter()
-                    .find(|(n, _)| *n == name)
-                    .map(|(_, v)| (r.index, *v))
+                let value = r.metrics.as_ref()?.figure(name)?;
+                Some((r.index, value))
             })
             .collect()
     };

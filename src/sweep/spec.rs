@@ -158,6 +158,8 @@ pub struct PassCriterion {
     pub max_contact_losses: Option<usize>,
     /// Force RMS error over the loop at most this, N.
     pub max_force_rms_n: Option<f64>,
+    /// Largest force error |e| over the loop at most this, N.
+    pub max_force_max_error_n: Option<f64>,
     /// Path error away from sharp corners at most this, mm.
     pub max_path_away_mm: Option<f64>,
     /// True normal-force RMS error at most this, N.
@@ -170,9 +172,30 @@ impl Default for PassCriterion {
             completed: true,
             max_contact_losses: Some(0),
             max_force_rms_n: None,
+            max_force_max_error_n: None,
             max_path_away_mm: None,
             max_true_normal_rms_n: None,
         }
+    }
+}
+
+impl PassCriterion {
+    /// Checks every bound is a finite number ≥ 0; the error names the bound's key.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let bounds = [
+            ("max_force_rms_n", self.max_force_rms_n),
+            ("max_force_max_error_n", self.max_force_max_error_n),
+            ("max_path_away_mm", self.max_path_away_mm),
+            ("max_true_normal_rms_n", self.max_true_normal_rms_n),
+        ];
+        for (key, bound) in bounds {
+            if let Some(value) = bound
+                && !(value.is_finite() && value >= 0.0)
+            {
+                return Err((key, format!("{value} must be a finite number >= 0")));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -223,24 +246,9 @@ impl SweepSpec {
                 .validate()
                 .map_err(|message| invalid(at(apply.key()), message))?;
         }
-        let bounds = [
-            ("pass.max_force_rms_n", self.pass.max_force_rms_n),
-            ("pass.max_path_away_mm", self.pass.max_path_away_mm),
-            (
-                "pass.max_true_normal_rms_n",
-                self.pass.max_true_normal_rms_n,
-            ),
-        ];
-        for (key, bound) in bounds {
-            if let Some(value) = bound
-                && !(value.is_finite() && value >= 0.0)
-            {
-                return Err(invalid(
-                    key.into(),
-                    format!("{value} must be a finite number >= 0"),
-                ));
-            }
-        }
+        self.pass
+            .validate()
+            .map_err(|(key, message)| invalid(format!("pass.{key}"), message))?;
         Ok(())
     }
 }
