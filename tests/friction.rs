@@ -130,6 +130,36 @@ fn the_estimated_compensation_removes_the_friction_bias_on_a_straight_wall() {
     assert!((mu_hat - 0.3).abs() <= 0.01, "μ̂ = {mu_hat}");
 }
 
+/// A feed that never stops (a slowdown error far above any error the loop sees) gives the
+/// start of the slide no rest to read μ from, so the sliding estimate must learn it with the
+/// contact loaded but off its set point: until μ̂ is known the tangent leans off the wall by
+/// atan μ and, at 40 mm/s round the Fig. 8 part (rapier, μ = 0.3), holds the error near a
+/// quarter of the set point. The estimate must still reach μ, and the rebuilt wall lose the
+/// r(1 − cos φ) = 0.21 mm bias of a normal that never learned it.
+#[test]
+fn a_feed_that_never_stops_still_learns_mu_from_the_slide() {
+    let setpoint = 0.55 * 9.806_65;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/fig08_friction.toml");
+    let mut spec = Scenario::load(Path::new(path)).unwrap().spec;
+    spec.report.compare_laws = false;
+    spec.plant.sensor = SensorKind::Ideal;
+    assert_eq!(spec.plant.friction, 0.3);
+    spec.controller.feed.max_speed_mm_s = 40.0;
+    spec.controller.feed.slowdown_error_n = Some(100.0);
+    let scenario = Scenario::from_spec(Path::new(path), spec).unwrap();
+    let run = replay(&scenario, &mut ()).unwrap().remove(0);
+    assert!(run.metrics.completed, "{:?}", run.metrics.stop_reason);
+    let mu_hat = run.metrics.friction.mu_estimate_final;
+    assert!((mu_hat - 0.3).abs() <= 0.01, "μ̂ = {mu_hat}");
+    let away = run.metrics.path.max_error_away_from_sharp_corners_mm;
+    assert!(away <= 0.01, "path away from sharp corners, max {away} mm");
+    let true_rms = run.metrics.true_force.as_ref().unwrap().normal_rms_error_n;
+    assert!(
+        true_rms <= 0.05 * setpoint,
+        "true normal force RMS error {true_rms} N"
+    );
+}
+
 /// The same on a circular pocket (r 40 mm, traced all round, both directions): the bias of
 /// the paper's law does not depend on the wall's curvature, and neither does the
 /// compensation's removal of it.

@@ -260,8 +260,7 @@ impl SlideDetector {
 
     /// Takes the last period's encoder motion (`None` at the first period) and the force,
     /// and returns the smoothed slide if the tool slides: `steady` when the tool was fed
-    /// along the wall last period, at least at the minimum speed, with the force near its
-    /// set point; the smoothed motion at least the minimum speed and along the wall, not into
+    /// along the wall last period, at least at the minimum speed, on a loaded contact; the smoothed motion at least the minimum speed and along the wall, not into
     /// it; and the smoothing warmed up over two time constants. Out of steady sliding the
     /// smoothing restarts.
     pub(crate) fn update(

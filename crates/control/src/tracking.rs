@@ -289,9 +289,15 @@ pub struct TrackingController {
     stiffness: StiffnessEstimator,
 }
 
-/// The contact counts as steady for the sliding detector while |e| is within this fraction
-/// of the set point.
-const STEADY_FRACTION: f64 = 0.2;
+/// The contact counts as loaded for the sliding detector while |e| is within this fraction
+/// of the set point. Coulomb's ratio F_t / F_n = μ holds at any normal load, so the band only
+/// keeps out the first loading and a contact coming off; the slide's own tests (the force
+/// holding its direction, the motion along the wall) keep out corners and transients. It must
+/// take in the error the unlearned friction itself causes: until μ̂ is known the tangent leans
+/// off the wall by atan μ, and at high feed the loop settles there (1.35 N, a quarter of the
+/// set point, at 40 mm/s round the Fig. 8 part with μ = 0.3), so a band of 0.2 shut out the
+/// very slides μ̂ had to be learned from.
+const STEADY_FRACTION: f64 = 0.5;
 
 /// A measured force within this fraction of the set point (a part per billion) is at the set
 /// point: e = 0, and both step laws take no step. Below it the difference is the arithmetic of
