@@ -1,5 +1,5 @@
 //! The docs stay true: every command the README and docs/ tell a user to type names a
-//! subcommand that exists, and every scenario, sweep, example, script, benchmark and page
+//! subcommand that exists, and every scenario, sweep, tuning, example, script, benchmark and page
 //! they name is in the repository. A renamed command or a deleted file fails here instead of
 //! on a newcomer's first day.
 
@@ -123,6 +123,7 @@ fn every_documented_file_exists() {
         for folder in [
             "scenarios/",
             "sweeps/",
+            "tunings/",
             "examples/",
             "scripts/",
             "benches/",

@@ -2,8 +2,8 @@
 //! reports is the best of every candidate's runs recomputed from the generations' own
 //! results; its `best.toml`, pasted into the training scenario, replays the judged tuned
 //! figures exactly; a tuning stopped anywhere (runs deleted, generations left to a cluster
-//! with `--plan-only`) carries on to the same result as one that ran straight through; and bad
-//! tuning files are one-line errors naming the key.
+//! with `--plan-only`) carries on to the same result as one that ran straight through; bad
+//! tuning files are one-line errors naming the key; and every shipped tuning plans.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -297,5 +297,33 @@ fn every_bad_tuning_file_is_one_line_naming_the_key() {
         assert_eq!(stderr.lines().count(), 1, "{to}: {stderr}");
         assert!(stderr.contains(key), "{to}: {stderr}");
         assert!(!stderr.contains("panic"), "{to}: {stderr}");
+    }
+}
+
+#[test]
+fn every_shipped_tuning_plans_its_first_generation() {
+    let dir = scratch("shipped");
+    let tunings = Path::new(env!("CARGO_MANIFEST_DIR")).join("tunings");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&tunings)
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 4, "{files:?}");
+    for file in files {
+        let name = file.file_stem().unwrap().to_str().unwrap().to_owned();
+        let out = dir.join(&name);
+        let output = tune(&file, &out, &["--plan-only"]);
+        assert!(output.status.success(), "{name}: {output:?}");
+        let candidates = json(&out.join("generations/0/candidates.json"));
+        let planned = candidates.as_array().unwrap();
+        assert!(!planned.is_empty(), "{name}");
+        // A search that starts where no scenario is valid cannot learn where to go.
+        assert!(
+            planned.iter().any(|c| c["invalid"].is_null()),
+            "{name}: {candidates}"
+        );
+        assert!(json(&out.join("tuning.json"))["name"] == name.as_str());
     }
 }

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use super::stdout::{out, outln};
 use super::{EXIT_RUN_FAILED, bad_input};
 use crate::replay::ControllerSource;
-use crate::tune::{GenerationRecord, Runner, TuneEnd, TuneError, tune as run_tuning};
+use crate::tune::{GenerationRecord, Runner, TuneEnd, tune as run_tuning};
 
 /// `tune`'s arguments.
 #[derive(Debug, clap::Args)]
@@ -29,8 +29,9 @@ pub struct TuneArgs {
 }
 
 /// Runs `tune` with the controllers `source` makes: exit 0 when the best candidate kept the
-/// constraints on every training scenario, 1 when none did, 2 on bad input, and 0 with the
-/// folder to run when `--plan-only` stopped for a cluster.
+/// constraints on every training scenario, 1 when none did, 2 on bad input or a sweep folder
+/// that cannot be read or written, and 0 with the folder to run when `--plan-only` stopped
+/// for a cluster.
 pub fn tune(args: &TuneArgs, cores: usize, source: &dyn ControllerSource) -> ExitCode {
     let out = match &args.out {
         Some(out) => out.clone(),
@@ -82,10 +83,6 @@ pub fn tune(args: &TuneArgs, cores: usize, source: &dyn ControllerSource) -> Exi
             } else {
                 ExitCode::from(EXIT_RUN_FAILED)
             }
-        }
-        Err(TuneError::Run(error)) => {
-            eprintln!("scorbot-sim: {error}");
-            ExitCode::from(EXIT_RUN_FAILED)
         }
         Err(error) => bad_input(&error),
     }

@@ -91,7 +91,8 @@ pub enum TuneError {
         /// The tuning's output folder.
         dir: PathBuf,
     },
-    /// A variant could not be run for a reason of the rig's (not of the candidate's).
+    /// A sweep's variant could not be run: its folder could not be read or its result
+    /// written (a run that fails is a result, not this).
     #[error("{0}")]
     Run(String),
 }
@@ -292,19 +293,31 @@ fn training_set(spec: &TuningSpec, path: &Path) -> Result<TrainingSet, TuneError
         scenarios,
         dimensions,
     };
-    // A key the schema does not have is the tuning file's error, named once, here.
+    // A key the schema does not have is the tuning file's error, named once, here; and the
+    // search must start where the scenarios are valid, or it has nothing to learn from.
     let start_values = set.values(&start(spec, &set));
-    for (i, p) in spec.parameters.iter().enumerate() {
-        let value = toml::Value::Float(start_values[&p.key]);
-        for scenario in &set.scenarios {
-            if let Err(error) = scenario.with_changes(&[(p.key.clone(), value.clone())]) {
-                return Err(TuneError::Input(ScenarioError::Invalid {
-                    path: path.to_owned(),
-                    key: format!("parameter[{i}].key"),
-                    message: format!("on {}: {error}", scenario.name()),
-                }));
-            }
+    let invalid = |key: String, scenario: &Scenario, error: ScenarioError| {
+        TuneError::Input(ScenarioError::Invalid {
+            path: path.to_owned(),
+            key,
+            message: format!("on {}: {error}", scenario.name()),
+        })
+    };
+    let value = |key: &str| toml::Value::Float(start_values[key]);
+    for scenario in &set.scenarios {
+        for (i, p) in spec.parameters.iter().enumerate() {
+            scenario
+                .with_changes(&[(p.key.clone(), value(&p.key))])
+                .map_err(|error| invalid(format!("parameter[{i}].key"), scenario, error))?;
         }
+        let all: Vec<(String, toml::Value)> = spec
+            .parameters
+            .iter()
+            .map(|p| (p.key.clone(), value(&p.key)))
+            .collect();
+        scenario
+            .with_changes(&all)
+            .map_err(|error| invalid("parameter[].start".to_owned(), scenario, error))?;
     }
     Ok(set)
 }
