@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::TrainingSet;
 use super::spec::{Aggregate, Objective, TuningSpec};
+use super::training::TrainingSet;
 use crate::output::{self, OutputError};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::sweep::{self, PassCriterion, SweepDir, SweepSpec, Variant, VariantResult};
@@ -57,6 +57,35 @@ pub struct Score {
     pub feasible: bool,
     /// The constraints it broke, scenario by scenario.
     pub failures: Vec<String>,
+}
+
+/// One generation as it went.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GenerationRecord {
+    /// Its number, from 0.
+    pub generation: usize,
+    /// Its candidates, in the order drawn.
+    pub candidates: Vec<Candidate>,
+    /// Their scores, in the same order.
+    pub scores: Vec<Score>,
+}
+
+impl GenerationRecord {
+    /// The index of its best candidate (of lowest merit).
+    pub fn best(&self) -> usize {
+        best_of(self.scores.iter())
+    }
+}
+
+/// The index of the lowest merit (the first of equals).
+pub(crate) fn best_of<'a>(scores: impl Iterator<Item = &'a Score>) -> usize {
+    scores
+        .enumerate()
+        .fold(None, |best: Option<(usize, f64)>, (i, s)| match best {
+            Some((_, merit)) if merit <= s.merit => best,
+            _ => Some((i, s.merit)),
+        })
+        .map_or(0, |(i, _)| i)
 }
 
 /// The file in a generation's folder that lists its candidates.
@@ -106,7 +135,6 @@ pub fn plan(
         let mut invalid = None;
         for (s, scenario) in training.scenarios.iter().enumerate() {
             let index = variants.len() + planned.len();
-            let file = dir.join(sweep::plan::scenario_file(index));
             let description = format!(
                 "tuning {}, generation {generation}, candidate {c} on {}: {}",
                 spec.name,
@@ -117,20 +145,10 @@ pub fn plan(
                     .collect::<Vec<_>>()
                     .join(", ")
             );
-            match candidate_scenario(scenario, &values, &format!("{name}_{index}"), &description) {
-                Ok(variant) => planned.push(Variant {
-                    index,
-                    seed: variant.spec.seed,
-                    values: values.clone(),
-                    scenario_file: sweep::plan::scenario_file(index),
-                    scenario: variant.spec,
-                }),
+            match variant(scenario, &values, index, &name, &description) {
+                Ok(variant) => planned.push(variant),
                 Err(error) => {
-                    invalid = Some(format!(
-                        "on training[{s}] ({}): {}",
-                        scenario.name(),
-                        error.to_string().replace(&file.display().to_string(), "")
-                    ));
+                    invalid = Some(format!("on training[{s}] ({}): {error}", scenario.name()));
                     planned.clear();
                     break;
                 }
@@ -144,16 +162,7 @@ pub fn plan(
         });
         variants.extend(planned);
     }
-    let sweep = SweepSpec {
-        name,
-        base: training.tuning_file.clone(),
-        count: variants.len(),
-        seed: spec.seed,
-        set: BTreeMap::new(),
-        perturbations: Vec::new(),
-        pass: spec.constraints.clone(),
-        qualify: false,
-    };
+    let sweep = sweep_spec(spec, training, name, variants.len());
     let opened = plan_or_open(&sweep, &variants, dir, exe)?;
     output::write_json(&dir.join(CANDIDATES), &candidates)?;
     Ok((opened, candidates))
@@ -181,23 +190,55 @@ pub fn plan_or_open(
     Ok(SweepDir::open(dir)?)
 }
 
-/// `scenario` with the candidate's `values`, named `name`, validated as a scenario file.
-fn candidate_scenario(
+/// The sweep of a tuning named `name`, of `count` variants, judged by the tuning's
+/// constraints.
+pub fn sweep_spec(
+    spec: &TuningSpec,
+    training: &TrainingSet,
+    name: String,
+    count: usize,
+) -> SweepSpec {
+    SweepSpec {
+        name,
+        base: training.tuning_file.clone(),
+        count,
+        seed: spec.seed,
+        set: BTreeMap::new(),
+        perturbations: Vec::new(),
+        pass: spec.constraints.clone(),
+        qualify: false,
+    }
+}
+
+/// Variant `index` of the tuning's sweep `sweep_name`: `scenario` with the parameter
+/// `values`, named `<sweep_name>_<index>` and described, validated as a scenario file.
+pub fn variant(
     scenario: &Scenario,
     values: &BTreeMap<String, f64>,
-    name: &str,
+    index: usize,
+    sweep_name: &str,
     description: &str,
-) -> Result<Scenario, ScenarioError> {
+) -> Result<Variant, ScenarioError> {
     let mut changes: Vec<(String, toml::Value)> = values
         .iter()
         .map(|(key, value)| (key.clone(), toml::Value::Float(*value)))
         .collect();
-    changes.push(("name".to_owned(), toml::Value::String(name.to_owned())));
+    changes.push((
+        "name".to_owned(),
+        toml::Value::String(format!("{sweep_name}_{index}")),
+    ));
     changes.push((
         "description".to_owned(),
         toml::Value::String(description.to_owned()),
     ));
-    scenario.with_changes(&changes)
+    let changed = scenario.with_changes(&changes)?;
+    Ok(Variant {
+        index,
+        seed: changed.spec.seed,
+        values: values.clone(),
+        scenario_file: sweep::plan::scenario_file(index),
+        scenario: changed.spec,
+    })
 }
 
 /// The candidate's score from its variants' results (`None` until every one is done).

@@ -3,6 +3,7 @@
 //! defaults on the training scenarios and on held-out ones it never saw.
 //!
 //! - [`spec`]: the tuning file.
+//! - [`training`]: the training scenarios as the candidates run them.
 //! - [`search`]: the optimiser, replayed from its seed through the generations told.
 //! - [`generation`]: a generation as a sweep folder, and a candidate's score.
 //! - [`report`]: the judged comparison, `best.toml`, `report.md`, `report.json`,
@@ -16,48 +17,22 @@ pub mod generation;
 pub mod report;
 pub mod search;
 pub mod spec;
+pub mod training;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-use serde::Serialize;
 
 use crate::output::{self, OutputError};
 use crate::replay::ControllerSource;
 use crate::scenario::{Scenario, ScenarioError, keys};
 use crate::sweep::{SweepDir, VariantResult};
-use generation::{Candidate, GenerationError, Score};
+use generation::{GenerationError, Score};
 use search::{Dimension, Next, Search, SearchError};
 use spec::{ScenarioEntry, TuningSpec};
 
+pub use generation::GenerationRecord;
 pub use report::TuneReport;
-
-/// The training scenarios as the candidates run them, and the parameters' maps.
-#[derive(Debug, Clone)]
-pub struct TrainingSet {
-    /// The tuning file.
-    pub tuning_file: PathBuf,
-    /// Each training scenario with the law, the tuning's `[set]` and its own changes.
-    pub scenarios: Vec<Scenario>,
-    /// Each searched key with its map.
-    pub dimensions: Vec<(String, Dimension)>,
-}
-
-impl TrainingSet {
-    /// The parameter values at `point` (coordinates), by key.
-    pub fn values(&self, point: &[f64]) -> BTreeMap<String, f64> {
-        self.dimensions
-            .iter()
-            .zip(point)
-            .map(|((key, dimension), &u)| (key.clone(), dimension.value(u)))
-            .collect()
-    }
-
-    /// The training scenarios' names.
-    pub fn names(&self) -> Vec<String> {
-        self.scenarios.iter().map(|s| s.name().to_owned()).collect()
-    }
-}
+pub use training::TrainingSet;
 
 /// Why a tuning could not go on.
 #[derive(Debug, thiserror::Error)]
@@ -106,35 +81,6 @@ pub enum Runner {
     /// engine to run it (its folder's `slurm.sbatch` or `hq-job.toml`); `tune` run again
     /// reads its results and goes on.
     Elsewhere,
-}
-
-/// One generation as it went.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct GenerationRecord {
-    /// Its number, from 0.
-    pub generation: usize,
-    /// Its candidates, in the order drawn.
-    pub candidates: Vec<Candidate>,
-    /// Their scores, in the same order.
-    pub scores: Vec<Score>,
-}
-
-impl GenerationRecord {
-    /// The index of its best candidate (of lowest merit).
-    pub fn best(&self) -> usize {
-        best_of(self.scores.iter())
-    }
-}
-
-/// The index of the lowest merit (the first of equals).
-fn best_of<'a>(scores: impl Iterator<Item = &'a Score>) -> usize {
-    scores
-        .enumerate()
-        .fold(None, |best: Option<(usize, f64)>, (i, s)| match best {
-            Some((_, merit)) if merit <= s.merit => best,
-            _ => Some((i, s.merit)),
-        })
-        .map_or(0, |(i, _)| i)
 }
 
 /// Where a tuning ended.

@@ -8,14 +8,14 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::generation::{self, GenerationError, Score};
+use super::generation::{self, GenerationError, GenerationRecord, Score, best_of};
 use super::spec::TuningSpec;
-use super::{GenerationRecord, TrainingSet, TuneError, best_of};
+use super::training::TrainingSet;
 use crate::output;
 use crate::report::ReportFilesError;
 use crate::report::figures::{self, Panel, PanelKind};
 use crate::scenario::{Scenario, keys};
-use crate::sweep::{self, SweepDir, SweepSpec, Variant, VariantMetrics, VariantResult};
+use crate::sweep::{SweepDir, VariantMetrics, VariantResult};
 
 /// The judging sweep as planned: which variant is which.
 #[derive(Debug, Clone)]
@@ -70,7 +70,7 @@ pub fn plan_judged(
     history: &[GenerationRecord],
     out: &Path,
     exe: &Path,
-) -> Result<Judged, TuneError> {
+) -> Result<Judged, GenerationError> {
     let best = best(history);
     let values = best.map(|(g, c)| history[g].candidates[c].values.clone());
     let dir = out.join("judged");
@@ -84,34 +84,17 @@ pub fn plan_judged(
         .chain(held_out.iter().map(|s| (s, false)));
     for (scenario, is_training) in sets {
         let mut add = |values: &BTreeMap<String, f64>, what: &str| {
-            let index = variants.len();
-            let mut changes: Vec<(String, toml::Value)> = values
-                .iter()
-                .map(|(k, v)| (k.clone(), toml::Value::Float(*v)))
-                .collect();
-            changes.push((
-                "name".to_owned(),
-                toml::Value::String(format!("{name}_{index}")),
-            ));
-            changes.push((
-                "description".to_owned(),
-                toml::Value::String(format!(
-                    "tuning {}: {} with the {what} parameters",
-                    spec.name,
-                    scenario.name()
-                )),
-            ));
-            let variant = scenario
-                .with_changes(&changes)
-                .map_err(GenerationError::from)?;
-            variants.push(Variant {
-                index,
-                seed: variant.spec.seed,
-                values: values.clone(),
-                scenario_file: sweep::plan::scenario_file(index),
-                scenario: variant.spec,
-            });
-            Ok::<usize, TuneError>(index)
+            let description = format!(
+                "tuning {}: {} with the {what} parameters",
+                spec.name,
+                scenario.name()
+            );
+            let variant =
+                generation::variant(scenario, values, variants.len(), &name, &description)
+                    .map_err(GenerationError::from)?;
+            let index = variant.index;
+            variants.push(variant);
+            Ok::<usize, GenerationError>(index)
         };
         let default = add(&BTreeMap::new(), "hand-default")?;
         let tuned = values.as_ref().map(|v| add(v, "tuned")).transpose()?;
@@ -122,16 +105,7 @@ pub fn plan_judged(
             tuned,
         });
     }
-    let sweep = SweepSpec {
-        name,
-        base: training.tuning_file.clone(),
-        count: variants.len(),
-        seed: spec.seed,
-        set: BTreeMap::new(),
-        perturbations: Vec::new(),
-        pass: spec.constraints.clone(),
-        qualify: false,
-    };
+    let sweep = generation::sweep_spec(spec, training, name, variants.len());
     let sweep = generation::plan_or_open(&sweep, &variants, &dir, exe)?;
     Ok(Judged { sweep, rows, best })
 }
