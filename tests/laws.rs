@@ -1,34 +1,25 @@
-//! The classical laws beside the paper's (`law = "pi"`, `law = "admittance"`) and the
-//! benchmark of all four (`bench-laws`).
+//! The classical laws beside the paper's (`law = "pi"`, `law = "admittance"`,
+//! `law = "curvature"`) and the benchmark of all five (`bench-laws`).
 //!
 //! | what | test |
 //! |---|---|
 //! | each classical law, default gains, on every scenario of the repository: completes, the true contact force never past the safety limit | `each_classical_law_completes_every_scenario_within_the_safety_limit` |
+//! | each shipped tuning's parameters (`tunings/tuned/`) on every scenario: completes, never past the safety limit | `every_tuned_law_completes_every_scenario_within_the_safety_limit` |
+//! | the curvature law's feed-forward takes out the steady error a P loop keeps on an arc, Δs²/(2ρ·Kp·T) | `feeding_the_curvature_forward_takes_out_the_arc_s_steady_error` |
 //! | on the ideal plant each settles on the set point as its closed-loop recursion says | `on_the_ideal_plant_each_law_settles_on_the_set_point` |
 //! | bench-laws: every law × feed × scenario cell, each law's highest feed recomputed from the cells | `bench_laws_reports_every_cell_and_each_laws_highest_feed` |
 //! | a dynamic law has no step curve: controller-curve says so in one line | `controller_curve_of_a_dynamic_law_is_one_line_of_bad_input` |
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use scorbot_sim::replay::replay;
-use scorbot_sim::scenario::{LawKind, Scenario};
+use scorbot_sim::scenario::{LawKind, Scenario, keys};
 use serde_json::Value;
 
 mod common;
-use common::{scorbot, scratch};
+use common::{scorbot, scratch, toml_files};
 
-const CLASSICAL: [LawKind; 2] = [LawKind::Pi, LawKind::Admittance];
-
-fn scenario_files() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
-}
+const CLASSICAL: [LawKind; 3] = [LawKind::Pi, LawKind::Admittance, LawKind::Curvature];
 
 /// `base` with `law` and no comparison run.
 fn with_law(base: &Scenario, law: LawKind) -> Scenario {
@@ -38,31 +29,59 @@ fn with_law(base: &Scenario, law: LawKind) -> Scenario {
     Scenario::from_spec(&base.path, spec).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Runs `scenario` and asserts it completes with the true contact force below its safety
+/// limit, naming the run `name`.
+fn completes_within_the_safety_limit(scenario: &Scenario, name: &str) {
+    let limit_n = scenario.controller.config().max_force_n;
+    let runs = replay(scenario, &mut ()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let run = &runs[0];
+    assert!(
+        run.metrics.completed,
+        "{name}: {:?}",
+        run.metrics.stop_reason
+    );
+    let peak = run
+        .record
+        .rows
+        .iter()
+        .map(|r| r.true_force_t.norm())
+        .fold(0.0, f64::max);
+    assert!(
+        peak < limit_n,
+        "{name}: true contact force {peak} N ≥ {limit_n} N"
+    );
+}
+
 #[test]
 fn each_classical_law_completes_every_scenario_within_the_safety_limit() {
-    for file in scenario_files() {
+    for file in toml_files("scenarios") {
         let base = Scenario::load(&file).unwrap();
         for law in CLASSICAL {
-            let scenario = with_law(&base, law);
-            let limit_n = scenario.controller.config().max_force_n;
-            let runs = replay(&scenario, &mut ()).unwrap_or_else(|e| panic!("{e}"));
-            let run = &runs[0];
-            let name = format!("{} with {}", base.name(), run.law);
-            assert!(
-                run.metrics.completed,
-                "{name}: {:?}",
-                run.metrics.stop_reason
-            );
-            let peak = run
-                .record
-                .rows
-                .iter()
-                .map(|r| r.true_force_t.norm())
-                .fold(0.0, f64::max);
-            assert!(
-                peak < limit_n,
-                "{name}: true contact force {peak} N ≥ {limit_n} N"
-            );
+            let name = format!("{} with {}", base.name(), law.name());
+            completes_within_the_safety_limit(&with_law(&base, law), &name);
+        }
+    }
+}
+
+#[test]
+fn every_tuned_law_completes_every_scenario_within_the_safety_limit() {
+    let fragments = toml_files("tunings/tuned");
+    assert!(fragments.len() >= 5, "{fragments:?}");
+    for fragment in fragments {
+        let text = std::fs::read_to_string(&fragment).unwrap();
+        let mut changes = keys::flatten(&toml::from_str::<toml::Value>(&text).unwrap());
+        changes.push((
+            "report.compare_laws".to_owned(),
+            toml::Value::Boolean(false),
+        ));
+        let tuning = fragment.file_stem().unwrap().to_string_lossy();
+        for file in toml_files("scenarios") {
+            let base = Scenario::load(&file).unwrap();
+            let name = format!("{} tuned by {tuning}", base.name());
+            let scenario = base
+                .with_changes(&changes)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            completes_within_the_safety_limit(&scenario, &name);
         }
     }
 }
@@ -132,7 +151,7 @@ fn bench_laws_reports_every_cell_and_each_laws_highest_feed() {
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let cells = report["cells"].as_array().unwrap();
     let feeds = [5.0, 10.0, 20.0, 30.0, 40.0, 50.0];
-    let laws = ["fuzzy", "constant", "pi", "admittance"];
+    let laws = ["fuzzy", "constant", "pi", "admittance", "curvature"];
     assert_eq!(cells.len(), laws.len() * feeds.len());
     let c = &report["constraints"];
     for cell in cells {
@@ -188,4 +207,65 @@ fn controller_curve_of_a_dynamic_law_is_one_line_of_bad_input() {
         stderr.contains("controller.law: the pi law has a state"),
         "{stderr}"
     );
+}
+
+/// A circular pocket of radius 20 mm (the probe centre's path ρ = 15 mm) on the ideal plant,
+/// traced at 30 mm/s by `law` with Kp at its default and no integral.
+fn circle_at_30(law: &str, direction: &str) -> Scenario {
+    let text = format!(
+        "name = \"circle\"\n[workpiece]\norigin_mm = [420.0, 0.0]\nstart_mm = [0.0, -20.0]\n\
+         segments = [{{ arc_radius_mm = 20.0, sweep_deg = 360.0 }}]\n\
+         [controller]\nlaw = \"{law}\"\ndirection = \"{direction}\"\n\
+         [controller.feed]\nmax_speed_mm_s = 30.0\nslowdown_error_n = 100.0\n\
+         [controller.pi]\nki_mm_s2_per_n = 0.0\n\
+         [plant]\nkind = \"ideal\"\n[run]\nstart_mm = [0.0, -10.0]\n"
+    );
+    Scenario::from_toml(Path::new("circle.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Travelling Δs = v·T a period along the tangent where the tool stands takes it Δs²/(2ρ)
+/// off an arc of radius ρ, into a pocket's wall; a P loop (Kp, no integral) steps back
+/// Kp·T·e a period, so it holds e = −Δs²/(2ρ·Kp·T). The tool's arc on the ideal plant is
+/// the wall's less the probe radius plus the spring's give, ρ = 20 − 5 + F/k mm (16.08 mm),
+/// so at 30 mm/s and 100 Hz with Kp = 6 mm/s/N, e = −0.0466 N. The curvature law turns the
+/// tangent ahead by κ̂·Δs/2, so the chord ends on the arc: the steady error goes. Both
+/// measured as the mean error over the second half of the loop, on the ideal plant (no
+/// noise), both ways round.
+#[test]
+fn feeding_the_curvature_forward_takes_out_the_arc_s_steady_error() {
+    let setpoint = 0.55 * 9.806_65;
+    let (v, t, kp) = (0.030, 0.01, 0.006);
+    let rho = 0.020 - 0.005 + setpoint / 5000.0;
+    let ds = v * t;
+    let expected = -ds * ds / (2.0 * rho * kp * t);
+    let mean_error = |law: &str, direction: &str| {
+        let runs = replay(&circle_at_30(law, direction), &mut ()).unwrap();
+        let run = &runs[0];
+        assert!(
+            run.metrics.completed,
+            "{law} {direction}: {:?}",
+            run.metrics.stop_reason
+        );
+        let tracking: Vec<f64> = run
+            .record
+            .rows
+            .iter()
+            .filter(|r| r.phase == scorbot_sim::controller::PhaseKind::Tracking)
+            .map(|r| r.error_n)
+            .collect();
+        let half = &tracking[tracking.len() / 2..];
+        half.iter().sum::<f64>() / half.len() as f64
+    };
+    for direction in ["counter_clockwise", "clockwise"] {
+        let p = mean_error("pi", direction);
+        assert!(
+            (p - expected).abs() <= 0.02 * expected.abs(),
+            "{direction}: P loop's steady error {p} N, expected {expected} N"
+        );
+        let fed = mean_error("curvature", direction);
+        assert!(
+            fed.abs() <= 0.05 * expected.abs(),
+            "{direction}: with the curvature fed forward {fed} N (P alone {p} N)"
+        );
+    }
 }

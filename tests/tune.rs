@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{run_without_recording, scorbot, scratch};
+use common::{run_without_recording, scorbot, scratch, toml_files};
 use scorbot_sim::sweep::VariantResult;
 
 /// A PI tuning on Fig. 8's part (trained) and the hand-written contour (held out), both on
@@ -303,13 +303,7 @@ fn every_bad_tuning_file_is_one_line_naming_the_key() {
 #[test]
 fn every_shipped_tuning_plans_its_first_generation() {
     let dir = scratch("shipped");
-    let tunings = Path::new(env!("CARGO_MANIFEST_DIR")).join("tunings");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&tunings)
-        .unwrap()
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
+    let files = toml_files("tunings");
     assert!(files.len() >= 4, "{files:?}");
     for file in files {
         let name = file.file_stem().unwrap().to_str().unwrap().to_owned();

@@ -45,7 +45,7 @@ impl BuiltinController {
         })
     }
 
-    /// The law's name (`fuzzy`, `constant`, `pi`, `admittance`).
+    /// The law's name (`fuzzy`, `constant`, `pi`, `admittance`, `curvature`).
     #[getter]
     fn name(&mut self) -> String {
         self.inner().name().to_owned()

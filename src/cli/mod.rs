@@ -135,9 +135,9 @@ enum Command {
     /// The controller side of a link: run the scenario's controller against a `serve`
     /// process; write what `run` writes (from what came over the wire) and link.json.
     Control(link::ControlArgs),
-    /// Every normal law (fuzzy, constant, pi, admittance) on a set of scenarios at feeds 5 to
-    /// 50 mm/s: report.md, report.json and plots, and each law's highest feed meeting the
-    /// constraints.
+    /// Every normal law (fuzzy, constant, pi, admittance, curvature) on a set of scenarios at
+    /// feeds 5 to 50 mm/s: report.md, report.json and plots, and each law's highest feed
+    /// meeting the constraints.
     BenchLaws(bench_laws::BenchLawsArgs),
     /// Tune a law's parameters with CMA-ES, each generation run as a sweep on the training
     /// scenarios; judge the best against the hand defaults on held-out scenarios too:

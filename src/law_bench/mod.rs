@@ -18,11 +18,12 @@ use crate::scenario::{LawKind, Scenario};
 pub use report::{table, write};
 
 /// The laws the bench runs, in the order it reports them.
-pub const LAWS: [LawKind; 4] = [
+pub const LAWS: [LawKind; 5] = [
     LawKind::Fuzzy,
     LawKind::Constant,
     LawKind::Pi,
     LawKind::Admittance,
+    LawKind::Curvature,
 ];
 
 /// The feeds the bench runs each law at, mm/s.

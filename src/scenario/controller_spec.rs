@@ -5,10 +5,10 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    AdmittanceGains, AdmittanceLaw, ConfigError, ConstantStep, FeedConfig, FrictionCompensation,
-    FrictionConfig, FuzzySets, FuzzyStepLaw, LoopClosure, NormalLaw, OperatingPoint, PiGains,
-    PiLaw, StepLaw, StiffnessConfig, StiffnessSource, TrackingConfig, TrackingController,
-    Trapezoid, TravelDirection,
+    AdmittanceGains, AdmittanceLaw, ConfigError, ConstantStep, ContourEstimatorConfig,
+    CurvatureConfig, CurvatureLaw, FeedConfig, FrictionCompensation, FrictionConfig, FuzzySets,
+    FuzzyStepLaw, LoopClosure, NormalLaw, OperatingPoint, PiGains, PiLaw, StepLaw, StiffnessConfig,
+    StiffnessSource, TrackingConfig, TrackingController, Trapezoid, TravelDirection,
 };
 use crate::units::STANDARD_GRAVITY;
 
@@ -25,6 +25,9 @@ pub enum LawKind {
     Pi,
     /// A virtual mass–damper driven by the force error (`[controller.admittance]`).
     Admittance,
+    /// The PI loop (`[controller.pi]`) with the contour's estimated orientation and
+    /// curvature fed forward into the tangent and the feed (`[controller.curvature]`).
+    Curvature,
 }
 
 impl LawKind {
@@ -35,6 +38,7 @@ impl LawKind {
             Self::Constant => "constant",
             Self::Pi => "pi",
             Self::Admittance => "admittance",
+            Self::Curvature => "curvature",
         }
     }
 
@@ -43,7 +47,7 @@ impl LawKind {
     pub fn compared(self) -> Self {
         match self {
             Self::Fuzzy => Self::Constant,
-            Self::Constant | Self::Pi | Self::Admittance => Self::Fuzzy,
+            Self::Constant | Self::Pi | Self::Admittance | Self::Curvature => Self::Fuzzy,
         }
     }
 }
@@ -178,6 +182,29 @@ pub struct ControllerSpec {
     /// The admittance law's parameters (`law = "admittance"`); each unset one is the default
     /// for the operating point ([`AdmittanceGains::for_contact`]).
     pub admittance: AdmittanceSpec,
+    /// The curvature law's estimator and feed limit (`law = "curvature"`, whose normal loop
+    /// takes `[controller.pi]`); each unset one is its default ([`CurvatureConfig`]).
+    pub curvature: CurvatureSpec,
+}
+
+/// `[controller.curvature]`: the contour's orientation and curvature estimated from the
+/// turning of the normal and fed forward; the normal loop is `[controller.pi]`'s.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CurvatureSpec {
+    /// Standard deviation of the measured normal's angle, degrees. Default 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angle_noise_deg: Option<f64>,
+    /// Intensity of the curvature's random walk along the arc, 1/mm³: σ_κ grows as √(q·s).
+    /// Default 4·10⁻⁴ (4·10⁵ /m³).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub curvature_walk_per_mm3: Option<f64>,
+    /// The tightest bend fed forward, mm. Default 2.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_radius_mm: Option<f64>,
+    /// The largest lateral acceleration the feed may ask on a bend, mm/s². Default 1000.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_lateral_accel_mm_s2: Option<f64>,
 }
 
 /// `[controller.pi]`: v = Kp·e + Ki·∫e toward the wall, at most `max_speed_mm_s`.
@@ -239,6 +266,7 @@ impl Default for ControllerSpec {
             fuzzy: None,
             pi: PiSpec::default(),
             admittance: AdmittanceSpec::default(),
+            curvature: CurvatureSpec::default(),
         }
     }
 }
@@ -386,18 +414,21 @@ impl ControllerSpec {
     pub fn normal_law(&self, stiffness_n_per_m: f64) -> Result<NormalLaw, ControllerSpecError> {
         let period_s = 1.0 / self.rate_hz;
         let mm = |value: Option<f64>, default_si: f64| value.map_or(default_si, |v| v * 1e-3);
-        match self.law {
-            LawKind::Pi => {
-                let default = PiGains::for_contact(stiffness_n_per_m, period_s);
-                let gains = PiGains {
-                    kp_m_per_s_n: mm(self.pi.kp_mm_s_per_n, default.kp_m_per_s_n),
-                    ki_m_per_s2_n: mm(self.pi.ki_mm_s2_per_n, default.ki_m_per_s2_n),
-                    max_speed_m_s: mm(self.pi.max_speed_mm_s, default.max_speed_m_s),
-                };
-                PiLaw::new(gains, period_s)
-                    .map(NormalLaw::Pi)
-                    .map_err(translate)
+        let pi_gains = || {
+            let default = PiGains::for_contact(stiffness_n_per_m, period_s);
+            PiGains {
+                kp_m_per_s_n: mm(self.pi.kp_mm_s_per_n, default.kp_m_per_s_n),
+                ki_m_per_s2_n: mm(self.pi.ki_mm_s2_per_n, default.ki_m_per_s2_n),
+                max_speed_m_s: mm(self.pi.max_speed_mm_s, default.max_speed_m_s),
             }
+        };
+        match self.law {
+            LawKind::Pi => PiLaw::new(pi_gains(), period_s)
+                .map(NormalLaw::Pi)
+                .map_err(translate),
+            LawKind::Curvature => CurvatureLaw::new(pi_gains(), self.curvature_config(), period_s)
+                .map(NormalLaw::Curvature)
+                .map_err(translate),
             LawKind::Admittance => {
                 let default = AdmittanceGains::for_contact(stiffness_n_per_m, period_s);
                 let spec = &self.admittance;
@@ -411,6 +442,28 @@ impl ControllerSpec {
                     .map_err(translate)
             }
             LawKind::Fuzzy | LawKind::Constant => self.step_law(stiffness_n_per_m).map(Into::into),
+        }
+    }
+
+    /// The curvature law's estimator and feed limit in SI units, each unset key its default.
+    fn curvature_config(&self) -> CurvatureConfig {
+        let default = CurvatureConfig::default();
+        let spec = &self.curvature;
+        CurvatureConfig {
+            estimator: ContourEstimatorConfig {
+                angle_noise_rad: spec
+                    .angle_noise_deg
+                    .map_or(default.estimator.angle_noise_rad, f64::to_radians),
+                curvature_walk_per_m3: spec
+                    .curvature_walk_per_mm3
+                    .map_or(default.estimator.curvature_walk_per_m3, |q| q * 1e9),
+                min_radius_m: spec
+                    .min_radius_mm
+                    .map_or(default.estimator.min_radius_m, |r| r * 1e-3),
+            },
+            max_lateral_accel_m_s2: spec
+                .max_lateral_accel_mm_s2
+                .map_or(default.max_lateral_accel_m_s2, |a| a * 1e-3),
         }
     }
 
@@ -439,7 +492,7 @@ impl ControllerSpec {
                 }
                 Ok(StepLaw::Fuzzy(law))
             }
-            LawKind::Constant | LawKind::Pi | LawKind::Admittance => {
+            LawKind::Constant | LawKind::Pi | LawKind::Admittance | LawKind::Curvature => {
                 ConstantStep::new(self.constant_step_mm * 1e-3)
                     .map(StepLaw::Constant)
                     .map_err(translate)
@@ -667,6 +720,7 @@ mod tests {
             LawKind::Constant,
             LawKind::Pi,
             LawKind::Admittance,
+            LawKind::Curvature,
         ] {
             let written: Written = toml::from_str(&format!("law = \"{}\"", kind.name())).unwrap();
             assert_eq!(written.law, kind);

@@ -134,6 +134,27 @@ pub const RANGES: &[KeyRange] = &[
         1000.0,
         |s| vec![s.controller.admittance.max_speed_mm_s]
     ),
+    range!(
+        "controller.curvature.angle_noise_deg",
+        0.01,
+        45.0,
+        |s| vec![s.controller.curvature.angle_noise_deg]
+    ),
+    range!(
+        "controller.curvature.curvature_walk_per_mm3",
+        1e-9,
+        1.0,
+        |s| vec![s.controller.curvature.curvature_walk_per_mm3]
+    ),
+    range!("controller.curvature.min_radius_mm", 0.1, 1000.0, |s| vec![
+        s.controller.curvature.min_radius_mm
+    ]),
+    range!(
+        "controller.curvature.max_lateral_accel_mm_s2",
+        1.0,
+        1e7,
+        |s| vec![s.controller.curvature.max_lateral_accel_mm_s2]
+    ),
     range!("controller.contact_threshold_n", 0.01, 50.0, |s| {
         one(s.controller.contact_threshold_n)
     }),

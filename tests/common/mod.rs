@@ -53,6 +53,19 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// The TOML files of the repository's folder `folder` (`scenarios`, `tunings`, …), sorted:
+/// what a test runs "every one of".
+pub fn toml_files(folder: &str) -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(folder);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
 /// The names of the files in `dir`, hidden ones included, sorted.
 pub fn file_names(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)

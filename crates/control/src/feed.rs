@@ -75,9 +75,10 @@ impl Feed {
     }
 
     /// Advances the smoothed speed by one period of `period_s` toward the target for
-    /// `error_n`, and returns it, m/s.
-    pub fn update(&mut self, error_n: f64, period_s: f64) -> f64 {
-        let target = self.config.target_speed_m_s(error_n);
+    /// `error_n`, held to at most `limit_m_s` (the law's own limit, infinite for most), and
+    /// returns it, m/s.
+    pub fn update(&mut self, error_n: f64, limit_m_s: f64, period_s: f64) -> f64 {
+        let target = self.config.target_speed_m_s(error_n).min(limit_m_s);
         self.speed_m_s = first_order(self.speed_m_s, target, period_s, self.config.smoothing_s);
         self.speed_m_s
     }
@@ -114,7 +115,7 @@ mod tests {
         let dt = 0.01;
         let mut v = 0.0;
         for _ in 0..20 {
-            v = feed.update(0.0, dt);
+            v = feed.update(0.0, f64::INFINITY, dt);
         }
         let alpha = dt / (config.smoothing_s + dt);
         let want = config.max_speed_m_s * (1.0 - (1.0f64 - alpha).powi(20));

@@ -13,7 +13,9 @@
 //! - [`FuzzyStepLaw`]: Table 1 of the paper with exact centre-of-gravity defuzzification;
 //!   [`ConstantStep`] is the paper's constant-step baseline; both behind [`StepLaw`].
 //!   [`PiLaw`] (PI force control) and [`AdmittanceLaw`] (a virtual mass–damper) are the
-//!   classical laws beside them; [`NormalLaw`] is any of the four.
+//!   classical laws beside them, and [`CurvatureLaw`] the PI loop with the contour's
+//!   orientation and curvature ([`ContourEstimator`]) fed forward; [`NormalLaw`] is any of
+//!   the five.
 //! - [`TrackingController`]: approach, tracking, recovery, loop closure and safety stops.
 //! - [`StiffnessEstimator`]: the contact stiffness identified online, for radius
 //!   compensation to use in place of the believed one once it is sure.
@@ -29,7 +31,9 @@
 
 mod admittance_law;
 mod compensation;
+mod contour_estimate;
 mod controller;
+mod curvature_law;
 mod direction;
 mod error;
 mod feed;
@@ -54,7 +58,9 @@ pub use compensation::{
     ContactSample, FilterReport, NormalSource, RadiusCompensation, RejectReason, RejectionFilter,
     RejectionFilterConfig, Verdict,
 };
+pub use contour_estimate::{ContourEstimate, ContourEstimator, ContourEstimatorConfig};
 pub use controller::{BoxedController, ControlStep, Controller};
+pub use curvature_law::{CurvatureConfig, CurvatureLaw};
 pub use direction::TravelDirection;
 pub use error::{ConfigError, Relation};
 pub use feed::FeedConfig;

@@ -1,7 +1,7 @@
 //! The tracking law: find the wall, press on it with the set force, and travel along it until
 //! the loop closes — without knowing the contour.
 
-use nalgebra::{Point2, Vector2, Vector3};
+use nalgebra::{Point2, Rotation2, Vector2, Vector3};
 
 use super::controller::{ControlStep, Controller};
 use super::direction::TravelDirection;
@@ -456,6 +456,8 @@ impl TrackingController {
             if self.estimating_stiffness() {
                 self.stiffness.update(position, force_t, self.wall_normal_t);
             }
+            self.law
+                .observe_wall(self.wall_normal_t, motion.map_or(0.0, |m| m.norm()));
             if self.first_contact_t.is_none() {
                 self.first_contact_t = Some(position);
             }
@@ -474,6 +476,7 @@ impl TrackingController {
         } else {
             self.friction.onset.lose_contact();
             self.stiffness.end_stretch();
+            self.law.lose_wall();
             match self.phase {
                 Phase::Approach if excursion > self.config.max_approach_distance_m => {
                     let reason = StopReason::NoContactFound {
@@ -508,9 +511,17 @@ impl TrackingController {
                     self.feed.halt();
                     0.0
                 } else {
-                    self.feed.update(error_n, period)
+                    self.feed.update(error_n, self.law.feed_limit_m_s(), period)
                 };
-                let tangent = self.config.direction.tangent(self.wall_normal_t);
+                let travel_m = feed * period;
+                let here = self.config.direction.tangent(self.wall_normal_t);
+                // Along the tangent of the coming arc's middle, for a law that estimates it.
+                let turn = self.law.turn_ahead_rad(travel_m);
+                let tangent = if turn == 0.0 {
+                    here
+                } else {
+                    Rotation2::new(turn) * here
+                };
                 let d = -self.wall_normal_t * law_step_m + tangent * feed * period;
                 (d, law_step_m, feed)
             }
