@@ -131,10 +131,20 @@ fn bench_laws_reports_every_cell_and_each_laws_highest_feed() {
     .replace("kind = \"rapier\"", "kind = \"ideal\"");
     let file = dir.join("straight.toml");
     std::fs::write(&file, base).unwrap();
+    // A tuned PI beside the hand defaults: its gains from a fragment as `tune` writes it.
+    let tuned = dir.join("pi_stiff.toml");
+    std::fs::write(
+        &tuned,
+        "[controller]\nlaw = \"pi\"\n[controller.feed]\nmax_speed_mm_s = 30.0\n\
+         [controller.pi]\nkp_mm_s_per_n = 12.0\n",
+    )
+    .unwrap();
     let out = dir.join("report");
     let output = scorbot(&[
         "bench-laws",
         file.to_str().unwrap(),
+        "--tuned",
+        tuned.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -151,7 +161,14 @@ fn bench_laws_reports_every_cell_and_each_laws_highest_feed() {
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let cells = report["cells"].as_array().unwrap();
     let feeds = [5.0, 10.0, 20.0, 30.0, 40.0, 50.0];
-    let laws = ["fuzzy", "constant", "pi", "admittance", "curvature"];
+    let laws = [
+        "fuzzy",
+        "constant",
+        "pi",
+        "admittance",
+        "curvature",
+        "pi tuned (pi_stiff)",
+    ];
     assert_eq!(cells.len(), laws.len() * feeds.len());
     let c = &report["constraints"];
     for cell in cells {
@@ -180,6 +197,43 @@ fn bench_laws_reports_every_cell_and_each_laws_highest_feed() {
             "{stdout}"
         );
     }
+    // The tuned cells ran the fragment's gains at the bench's feed, not the fragment's own:
+    // the cell at 20 mm/s is the scenario with Kp = 12 mm/s/N replayed at 20 mm/s.
+    let direct = Scenario::load(&file)
+        .unwrap()
+        .with_changes(&[
+            (
+                "controller.law".to_owned(),
+                toml::Value::String("pi".to_owned()),
+            ),
+            (
+                "controller.pi.kp_mm_s_per_n".to_owned(),
+                toml::Value::Float(12.0),
+            ),
+            (
+                "controller.feed.max_speed_mm_s".to_owned(),
+                toml::Value::Float(20.0),
+            ),
+            (
+                "report.compare_laws".to_owned(),
+                toml::Value::Boolean(false),
+            ),
+        ])
+        .unwrap();
+    let direct_rms = replay(&direct, &mut ()).unwrap()[0]
+        .metrics
+        .force
+        .rms_error_n;
+    let cell_rms = |law: &str| {
+        cells
+            .iter()
+            .find(|c| c["law"] == law && c["feed_mm_s"] == 20.0)
+            .unwrap()["force_rms_error_n"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(cell_rms("pi tuned (pi_stiff)"), direct_rms);
+    assert_ne!(cell_rms("pi"), direct_rms);
     // The fuzzy law closes the straight wall at the paper's feed on the ideal plant.
     assert!(
         cells

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::stdout::outln;
-use crate::law_bench::{Constraints, bench, write};
+use crate::law_bench::{Constraints, Entrant, FEEDS_MM_S, LAWS, bench, variant, write};
 use crate::scenario::Scenario;
 
 /// The paper's part (run both ways round), the hand-written contour and the paper's part on a
@@ -39,6 +39,10 @@ pub struct BenchLawsArgs {
     /// Largest path error away from sharp corners a cell may have, mm.
     #[arg(long, value_name = "MM", default_value_t = Constraints::default().max_path_away_mm)]
     max_path_away_mm: f64,
+    /// A tuned law to run beside the hand defaults: a scenario fragment as `tune` writes it
+    /// (`best.toml`, `tunings/tuned/*.toml`); its feed is the bench's. Repeat for several.
+    #[arg(long, value_name = "FRAGMENT")]
+    tuned: Vec<PathBuf>,
 }
 
 /// The scenarios the bench runs: the files given, or the default set with fig08_path also
@@ -82,7 +86,17 @@ pub fn bench_laws(args: &BenchLawsArgs, cores: usize) -> Result<(), String> {
         max_contact_losses: 0,
     };
     let set = bench_set(&args.scenarios)?;
-    let report = bench(&set, constraints, workers);
+    let mut entrants: Vec<Entrant> = LAWS.iter().map(|&law| Entrant::default_of(law)).collect();
+    for fragment in &args.tuned {
+        let entrant = Entrant::tuned(fragment).map_err(|e| e.to_string())?;
+        // A key the scenarios refuse is the fragment's to mend, said once, not in every cell.
+        if let Some(first) = set.first() {
+            variant(first, &entrant, FEEDS_MM_S[0])
+                .map_err(|e| format!("{}: {e}", fragment.display()))?;
+        }
+        entrants.push(entrant);
+    }
+    let report = bench(&set, &entrants, constraints, workers);
     let files = write(&args.out, &report).map_err(|e| e.to_string())?;
     for law in &report.laws {
         let feed = law

@@ -1,7 +1,9 @@
 //! The benchmark of the normal laws (`scorbot-sim bench-laws`): every law on a set of scenarios at a ladder of feeds, judged against
 //! one set of constraints: which law follows an unknown contour best, and how fast it can go.
 //!
-//! A cell is one law on one scenario at one feed: the scenario with `controller.law` and
+//! An entrant is a law with its hand defaults, or a law with tuned parameters (a `best.toml`
+//! that `tune` wrote, [`Entrant::tuned`]). A cell is one entrant on one scenario at one feed:
+//! the scenario with `controller.law`, the entrant's parameters and
 //! `controller.feed.max_speed_mm_s` replaced (and its comparison run left out), replayed on
 //! its own plant and scored by the same metrics as `run`. A law *meets the constraints at a
 //! feed* when every scenario's cell completes and keeps within every bound; its *highest feed*
@@ -12,8 +14,10 @@ use serde::Serialize;
 
 mod report;
 
+use std::path::Path;
+
 use crate::replay;
-use crate::scenario::{LawKind, Scenario};
+use crate::scenario::{LawKind, Scenario, ScenarioError, keys};
 
 pub use report::{table, write};
 
@@ -25,6 +29,69 @@ pub const LAWS: [LawKind; 5] = [
     LawKind::Admittance,
     LawKind::Curvature,
 ];
+
+/// A law as the bench runs it: with its hand defaults or with tuned parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entrant {
+    /// How the report names it: the law's name, or `<law> tuned (<file stem>)`.
+    pub label: String,
+    /// The law.
+    pub law: LawKind,
+    /// The scenario keys it sets beside the law (none for the hand defaults). The feed is
+    /// the bench's, whatever these say.
+    pub changes: Vec<(String, toml::Value)>,
+}
+
+impl Entrant {
+    /// `law` with its hand defaults.
+    pub fn default_of(law: LawKind) -> Self {
+        Self {
+            label: law.name().to_owned(),
+            law,
+            changes: Vec::new(),
+        }
+    }
+
+    /// The tuned law of the scenario fragment `path` (what `tune` writes as `best.toml`):
+    /// its `controller.law` and every other key it sets but the feed. Errors name the file
+    /// and the key.
+    pub fn tuned(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        let doc: toml::Value =
+            toml::from_str(&text).map_err(|e| ScenarioError::parse(path, &text, &e))?;
+        let invalid = |key: &str, message: String| ScenarioError::Invalid {
+            path: path.to_owned(),
+            key: key.to_owned(),
+            message,
+        };
+        let law: LawKind = keys::get(&doc, "controller.law")
+            .cloned()
+            .ok_or_else(|| {
+                invalid(
+                    "controller.law",
+                    "a tuned fragment names its law".to_owned(),
+                )
+            })?
+            .try_into()
+            .map_err(|e: toml::de::Error| invalid("controller.law", e.message().to_owned()))?;
+        let changes = keys::flatten(&doc)
+            .into_iter()
+            .filter(|(key, _)| key != "controller.law" && key != FEED_KEY)
+            .collect();
+        let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+        Ok(Self {
+            label: format!("{} tuned ({stem})", law.name()),
+            law,
+            changes,
+        })
+    }
+}
+
+/// The key of the feed the bench sets on every cell.
+const FEED_KEY: &str = "controller.feed.max_speed_mm_s";
 
 /// The feeds the bench runs each law at, mm/s.
 pub const FEEDS_MM_S: [f64; 6] = [5.0, 10.0, 20.0, 30.0, 40.0, 50.0];
@@ -55,11 +122,11 @@ impl Default for Constraints {
     }
 }
 
-/// One law on one scenario at one feed.
+/// One entrant on one scenario at one feed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Cell {
-    /// The law, as `controller.law` names it.
-    pub law: &'static str,
+    /// The entrant's label: the law as `controller.law` names it, or `<law> tuned (<file>)`.
+    pub law: String,
     /// The scenario's name.
     pub scenario: String,
     /// The feed, mm/s (`controller.feed.max_speed_mm_s`).
@@ -86,11 +153,11 @@ pub struct Cell {
     pub meets: bool,
 }
 
-/// One law over the whole bench.
+/// One entrant over the whole bench.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LawSummary {
-    /// The law.
-    pub law: &'static str,
+    /// The entrant's label.
+    pub law: String,
     /// The highest feed of the ladder at which every scenario meets the constraints, mm/s.
     pub highest_feed_mm_s: Option<f64>,
 }
@@ -104,57 +171,70 @@ pub struct BenchReport {
     pub feeds_mm_s: Vec<f64>,
     /// The scenarios, by name, in order.
     pub scenarios: Vec<String>,
-    /// Every cell, law by law, feed by feed, scenario by scenario.
+    /// Every cell, entrant by entrant, feed by feed, scenario by scenario.
     pub cells: Vec<Cell>,
-    /// Each law's highest feed.
+    /// Each entrant's highest feed.
     pub laws: Vec<LawSummary>,
 }
 
 /// A cell to run: the scenario as changed, or why it cannot be.
 struct Planned {
-    law: LawKind,
+    label: String,
     scenario: String,
     feed_mm_s: f64,
     variant: Result<Scenario, String>,
 }
 
-/// `base` with `law` at `feed_mm_s`, its comparison run left out, validated as a scenario.
-pub fn variant(base: &Scenario, law: LawKind, feed_mm_s: f64) -> Result<Scenario, String> {
-    let mut spec = base.spec.clone();
-    spec.controller.law = law;
-    spec.controller.feed.max_speed_mm_s = feed_mm_s;
-    spec.report.compare_laws = false;
-    Scenario::from_spec(&base.path, spec).map_err(|e| e.to_string())
+/// `base` with `entrant`'s law and parameters at `feed_mm_s`, its comparison run left out,
+/// validated as a scenario.
+pub fn variant(base: &Scenario, entrant: &Entrant, feed_mm_s: f64) -> Result<Scenario, String> {
+    let mut changes = entrant.changes.clone();
+    changes.extend([
+        (
+            "controller.law".to_owned(),
+            toml::Value::String(entrant.law.name().to_owned()),
+        ),
+        (FEED_KEY.to_owned(), toml::Value::Float(feed_mm_s)),
+        (
+            "report.compare_laws".to_owned(),
+            toml::Value::Boolean(false),
+        ),
+    ]);
+    base.with_changes(&changes).map_err(|e| e.to_string())
 }
 
-/// Runs every law at every feed on every scenario of `bases` on `workers` threads.
-pub fn bench(bases: &[Scenario], constraints: Constraints, workers: usize) -> BenchReport {
-    let planned: Vec<Planned> = LAWS
+/// Runs every entrant at every feed on every scenario of `bases` on `workers` threads.
+pub fn bench(
+    bases: &[Scenario],
+    entrants: &[Entrant],
+    constraints: Constraints,
+    workers: usize,
+) -> BenchReport {
+    let planned: Vec<Planned> = entrants
         .iter()
-        .flat_map(|&law| {
+        .flat_map(|entrant| {
             FEEDS_MM_S.iter().flat_map(move |&feed_mm_s| {
                 bases.iter().map(move |base| Planned {
-                    law,
+                    label: entrant.label.clone(),
                     scenario: base.name().to_owned(),
                     feed_mm_s,
-                    variant: variant(base, law, feed_mm_s),
+                    variant: variant(base, entrant, feed_mm_s),
                 })
             })
         })
         .collect();
     let cells = crate::parallel::map(&planned, workers, |p| run_cell(p, &constraints));
-    let laws = LAWS
+    let laws = entrants
         .iter()
-        .map(|&law| {
-            let name = law.name();
+        .map(|entrant| {
             let meets_at = |feed: f64| {
                 cells
                     .iter()
-                    .filter(|c| c.law == name && c.feed_mm_s == feed)
+                    .filter(|c| c.law == entrant.label && c.feed_mm_s == feed)
                     .all(|c| c.meets)
             };
             LawSummary {
-                law: name,
+                law: entrant.label.clone(),
                 highest_feed_mm_s: FEEDS_MM_S.iter().rev().copied().find(|&f| meets_at(f)),
             }
         })
@@ -170,7 +250,7 @@ pub fn bench(bases: &[Scenario], constraints: Constraints, workers: usize) -> Be
 
 fn run_cell(planned: &Planned, constraints: &Constraints) -> Cell {
     let failed = |reason: String| Cell {
-        law: planned.law.name(),
+        law: planned.label.clone(),
         scenario: planned.scenario.clone(),
         feed_mm_s: planned.feed_mm_s,
         completed: false,
@@ -197,7 +277,7 @@ fn run_cell(planned: &Planned, constraints: &Constraints) -> Cell {
     };
     let m = &run.metrics;
     let mut cell = Cell {
-        law: planned.law.name(),
+        law: planned.label.clone(),
         scenario: planned.scenario.clone(),
         feed_mm_s: planned.feed_mm_s,
         completed: m.completed,

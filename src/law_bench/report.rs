@@ -40,7 +40,7 @@ pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, ReportFil
             .map(|l| {
                 let points = FEEDS_MM_S
                     .iter()
-                    .map(|&feed| (feed, worst(l.law, feed, metric)))
+                    .map(|&feed| (feed, worst(&l.law, feed, metric)))
                     .collect();
                 (format!("{} law", l.law), points)
             })
