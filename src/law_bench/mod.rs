@@ -56,12 +56,7 @@ impl Entrant {
     /// its `controller.law` and every other key it sets but the feed. Errors name the file
     /// and the key.
     pub fn tuned(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        let doc: toml::Value =
-            toml::from_str(&text).map_err(|e| ScenarioError::parse(path, &text, &e))?;
+        let doc: toml::Value = crate::scenario::read_toml(path)?;
         let invalid = |key: &str, message: String| ScenarioError::Invalid {
             path: path.to_owned(),
             key: key.to_owned(),

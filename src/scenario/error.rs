@@ -39,6 +39,18 @@ pub enum ScenarioError {
     },
 }
 
+/// Reads the TOML file `path` as a `T` (a scenario, a sweep file, a tuning file, a fragment);
+/// errors name the file, and a parse error its line and column.
+pub(crate) fn read_toml<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+) -> Result<T, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    toml::from_str(&text).map_err(|e| ScenarioError::parse(path, &text, &e))
+}
+
 impl ScenarioError {
     /// A parse error located by line and column in `text`.
     pub(crate) fn parse(path: &std::path::Path, text: &str, error: &toml::de::Error) -> Self {

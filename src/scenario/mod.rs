@@ -33,6 +33,7 @@ pub use controller_spec::{
     FrictionCompensationSpec, FuzzySetsSpec, LawKind, LoopClosureSpec, PiSpec,
 };
 pub use error::ScenarioError;
+pub(crate) use error::read_toml;
 pub use qualification_spec::{
     OTHER_TOOL_MM, QUALIFICATION_FORMAT, QualificationRecord, QualificationSpec, QualificationTruth,
 };

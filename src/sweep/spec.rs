@@ -202,12 +202,7 @@ impl PassCriterion {
 impl SweepSpec {
     /// Reads and checks a sweep file; errors name the file and the key, as a scenario's do.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        let spec: Self =
-            toml::from_str(&text).map_err(|e| ScenarioError::parse(path, &text, &e))?;
+        let spec: Self = crate::scenario::read_toml(path)?;
         spec.validate(path)?;
         Ok(spec)
     }

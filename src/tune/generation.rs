@@ -289,7 +289,8 @@ pub fn score(
         Some(value) if feasible => value,
         // A run that broke no bound by a measure (a NaN figure, a controller error) still
         // counts one whole violation.
-        _ => INFEASIBLE + violation.max(1.0),
+        _ if violation > 0.0 => INFEASIBLE + violation,
+        _ => INFEASIBLE + 1.0,
     };
     Some(Score {
         value: base + (base.abs() + 1.0) * OUTSIDE_WEIGHT * outside,
@@ -390,83 +391,52 @@ mod tests {
         }
     }
 
+    /// `c`'s score from `results` with the objective `sim_time_s` over `over`, a force RMS
+    /// bound of 0.1 N and training scenarios named after `results`' count.
+    fn scored(
+        c: &Candidate,
+        results: &BTreeMap<usize, VariantResult>,
+        over: Aggregate,
+    ) -> Option<Score> {
+        let names: Vec<String> = (0..c.variants.len().max(1))
+            .map(|i| format!("s{i}"))
+            .collect();
+        score(c, results, &objective(over), &constraints(), &names)
+    }
+
     #[test]
     fn a_feasible_candidate_scores_its_objective_over_the_training_set() {
         let results =
             BTreeMap::from([(0, run(0, 30.0, 0.05, true)), (1, run(1, 40.0, 0.05, true))]);
-        let names = ["a".to_owned(), "b".to_owned()];
         let c = candidate(vec![0.5, 0.5], vec![0, 1]);
-        let mean = score(
-            &c,
-            &results,
-            &objective(Aggregate::Mean),
-            &constraints(),
-            &names,
-        )
-        .unwrap();
+        let mean = scored(&c, &results, Aggregate::Mean).unwrap();
         assert!(mean.feasible);
         assert_eq!(mean.value, 35.0);
-        let max = score(
-            &c,
-            &results,
-            &objective(Aggregate::Max),
-            &constraints(),
-            &names,
-        )
-        .unwrap();
-        assert_eq!(max.value, 40.0);
+        assert_eq!(scored(&c, &results, Aggregate::Max).unwrap().value, 40.0);
         // Not every variant done: no score yet.
         let partial = BTreeMap::from([(0, run(0, 30.0, 0.05, true))]);
-        assert!(
-            score(
-                &c,
-                &partial,
-                &objective(Aggregate::Mean),
-                &constraints(),
-                &names
-            )
-            .is_none()
-        );
+        assert!(scored(&c, &partial, Aggregate::Mean).is_none());
     }
 
     #[test]
     fn an_infeasible_candidate_scores_above_every_feasible_one_by_its_relative_excess() {
-        let names = ["a".to_owned()];
         // Force RMS 0.15 N against 0.1 N: half the bound over.
         let results = BTreeMap::from([(0, run(0, 10.0, 0.15, false))]);
         let c = candidate(vec![0.5], vec![0]);
-        let s = score(
-            &c,
-            &results,
-            &objective(Aggregate::Mean),
-            &constraints(),
-            &names,
-        )
-        .unwrap();
+        let s = scored(&c, &results, Aggregate::Mean).unwrap();
         assert!(!s.feasible);
-        assert!((s.value - (INFEASIBLE + 1.0)).abs() < 1e-9, "{}", s.value);
+        assert!((s.value - (INFEASIBLE + 0.5)).abs() < 1e-9, "{}", s.value);
         let worse = BTreeMap::from([(0, run(0, 10.0, 0.4, false))]);
-        let w = score(
-            &c,
-            &worse,
-            &objective(Aggregate::Mean),
-            &constraints(),
-            &names,
-        )
-        .unwrap();
+        let w = scored(&c, &worse, Aggregate::Mean).unwrap();
         assert!((w.value - (INFEASIBLE + 3.0)).abs() < 1e-9, "{}", w.value);
-        assert_eq!(s.failures, vec!["a: force RMS".to_owned()]);
+        assert_eq!(s.failures, vec!["s0: force RMS".to_owned()]);
     }
 
     #[test]
     fn a_candidate_outside_the_bounds_pays_for_the_distance() {
-        let names = ["a".to_owned()];
         let results = BTreeMap::from([(0, run(0, 20.0, 0.05, true))]);
-        let inside = candidate(vec![1.0], vec![0]);
-        let outside = candidate(vec![1.1], vec![0]);
-        let objective = objective(Aggregate::Mean);
-        let a = score(&inside, &results, &objective, &constraints(), &names).unwrap();
-        let b = score(&outside, &results, &objective, &constraints(), &names).unwrap();
+        let a = scored(&candidate(vec![1.0], vec![0]), &results, Aggregate::Mean).unwrap();
+        let b = scored(&candidate(vec![1.1], vec![0]), &results, Aggregate::Mean).unwrap();
         assert_eq!(a.value, 20.0);
         assert_eq!(b.merit, 20.0);
         // (20 + 1) · 10 · 0.1².
@@ -475,7 +445,7 @@ mod tests {
             invalid: Some("nb_n out of order".to_owned()),
             ..candidate(vec![0.5], Vec::new())
         };
-        let i = score(&invalid, &results, &objective, &constraints(), &names).unwrap();
+        let i = scored(&invalid, &results, Aggregate::Mean).unwrap();
         assert_eq!(i.value, INVALID);
         assert!(!i.feasible);
     }
