@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use super::{BenchReport, Cell, FEEDS_MM_S};
 use crate::output;
-use crate::report::ReportFilesError;
 use crate::report::figures::{self, Panel, PanelKind, Threshold};
+use crate::report::{ReportFilesError, table_number};
 
 /// Writes `report.json`, `report.md`, `force_vs_feed.png` and `loop_time_vs_feed.png` into
 /// `dir` (created), each whole; returns the files written.
@@ -118,15 +118,6 @@ pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, ReportFil
     Ok(vec![json, markdown, force, loop_time])
 }
 
-/// A number for the table, `-` when there is none.
-fn cell_number(value: f64, decimals: usize) -> String {
-    if value.is_finite() {
-        format!("{value:.decimals$}")
-    } else {
-        "-".to_owned()
-    }
-}
-
 /// The report as Markdown: each law's highest feed, then one row per cell.
 pub fn table(report: &BenchReport) -> String {
     let c = report.constraints;
@@ -158,13 +149,13 @@ pub fn table(report: &BenchReport) -> String {
             cell.law,
             cell.feed_mm_s,
             cell.scenario,
-            cell_number(cell.force_rms_error_n, 4),
-            cell_number(cell.force_max_abs_error_n, 3),
+            table_number(cell.force_rms_error_n, 4),
+            table_number(cell.force_max_abs_error_n, 3),
             cell.true_normal_rms_n
-                .map_or("-".to_owned(), |v| cell_number(v, 4)),
-            cell_number(cell.path_away_rms_mm, 4),
-            cell_number(cell.path_away_max_mm, 4),
-            cell_number(cell.loop_time_s, 2),
+                .map_or("-".to_owned(), |v| table_number(v, 4)),
+            table_number(cell.path_away_rms_mm, 4),
+            table_number(cell.path_away_max_mm, 4),
+            table_number(cell.loop_time_s, 2),
             cell.contact_losses,
             if cell.meets { "yes" } else { "no" }
         ));

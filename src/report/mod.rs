@@ -16,3 +16,13 @@ pub use metrics::{
 };
 pub use path::{JudgedPath, PathSample, judge};
 pub use run_report::{LawEntry, RunReport};
+
+/// A number for a Markdown table, to `decimals` places; `-` when there is none (not finite:
+/// a run that could not be made, a figure without ground truth).
+pub fn table_number(value: f64, decimals: usize) -> String {
+    if value.is_finite() {
+        format!("{value:.decimals$}")
+    } else {
+        "-".to_owned()
+    }
+}

@@ -12,8 +12,8 @@ use super::generation::{self, GenerationError, GenerationRecord, Score, best_of}
 use super::spec::TuningSpec;
 use super::training::TrainingSet;
 use crate::output;
-use crate::report::ReportFilesError;
 use crate::report::figures::{self, Panel, PanelKind};
+use crate::report::{ReportFilesError, table_number};
 use crate::scenario::{Scenario, keys};
 use crate::sweep::{SweepDir, VariantMetrics, VariantResult};
 
@@ -326,14 +326,6 @@ fn fragment(spec: &TuningSpec, path: &Path, best: &Best, tuned: &toml::Value) ->
     )
 }
 
-/// A number for the table, `-` when there is none.
-fn number(value: Option<f64>, decimals: usize) -> String {
-    match value {
-        Some(v) if v.is_finite() => format!("{v:.decimals$}"),
-        _ => "-".to_owned(),
-    }
-}
-
 /// The report as Markdown: the best parameters, each scenario judged both ways, and the
 /// generations.
 pub fn table(report: &TuneReport) -> String {
@@ -381,10 +373,10 @@ pub fn table(report: &TuneReport) -> String {
                 row.scenario,
                 row.set,
                 if run.pass { "yes" } else { "no" },
-                number(m.map(|m| m.sim_time_s), 2),
-                number(m.map(|m| m.force_rms_error_n), 4),
-                number(m.map(|m| m.force_max_error_n), 3),
-                number(m.map(|m| m.path_away_max_mm), 4),
+                table_number(m.map_or(f64::NAN, |m| m.sim_time_s), 2),
+                table_number(m.map_or(f64::NAN, |m| m.force_rms_error_n), 4),
+                table_number(m.map_or(f64::NAN, |m| m.force_max_error_n), 3),
+                table_number(m.map_or(f64::NAN, |m| m.path_away_max_mm), 4),
                 m.map_or("-".to_owned(), |m| m.contact_losses.to_string()),
             ));
         }
@@ -397,7 +389,7 @@ pub fn table(report: &TuneReport) -> String {
             g.candidates,
             g.feasible,
             g.best_merit,
-            number(g.best_feasible_objective, 6)
+            table_number(g.best_feasible_objective.unwrap_or(f64::NAN), 6)
         ));
     }
     out
