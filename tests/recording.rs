@@ -99,6 +99,7 @@ fn rapier_replay_records_every_entity_in_a_valid_file() {
         "world/workpiece/contour",
         "world/workpiece/features",
         "world/paths/tool_centre",
+        "world/paths/tool_centre/live/0",
         "world/paths/compensated",
         "plots/force/fuzzy",
         "plots/setpoint",
@@ -111,7 +112,9 @@ fn rapier_replay_records_every_entity_in_a_valid_file() {
         "plots/stiffness/fuzzy",
         "part/contour",
         "part/tool_centre",
+        "part/tool_centre/live/0",
         "part/compensated",
+        "part/compensated/live/0",
     ] {
         assert!(
             listing.contains(&format!(" - /{entity} - ")),

@@ -9,6 +9,7 @@
 //! - [`part_view`]: the recording's top-down view of the part (Fig. 8, live).
 
 pub mod csv;
+mod growing;
 pub mod part_view;
 pub mod read;
 pub mod recording;

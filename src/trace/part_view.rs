@@ -9,11 +9,16 @@
 //! | entity | what | logged |
 //! |---|---|---|
 //! | `part/contour` | the exact contour, workpiece frame, mm | static |
-//! | `part/tool_centre` | the measured tool-centre path | every 10 periods, whole at finish |
-//! | `part/compensated` | the compensated wall points | every 10 periods, the kept ones at finish |
+//! | `part/tool_centre` | the measured tool-centre path | whole at finish; growing every 10 periods in `part/tool_centre/live/<k>` |
+//! | `part/compensated` | the compensated wall points | the kept ones at finish; growing every 10 periods in `part/compensated/live/<k>` |
+//!
+//! While the run goes, both grow piece by piece ([`GrowingPath`]); at finish the pieces are
+//! cleared and the whole path and the kept points replace them.
 
 use nalgebra::Point2;
 use rerun::{Color, LineStrips2D, Points2D, RecordingStream, RecordingStreamResult};
+
+use super::growing::GrowingPath;
 
 use crate::controller::{ContactSample, NormalSource, PhaseKind, RadiusCompensation};
 use crate::report::PathSample;
@@ -34,8 +39,10 @@ const POINT_MM: f32 = 0.25;
 #[derive(Debug)]
 pub struct PartView {
     compensation: RadiusCompensation,
-    tool_centre_mm: Vec<[f32; 2]>,
-    compensated_mm: Vec<[f32; 2]>,
+    /// The colours of the tool-centre path and of the compensated points.
+    colours: (Color, Color),
+    tool_centre_mm: GrowingPath<[f32; 2]>,
+    compensated_mm: GrowingPath<[f32; 2]>,
 }
 
 /// A workpiece-frame point (m) as the view draws it: mm, y negated (see the module doc).
@@ -45,12 +52,14 @@ fn mm(p: Point2<f64>) -> [f32; 2] {
 
 impl PartView {
     /// Logs the contour (`outline_t`: points of the exact contour, workpiece frame, m) and
-    /// the paths' styles; `compensation` rebuilds the live wall points.
+    /// the paths' styles; `compensation` rebuilds the live wall points, and the growing paths
+    /// are stamped on `timeline`.
     pub fn new(
         rec: &RecordingStream,
         outline_t: &[Point2<f64>],
         compensation: RadiusCompensation,
         colours: (Color, Color, Color),
+        timeline: &'static str,
     ) -> RecordingStreamResult<Self> {
         let (contour, path, compensated) = colours;
         let outline: Vec<[f32; 2]> = outline_t.iter().map(|p| mm(*p)).collect();
@@ -74,18 +83,15 @@ impl PartView {
         )?;
         Ok(Self {
             compensation,
-            tool_centre_mm: Vec::new(),
-            compensated_mm: Vec::new(),
+            colours: (path, compensated),
+            tool_centre_mm: GrowingPath::new(TOOL_CENTRE, timeline),
+            compensated_mm: GrowingPath::new(COMPENSATED, timeline),
         })
     }
 
-    /// Adds one period; with `log_now` logs the paths so far (the caller has set the time).
-    pub fn period(
-        &mut self,
-        rec: &RecordingStream,
-        row: &TraceRow,
-        log_now: bool,
-    ) -> RecordingStreamResult<()> {
+    /// Adds one period; with `grow_path` the tool-centre path takes its point and both
+    /// growing paths an update at the period's time (sent by [`Self::send`]).
+    pub fn period(&mut self, row: &TraceRow, grow_path: bool) {
         if row.phase == PhaseKind::Tracking {
             let sample = ContactSample {
                 tool_centre_t: row.tool_centre_t.xy(),
@@ -97,18 +103,39 @@ impl PartView {
                 self.compensated_mm.push(mm(point));
             }
         }
-        if log_now {
+        if grow_path {
             self.tool_centre_mm.push(mm(row.tool_centre_t.xy()));
-            rec.log(
-                TOOL_CENTRE,
-                &LineStrips2D::new([self.tool_centre_mm.as_slice()]),
-            )?;
-            rec.log(
-                COMPENSATED,
-                &Points2D::new(self.compensated_mm.iter().copied()),
-            )?;
+            self.tool_centre_mm.update(row.time_s);
+            self.compensated_mm.update(row.time_s);
         }
-        Ok(())
+    }
+
+    /// Sends the growing paths' buffered updates.
+    pub fn send(&mut self, rec: &RecordingStream) -> RecordingStreamResult<()> {
+        let (path, compensated) = self.colours;
+        self.tool_centre_mm.send(
+            rec,
+            &LineStrips2D::update_fields()
+                .with_colors([path])
+                .with_radii([LINE_MM]),
+            |pieces| {
+                LineStrips2D::update_fields()
+                    .with_strips(pieces.into_iter().map(<[[f32; 2]]>::to_vec))
+                    .columns_of_unit_batches()
+            },
+        )?;
+        self.compensated_mm.send(
+            rec,
+            &Points2D::update_fields()
+                .with_colors([compensated])
+                .with_radii([POINT_MM]),
+            |pieces| {
+                let lengths: Vec<usize> = pieces.iter().map(|piece| piece.len()).collect();
+                Points2D::update_fields()
+                    .with_positions(pieces.concat())
+                    .columns(lengths)
+            },
+        )
     }
 
     /// The finished run: its whole tool-centre path and the filter's kept points.
@@ -118,6 +145,8 @@ impl PartView {
         rows: &[TraceRow],
         samples: &[PathSample],
     ) -> RecordingStreamResult<()> {
+        self.tool_centre_mm.clear(rec)?;
+        self.compensated_mm.clear(rec)?;
         let path: Vec<[f32; 2]> = rows.iter().map(|r| mm(r.tool_centre_t.xy())).collect();
         rec.log(TOOL_CENTRE, &LineStrips2D::new([path]))?;
         let kept = samples.iter().filter_map(PathSample::kept_point).map(mm);

@@ -22,7 +22,8 @@
 //! | `world/workpiece/wall` | the exact contour at the floor and at the top of the wall, with vertical ribs every 10 mm and at every junction | static |
 //! | `world/workpiece/contour` | the exact contour at the tool height | static |
 //! | `world/workpiece/features` | each feature's middle at the tool height, labelled with its name | static |
-//! | `world/paths/tool_centre` | the measured tool-centre path: growing every 10 periods, whole at the end | during the run, at finish |
+//! | `world/paths/tool_centre` | the measured tool-centre path, whole | at finish |
+//! | `world/paths/tool_centre/live/<k>` | piece `k` of the path as it grows (points 20k to 20(k+1), one every 10 periods; see [`super::growing`]), cleared at finish | every 10 periods |
 //! | `world/paths/compensated` | the kept radius-compensated wall points, at the tool height | at finish |
 //! | `plots/force/<law>` | contact force \|F\|, N | every period |
 //! | `plots/setpoint` | force set point, N | every period |
@@ -56,6 +57,7 @@ use rerun::{
     SeriesLines, TimeColumn, Transform3D, ViewCoordinates,
 };
 
+use super::growing::GrowingPath;
 use super::part_view::{PART_ROOT, PartView};
 use crate::controller::{PhaseKind, SETTLED_FRACTION};
 use crate::output;
@@ -79,8 +81,8 @@ pub const FORCE_ARROW_M_PER_N: f64 = 0.01;
 /// Length of the `world/normal` arrow, m.
 const NORMAL_ARROW_M: f64 = 0.02;
 
-/// The growing tool-centre path takes one point, and is logged again, every this many
-/// periods (1 mm apart at 10 mm/s and 100 Hz); the whole path comes at finish.
+/// The growing tool-centre path takes one point every this many periods (1 mm apart at
+/// 10 mm/s and 100 Hz); the whole path comes at finish.
 const PATH_UPDATE_PERIODS: usize = 10;
 
 /// Per-period data are buffered and sent as one column chunk per entity every this many
@@ -246,6 +248,9 @@ pub struct Recorder {
     force_arrow: Track<([f32; 3], [f32; 3])>,
     friction_arrow: Track<([f32; 3], [f32; 3])>,
     normal_arrow: Track<([f32; 3], [f32; 3])>,
+    /// The first run's growing tool-centre path, one point every [`PATH_UPDATE_PERIODS`],
+    /// world frame.
+    tool_path: GrowingPath<[f32; 3]>,
     /// The top-down view of the part (first run).
     part: Option<PartView>,
     /// The first logging error, returned by `finish`.
@@ -285,8 +290,6 @@ struct RunState {
     settled: bool,
     /// Periods seen so far.
     periods: usize,
-    /// The growing tool-centre path, one point every [`PATH_UPDATE_PERIODS`], world frame.
-    path_w: Vec<[f32; 3]>,
 }
 
 impl RunState {
@@ -419,6 +422,7 @@ impl Recorder {
             force_arrow: Track::new(EntityPath::from("world/force")),
             friction_arrow: Track::new(EntityPath::from("world/friction")),
             normal_arrow: Track::new(EntityPath::from("world/normal")),
+            tool_path: GrowingPath::new(TOOL_CENTRE_PATH, TIMELINE),
             part: None,
             error: None,
         };
@@ -431,6 +435,7 @@ impl Recorder {
             &outline(scenario.workpiece.contour()),
             scenario.compensation,
             (PART_CONTOUR_COLOUR, path_colour, compensated_colour),
+            TIMELINE,
         )
         .map_err(|e| recorder.log_error(&e))?;
         recorder.part = Some(part);
@@ -655,8 +660,8 @@ impl Recorder {
         Ok(())
     }
 
-    /// The 3D scene of one period: the arm's links, the probe and the force arrow (buffered),
-    /// and every [`PATH_UPDATE_PERIODS`] the growing tool-centre path.
+    /// The 3D scene of one period, buffered: the arm's links, the probe, the force arrow, and
+    /// every [`PATH_UPDATE_PERIODS`] a point of the growing tool-centre path.
     fn log_scene(
         &mut self,
         run: &mut RunState,
@@ -697,15 +702,11 @@ impl Recorder {
             .push(t, (centre, self.world_vector(normal_b)));
         let log_paths = run.periods.is_multiple_of(PATH_UPDATE_PERIODS);
         if log_paths {
-            run.path_w.push(centre);
-            self.stream.set_duration_secs(TIMELINE, t);
-            self.stream.log(
-                TOOL_CENTRE_PATH,
-                &LineStrips3D::new([run.path_w.as_slice()]),
-            )?;
+            self.tool_path.push(centre);
+            self.tool_path.update(t);
         }
         if let Some(part) = &mut self.part {
-            part.period(&self.stream, row, log_paths)?;
+            part.period(row, log_paths);
         }
         Ok(())
     }
@@ -741,6 +742,21 @@ impl Recorder {
                     .columns_of_unit_batches()
             })?;
         }
+        let (path_colour, _) = RUN_COLOURS[0];
+        self.tool_path.send(
+            rec,
+            &LineStrips3D::update_fields()
+                .with_colors([path_colour])
+                .with_radii([PATH_LINE_M]),
+            |pieces| {
+                LineStrips3D::update_fields()
+                    .with_strips(pieces.into_iter().map(<[[f32; 3]]>::to_vec))
+                    .columns_of_unit_batches()
+            },
+        )?;
+        if let Some(part) = &mut self.part {
+            part.send(rec)?;
+        }
         Ok(())
     }
 
@@ -766,10 +782,11 @@ impl Recorder {
         if let Some(last) = rows.last() {
             self.stream.set_duration_secs(TIMELINE, last.time_s);
         }
-        if index == 0
-            && let Some(part) = &self.part
-        {
-            part.finish(&self.stream, rows, &run.path.samples)?;
+        if index == 0 {
+            self.tool_path.clear(&self.stream)?;
+            if let Some(part) = &self.part {
+                part.finish(&self.stream, rows, &run.path.samples)?;
+            }
         }
         let (path_colour, compensated_colour) = RUN_COLOURS[index % RUN_COLOURS.len()];
         let strip: Vec<[f32; 3]> = rows.iter().map(|r| self.world(r.tool_centre_t)).collect();
@@ -823,7 +840,6 @@ impl Observer for Recorder {
             stiffness: Track::new(plot("stiffness")),
             settled: false,
             periods: 0,
-            path_w: Vec::new(),
         };
         let (colour, _) = RUN_COLOURS[index % RUN_COLOURS.len()];
         let styles = [
