@@ -12,7 +12,7 @@ use nalgebra::{Point3, Rotation2, Vector2, Vector3};
 
 use super::chain::{Chain, JOINT_COUNT, LINK_COUNT, RevoluteJoint};
 use super::error::{IkError, UnreachableReason};
-use super::kinematics::{ChainState, fk};
+use super::kinematics::{ChainState, tool_centre_rotation};
 
 /// Closest horizontal distance of a target from the base axis (beyond the arm's lateral
 /// offset) that [`ArmModel::ik_tool_down`](super::ArmModel::ik_tool_down) accepts, m. Nearer, the waist angle is undefined
@@ -209,7 +209,7 @@ pub(super) fn ik_tool_down(
         0.0,
     ];
     // Roll: the tool x azimuth at q5 = 0, turned to `roll` about the (vertical) roll axis.
-    let tool_x = fk(chain, &q).tool_centre.rotation * Vector3::x();
+    let tool_x = tool_centre_rotation(chain, &q) * Vector3::x();
     q[4] = g.roll_sign * (tool_x.y.atan2(tool_x.x) - roll);
 
     for (angle, joint) in q.iter_mut().zip(&chain.joints) {

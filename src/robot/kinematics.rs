@@ -1,6 +1,6 @@
 //! Forward kinematics and the tool-centre Jacobian, composing the URDF joint transforms.
 
-use nalgebra::{Isometry3, Matrix3x5, Point3, Unit, Vector3};
+use nalgebra::{Isometry3, Matrix3x5, Point3, Unit, UnitQuaternion, Vector3};
 
 use super::chain::{Chain, JOINT_COUNT, LINK_COUNT};
 
@@ -70,6 +70,21 @@ pub(super) fn chain_state(chain: &Chain, q: &[f64; JOINT_COUNT]) -> ChainState {
         links[JOINT_COUNT + 1 + i] = pose;
     }
     ChainState { links, axes }
+}
+
+/// The rotation of the tool-centre frame C in the base frame at joint angles `q` (rad): the
+/// rotations [`chain_state`] composes, alone and in the same order, so it is
+/// `fk(chain, q).tool_centre.rotation` bit for bit without the translations. The inverse
+/// kinematics needs it at every physics step.
+pub(super) fn tool_centre_rotation(chain: &Chain, q: &[f64; JOINT_COUNT]) -> UnitQuaternion<f64> {
+    let mut rotation = UnitQuaternion::identity();
+    for (joint, &angle) in chain.joints.iter().zip(q) {
+        rotation *= joint.transform(angle).rotation;
+    }
+    for joint in &chain.fixed {
+        rotation *= joint.origin.rotation;
+    }
+    rotation
 }
 
 /// The flange, sensor (S) and tool-centre (C) frames in the base frame at joint angles `q`

@@ -339,3 +339,32 @@ impl<'a> ChainReader<'a> {
 fn one_line(message: &str) -> String {
     message.split_whitespace().collect::<Vec<_>>().join(" ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::kinematics::{fk, tool_centre_rotation};
+    use crate::robot::UrdfSource;
+
+    /// The rotation alone is the full forward kinematics' rotation, to the last bit, over
+    /// configurations across the joints' ranges.
+    #[test]
+    fn the_tool_centre_rotation_is_the_forward_kinematics_rotation_exactly() {
+        let model = UrdfSource::Bundled.model().unwrap();
+        let chain = &model.chain;
+        for i in 0..200 {
+            let t = f64::from(i);
+            let q = std::array::from_fn(|j| {
+                let limits = &chain.joints[j].limits;
+                let phase = (t * (0.37 + 0.11 * j as f64)).sin() * 0.5 + 0.5;
+                limits.lower + phase * (limits.upper - limits.lower)
+            });
+            let bits = |r: nalgebra::UnitQuaternion<f64>| r.coords.map(f64::to_bits);
+            let full = fk(chain, &q).tool_centre.rotation;
+            assert_eq!(
+                bits(tool_centre_rotation(chain, &q)),
+                bits(full),
+                "q = {q:?}"
+            );
+        }
+    }
+}
