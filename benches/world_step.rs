@@ -10,16 +10,18 @@
 //!   still, 1000 steps at 1 ms with one substep and one solver iteration, no collision
 //!   shapes, no CCD, no sensor, no controller. The least a step of this arm can cost in rapier, whatever the
 //!   world around it does.
-//! - `rapier_floor/contact_only_1000_steps`: rapier's contact world without the arm: the
-//!   probe (the URDF tool's sphere and mass) on the rig's flexure (5 kN/m) under a kinematic
-//!   sensor body that slides it along `paper_fig8`'s bottom wall at 10 mm/s, pressed 1.08 mm
-//!   in (5.4 N), with μ = 0.3 and the chain plant's solver settings (one substep, four
-//!   iterations). The probe is held as the chain plant holds it: a ball whose rotations are
-//!   locked on the body, the flexure's three springs a joint from the sensor body to its
-//!   centre. The least a step costs with the
-//!   contact kept in rapier and the arm's dynamics anywhere else.
-//! - Last, a summary: the two closed loops and the contact-only floor timed in turn, nine
-//!   rounds, printed as the median µs per physics step (with the spread) and their ratios.
+//! - `rapier_floor/contact_only_1000_steps/<wall>`: rapier's contact world without the arm:
+//!   the probe (the URDF tool's sphere and mass) on the rig's flexure (5 kN/m) under a
+//!   kinematic sensor body that slides it along `paper_fig8`'s bottom wall at 10 mm/s,
+//!   pressed 1.08 mm in (5.4 N), with μ = 0.3 and the chain plant's solver settings (one
+//!   substep, four iterations). The probe is held as the chain plant holds it: a ball whose
+//!   rotations are locked on the body, the flexure's three springs a joint from the sensor
+//!   body to its centre. The least a step costs with the contact kept in rapier and the arm's
+//!   dynamics anywhere else; the wall built as the rig builds it (`compound`) and four other
+//!   ways ([`WallShape`]), to measure what the narrow phase against it costs.
+//! - Last, a summary: the two closed loops and the contact-only floors timed in turn, nine
+//!   rounds, printed as the median µs per physics step (with the spread), each floor's
+//!   contact force, and the ratios.
 //!
 //! `cargo bench --bench world_step`.
 
@@ -123,6 +125,46 @@ impl BareArm {
     }
 }
 
+/// How the contact-only floor builds the Fig. 8 wall.
+#[derive(Debug, Clone, Copy)]
+enum WallShape {
+    /// As the rig does: one collider, the compound of the wall's parts.
+    Compound,
+    /// One collider per part of the compound.
+    Split,
+    /// Only the part the probe slides on.
+    Nearest,
+    /// The contour as a polyline (arcs in chords of [`POLYLINE_CHORD_M`]) at the probe
+    /// centre's height.
+    Polyline,
+    /// The wall's faces as a triangle mesh (the polyline's chords, floor to top), its
+    /// internal edges fixed.
+    Trimesh,
+}
+
+/// Longest chord of the polyline and triangle-mesh walls, m.
+const POLYLINE_CHORD_M: f64 = 0.5e-3;
+
+impl WallShape {
+    const ALL: [Self; 5] = [
+        Self::Compound,
+        Self::Split,
+        Self::Nearest,
+        Self::Polyline,
+        Self::Trimesh,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Compound => "compound",
+            Self::Split => "split",
+            Self::Nearest => "nearest",
+            Self::Polyline => "polyline",
+            Self::Trimesh => "trimesh",
+        }
+    }
+}
+
 /// The probe on its flexure, driven by a kinematic sensor body, against the Fig. 8 wall.
 struct ContactOnly {
     physics: Physics,
@@ -137,7 +179,7 @@ impl ContactOnly {
     /// How far the sensor body sits inside the probe's contact, m: F/k at the set point.
     const PRESS_M: f64 = 0.55 * 9.806_65 / 5000.0;
 
-    fn load() -> Self {
+    fn load(wall: WallShape) -> Self {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_friction.toml");
         let scenario = Scenario::load(&path).unwrap();
         let config = scenario.world_config();
@@ -172,11 +214,66 @@ impl ContactOnly {
             .friction_combine_rule(CoefficientCombineRule::Min)
             .build();
         colliders.insert_with_parent(probe_collider, probe, &mut bodies);
-        let wall = ColliderBuilder::new(scenario.workpiece.wall_collider_shape().unwrap())
-            .friction(config.friction as Real)
-            .friction_combine_rule(CoefficientCombineRule::Min)
-            .build();
-        colliders.insert(wall);
+        let compound = scenario.workpiece.wall_collider_shape().unwrap();
+        let parts: Vec<(Pose, SharedShape)> = match wall {
+            WallShape::Compound => vec![(Pose::IDENTITY, compound)],
+            WallShape::Split => compound.as_compound().unwrap().shapes().to_vec(),
+            WallShape::Polyline => {
+                let points = scenario.workpiece.contour().polyline(POLYLINE_CHORD_M);
+                let at = |p: &nalgebra::Point2<f64>| {
+                    Vector::new(p.x as Real, p.y as Real, height as Real)
+                };
+                vec![(
+                    Pose::IDENTITY,
+                    SharedShape::polyline(points.iter().map(at).collect(), None),
+                )]
+            }
+            WallShape::Trimesh => {
+                let points = scenario.workpiece.contour().polyline(POLYLINE_CHORD_M);
+                let wall_top = scenario.workpiece.wall_height();
+                let vertices: Vec<Vector> = points
+                    .iter()
+                    .flat_map(|p| {
+                        [0.0, wall_top].map(|z| Vector::new(p.x as Real, p.y as Real, z as Real))
+                    })
+                    .collect();
+                let indices: Vec<[u32; 3]> = (0..points.len() as u32 - 1)
+                    .flat_map(|i| {
+                        let (a, b) = (2 * i, 2 * i + 2);
+                        [[a, b, a + 1], [a + 1, b, b + 1]]
+                    })
+                    .collect();
+                let mesh = SharedShape::trimesh_with_flags(
+                    vertices,
+                    indices,
+                    TriMeshFlags::FIX_INTERNAL_EDGES_TWO_SIDED,
+                )
+                .unwrap();
+                vec![(Pose::IDENTITY, mesh)]
+            }
+            WallShape::Nearest => {
+                let parts = compound.as_compound().unwrap().shapes();
+                let probe_at = start + Vector::new(0.0, Self::PRESS_M as Real, 0.0);
+                let nearest = parts
+                    .iter()
+                    .min_by(|a, b| {
+                        let d = |(pose, shape): &(Pose, SharedShape)| {
+                            shape.distance_to_point(pose, probe_at, true)
+                        };
+                        d(a).total_cmp(&d(b))
+                    })
+                    .unwrap();
+                vec![nearest.clone()]
+            }
+        };
+        for (pose, shape) in parts {
+            let wall = ColliderBuilder::new(shape)
+                .position(pose)
+                .friction(config.friction as Real)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .build();
+            colliders.insert(wall);
+        }
         let parameters = rig_parameters(
             config.physics_step_s,
             config.solver_substeps,
@@ -192,6 +289,19 @@ impl ContactOnly {
             sensor,
             start,
         }
+    }
+
+    /// The force the wall exerted on the probe over the last step, N: the contact pairs'
+    /// impulses over the step, normal and friction.
+    fn contact_force_n(&self) -> f64 {
+        let dt = self.physics.parameters.dt;
+        let impulse: Vector = self
+            .physics
+            .narrow_phase
+            .contact_pairs()
+            .map(|pair| pair.total_impulse())
+            .sum();
+        f64::from((impulse / dt).length())
     }
 
     /// Moves the sensor body on along the wall and steps.
@@ -220,18 +330,20 @@ fn rapier_floor(c: &mut Criterion) {
             criterion::BatchSize::LargeInput,
         )
     });
-    group.bench_function("contact_only_1000_steps", |b| {
-        b.iter_batched(
-            ContactOnly::load,
-            |mut world| {
-                for i in 0..FLOOR_STEPS {
-                    world.step(i);
-                }
-                black_box(world.physics.narrow_phase.contact_pairs().count())
-            },
-            criterion::BatchSize::LargeInput,
-        )
-    });
+    for wall in WallShape::ALL {
+        group.bench_function(format!("contact_only_1000_steps/{}", wall.name()), |b| {
+            b.iter_batched(
+                || ContactOnly::load(wall),
+                |mut world| {
+                    for i in 0..FLOOR_STEPS {
+                        world.step(i);
+                    }
+                    black_box(world.physics.narrow_phase.contact_pairs().count())
+                },
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
     group.finish();
 }
 
@@ -252,12 +364,14 @@ fn median_and_spread(mut values: Vec<f64>) -> (f64, f64, f64) {
     )
 }
 
-/// The closed loops on both plants and the contact-only floor, timed in turn round by round
-/// so that the machine's drift falls on all three alike; prints medians and ratios.
+/// The closed loops on both plants and the contact-only floor with each wall shape, timed in
+/// turn round by round so that the machine's drift falls on all alike; prints medians and
+/// ratios.
 fn summary(_: &mut Criterion) {
     const ROUNDS: usize = 9;
     let dir = recordings_dir();
-    let (mut chain, mut multibody, mut floor) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut chain, mut multibody) = (Vec::new(), Vec::new());
+    let mut floors: Vec<Vec<f64>> = vec![Vec::new(); WallShape::ALL.len()];
     for _ in 0..ROUNDS {
         chain.push(time_per_step(
             || (),
@@ -267,32 +381,47 @@ fn summary(_: &mut Criterion) {
             || (),
             |()| recorded_fig08(ArmPlant::Multibody, &dir),
         ));
-        floor.push(time_per_step(ContactOnly::load, |mut world| {
-            for i in 0..FLOOR_STEPS {
-                world.step(i);
-            }
-            FLOOR_STEPS as u64
-        }));
+        for (wall, floor) in WallShape::ALL.into_iter().zip(&mut floors) {
+            floor.push(time_per_step(
+                || ContactOnly::load(wall),
+                |mut world| {
+                    for i in 0..FLOOR_STEPS {
+                        world.step(i);
+                    }
+                    FLOOR_STEPS as u64
+                },
+            ));
+        }
     }
-    let (chain, multibody, floor) = (
-        median_and_spread(chain),
-        median_and_spread(multibody),
-        median_and_spread(floor),
-    );
+    let (chain, multibody) = (median_and_spread(chain), median_and_spread(multibody));
+    let floors: Vec<_> = floors.into_iter().map(median_and_spread).collect();
     let line = |name: &str, (median, low, high): (f64, f64, f64)| {
         println!(
-            "  {name:<44} {median:>6.2} µs per step ({low:.2}–{high:.2}), {:>5.0}× real time",
+            "  {name:<52} {median:>6.2} µs per step ({low:.2}–{high:.2}), {:>5.0}× real time",
             1e3 / median
         );
     };
     println!("summary: median of {ROUNDS} rounds, µs per 1 ms physics step (min–max)");
     line("fig08 recorded closed loop, arm = \"multibody\"", multibody);
     line("fig08 recorded closed loop, arm = \"chain\"", chain);
-    line("rapier contact-only floor", floor);
+    for (wall, floor) in WallShape::ALL.into_iter().zip(&floors) {
+        let mut world = ContactOnly::load(wall);
+        for i in 0..FLOOR_STEPS {
+            world.step(i);
+        }
+        line(
+            &format!(
+                "rapier contact-only floor, wall {} ({:.2} N)",
+                wall.name(),
+                world.contact_force_n()
+            ),
+            *floor,
+        );
+    }
     println!(
-        "  multibody / chain {:.2}×, chain / contact floor {:.2}×",
+        "  multibody / chain {:.2}×, chain / contact floor (compound wall) {:.2}×",
         multibody.0 / chain.0,
-        chain.0 / floor.0
+        chain.0 / floors[0].0
     );
 }
 

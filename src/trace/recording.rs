@@ -66,7 +66,7 @@ use crate::report::PathSample;
 use crate::robot::UrdfError;
 use crate::runner::TraceRow;
 use crate::scenario::{PlantKind, Scenario};
-use crate::workpiece::{Contour, SegmentKind};
+use crate::workpiece::Contour;
 
 /// The rerun application id of every recording.
 pub const APPLICATION_ID: &str = "scorbot-sim";
@@ -432,7 +432,7 @@ impl Recorder {
         let (path_colour, compensated_colour) = RUN_COLOURS[0];
         let part = PartView::new(
             &recorder.stream,
-            &outline(scenario.workpiece.contour()),
+            &scenario.workpiece.contour().polyline(OUTLINE_STEP_M),
             scenario.compensation,
             (PART_CONTOUR_COLOUR, path_colour, compensated_colour),
             TIMELINE,
@@ -526,7 +526,7 @@ impl Recorder {
 
         let contour = scenario.workpiece.contour();
         let height = scenario.workpiece.wall_height();
-        let outline = outline(contour);
+        let outline = contour.polyline(OUTLINE_STEP_M);
         let ring =
             |z: f64| -> Vec<[f32; 3]> { outline.iter().map(|p| self.world_at(*p, z)).collect() };
         let mut wall = vec![ring(0.0), ring(height)];
@@ -1034,30 +1034,6 @@ fn visual_colour(robot: &urdf_rs::Robot, visual: &urdf_rs::Visual) -> Color {
         }
         None => LINK_COLOUR,
     }
-}
-
-/// The contour as a closed polyline, task plane, m: every junction and corner vertex exactly,
-/// arcs with chords of at most [`OUTLINE_STEP_M`].
-fn outline(contour: &Contour) -> Vec<Point2<f64>> {
-    let mut points = Vec::new();
-    for (index, segment) in contour.segments().iter().enumerate() {
-        let Some((s0, s1)) = contour.segment_span(index) else {
-            continue;
-        };
-        let chords = match segment.kind {
-            SegmentKind::Arc { .. } => ((s1 - s0) / OUTLINE_STEP_M).ceil().max(1.0) as usize,
-            SegmentKind::Line { .. } => 1,
-            // A corner's vertex is the end of the segment before it.
-            SegmentKind::Corner { .. } => 0,
-        };
-        points.extend((0..chords).map(|k| {
-            contour
-                .point_at(s0 + (s1 - s0) * k as f64 / chords as f64)
-                .position
-        }));
-    }
-    points.push(contour.start());
-    points
 }
 
 /// Arc lengths of the wall's vertical ribs, m: every [`RIB_SPACING_M`] and at every segment

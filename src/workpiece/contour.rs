@@ -236,6 +236,29 @@ impl Contour {
         }
     }
 
+    /// The contour as a closed polyline, workpiece frame, m: every junction and corner vertex
+    /// exactly, arcs cut into chords of at most `max_chord_m`; the start point closes it.
+    pub fn polyline(&self, max_chord_m: f64) -> Vec<Point2<f64>> {
+        let mut points = Vec::new();
+        for (index, segment) in self.segments().iter().enumerate() {
+            let Some((s0, s1)) = self.segment_span(index) else {
+                continue;
+            };
+            let chords = match segment.kind {
+                SegmentKind::Arc { .. } => ((s1 - s0) / max_chord_m).ceil().max(1.0) as usize,
+                SegmentKind::Line { .. } => 1,
+                // A corner's vertex is the end of the segment before it.
+                SegmentKind::Corner { .. } => 0,
+            };
+            points.extend((0..chords).map(|k| {
+                self.point_at(s0 + (s1 - s0) * k as f64 / chords as f64)
+                    .position
+            }));
+        }
+        points.push(self.start());
+        points
+    }
+
     /// The wall point closest to `p` (m, workpiece frame), exactly.
     pub fn closest_point(&self, p: Point2<f64>) -> ClosestPoint {
         let mut best: Option<ClosestPoint> = None;
