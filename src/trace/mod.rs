@@ -7,6 +7,7 @@
 //!   paths, friction and normal) and the force, error, step and μ̂ time series to an `.rrd`
 //!   file or a live viewer.
 //! - [`part_view`]: the recording's top-down view of the part (Fig. 8, live).
+//! - `growing`: a path sent to rerun piece by piece while it grows, for both.
 
 pub mod csv;
 mod growing;
