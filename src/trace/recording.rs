@@ -23,7 +23,7 @@
 //! | `world/workpiece/contour` | the exact contour at the tool height | static |
 //! | `world/workpiece/features` | each feature's middle at the tool height, labelled with its name | static |
 //! | `world/paths/tool_centre` | the measured tool-centre path, whole | at finish |
-//! | `world/paths/tool_centre/live/<k>` | piece `k` of the path as it grows (points 20k to 20(k+1), one every 10 periods; see [`super::growing`]), cleared at finish | every 10 periods |
+//! | `world/paths/tool_centre/live/<k>` | piece `k` of the path as it grows: the points of the `k`-th batch of 200 periods, one every 10 periods, from the last point of the piece before (see [`super::growing`]); cleared at finish | a state every 10 periods, sent every 200 |
 //! | `world/paths/compensated` | the kept radius-compensated wall points, at the tool height | at finish |
 //! | `plots/force/<law>` | contact force \|F\|, N | every period |
 //! | `plots/setpoint` | force set point, N | every period |
