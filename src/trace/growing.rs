@@ -3,11 +3,11 @@
 //! Logging the whole path at every update sends data quadratic in its length, one log call an
 //! update: a Fig. 8 recording's three growing paths (the tool centre in 3D, and the tool
 //! centre and the compensated points from above) made 1155 log calls that re-sent about
-//! 20 MB of points, 8 % of a whole `run`. A [`GrowingPath`] buffers its updates; each time the
-//! recording sends its columns (every 200 periods), the buffered updates become one piece,
-//! sent as one column of the piece's states. A point is in at most the rows of its own piece
-//! and the first row of the next, so a path of n points sends O(n) points in a call per
-//! batch.
+//! 0.9 million points (7 MB), 8 % of a whole `run`. A [`GrowingPath`] buffers its updates;
+//! each time the recording sends its columns (every 200 periods), the buffered updates become
+//! one piece, sent as one column of the piece's states. A point is in at most the rows of its
+//! own piece and the first row of the next, so a path of n points sends O(n) points in a call
+//! per batch.
 //!
 //! Piece `k` is the entity `<path>/live/<k>`. It starts at the last point of the piece before
 //! it, so a line strip drawn piece by piece is unbroken. Scrubbing the timeline shows each
