@@ -165,11 +165,17 @@ impl WallShape {
     }
 }
 
-/// The probe on its flexure, driven by a kinematic sensor body, against the Fig. 8 wall.
+/// The probe on its flexure, driven by a kinematic sensor body, against the Fig. 8 wall; or
+/// several such copies in one rapier world, all in the same place, each probe touching only
+/// its own wall (collision groups), to measure what rapier's step costs per copy when it
+/// steps several rigs at once.
 struct ContactOnly {
     physics: Physics,
-    sensor: RigidBodyHandle,
-    /// Where the sensor body starts, task frame, m.
+    /// Each copy's sensor body.
+    sensors: Vec<RigidBodyHandle>,
+    /// Each copy's probe.
+    probes: Vec<RigidBodyHandle>,
+    /// Where the sensor bodies start, task frame, m.
     start: Vector,
 }
 
@@ -178,8 +184,13 @@ impl ContactOnly {
     const FEED_M_S: f64 = 0.01;
     /// How far the sensor body sits inside the probe's contact, m: F/k at the set point.
     const PRESS_M: f64 = 0.55 * 9.806_65 / 5000.0;
+    /// The most copies one world holds: a probe and its wall take a collision group each of
+    /// rapier's 32.
+    const MAX_COPIES: usize = 16;
 
-    fn load(wall: WallShape) -> Self {
+    /// `copies` rigs (1 to [`Self::MAX_COPIES`]) with the wall built as `wall`.
+    fn load(wall: WallShape, copies: usize) -> Self {
+        assert!((1..=Self::MAX_COPIES).contains(&copies));
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_friction.toml");
         let scenario = Scenario::load(&path).unwrap();
         let config = scenario.world_config();
@@ -194,26 +205,6 @@ impl ContactOnly {
         let height = scenario.tool_start_t().z;
         // The bottom wall is y = 0 with the pocket above it: the probe touches it at y = r.
         let start = Vector::new(0.06, (radius - Self::PRESS_M) as Real, height as Real);
-        let mut bodies = RigidBodySet::new();
-        let mut colliders = ColliderSet::new();
-        let sensor = bodies.insert(
-            RigidBodyBuilder::kinematic_position_based()
-                .translation(start)
-                .build(),
-        );
-        let probe = bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(start + Vector::new(0.0, Self::PRESS_M as Real, 0.0))
-                .lock_rotations()
-                .can_sleep(false)
-                .build(),
-        );
-        let probe_collider = ColliderBuilder::ball(radius as Real)
-            .mass(mass as Real)
-            .friction(config.friction as Real)
-            .friction_combine_rule(CoefficientCombineRule::Min)
-            .build();
-        colliders.insert_with_parent(probe_collider, probe, &mut bodies);
         let compound = scenario.workpiece.wall_collider_shape().unwrap();
         let parts: Vec<(Pose, SharedShape)> = match wall {
             WallShape::Compound => vec![(Pose::IDENTITY, compound)],
@@ -266,13 +257,48 @@ impl ContactOnly {
                 vec![nearest.clone()]
             }
         };
-        for (pose, shape) in parts {
-            let wall = ColliderBuilder::new(shape)
-                .position(pose)
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let (mut sensors, mut probes) = (Vec::new(), Vec::new());
+        for copy in 0..copies {
+            let groups = |member: usize, filter: usize| {
+                InteractionGroups::new(
+                    Group::from_bits_truncate(1 << member),
+                    Group::from_bits_truncate(1 << filter),
+                    InteractionTestMode::And,
+                )
+            };
+            let (probe_group, wall_group) = (copy, Self::MAX_COPIES + copy);
+            let sensor = bodies.insert(
+                RigidBodyBuilder::kinematic_position_based()
+                    .translation(start)
+                    .build(),
+            );
+            let probe = bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(start + Vector::new(0.0, Self::PRESS_M as Real, 0.0))
+                    .lock_rotations()
+                    .can_sleep(false)
+                    .build(),
+            );
+            let probe_collider = ColliderBuilder::ball(radius as Real)
+                .mass(mass as Real)
                 .friction(config.friction as Real)
                 .friction_combine_rule(CoefficientCombineRule::Min)
+                .collision_groups(groups(probe_group, wall_group))
                 .build();
-            colliders.insert(wall);
+            colliders.insert_with_parent(probe_collider, probe, &mut bodies);
+            for (pose, shape) in &parts {
+                let wall = ColliderBuilder::new(shape.clone())
+                    .position(*pose)
+                    .friction(config.friction as Real)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .collision_groups(groups(wall_group, probe_group))
+                    .build();
+                colliders.insert(wall);
+            }
+            sensors.push(sensor);
+            probes.push(probe);
         }
         let parameters = rig_parameters(
             config.physics_step_s,
@@ -282,17 +308,32 @@ impl ContactOnly {
         let mut physics = Physics::new(parameters, bodies, colliders, MultibodyJointSet::new());
         let k = config.flexure_stiffness_n_per_m;
         let damping = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
-        let joint = flexure_springs(k, damping, Pose::IDENTITY);
-        physics.impulse_joints.insert(sensor, probe, joint, true);
+        for (sensor, probe) in sensors.iter().zip(&probes) {
+            let joint = flexure_springs(k, damping, Pose::IDENTITY);
+            physics.impulse_joints.insert(*sensor, *probe, joint, true);
+        }
         Self {
             physics,
-            sensor,
+            sensors,
+            probes,
             start,
         }
     }
 
-    /// The force the wall exerted on the probe over the last step, N: the contact pairs'
-    /// impulses over the step, normal and friction.
+    /// Each copy's probe as simulated: the bits of its position and velocity.
+    fn probe_states(&self) -> Vec<[u32; 6]> {
+        self.probes
+            .iter()
+            .filter_map(|probe| self.physics.bodies.get(*probe))
+            .map(|body| {
+                let (p, v) = (body.translation(), body.linvel());
+                [p.x, p.y, p.z, v.x, v.y, v.z].map(f32::to_bits)
+            })
+            .collect()
+    }
+
+    /// The force the walls exerted on the probes over the last step, per copy, N: the
+    /// contact pairs' impulses over the step, normal and friction.
     fn contact_force_n(&self) -> f64 {
         let dt = self.physics.parameters.dt;
         let impulse: Vector = self
@@ -301,15 +342,17 @@ impl ContactOnly {
             .contact_pairs()
             .map(|pair| pair.total_impulse())
             .sum();
-        f64::from((impulse / dt).length())
+        f64::from((impulse / dt).length()) / self.sensors.len() as f64
     }
 
     /// Moves the sensor body on along the wall and steps.
     fn step(&mut self, index: usize) {
         let dt = f64::from(self.physics.parameters.dt);
         let along = (Self::FEED_M_S * dt * (index + 1) as f64) as Real;
-        if let Some(body) = self.physics.bodies.get_mut(self.sensor) {
-            body.set_next_kinematic_translation(self.start + Vector::new(along, 0.0, 0.0));
+        for sensor in &self.sensors {
+            if let Some(body) = self.physics.bodies.get_mut(*sensor) {
+                body.set_next_kinematic_translation(self.start + Vector::new(along, 0.0, 0.0));
+            }
         }
         self.physics.step();
     }
@@ -333,7 +376,7 @@ fn rapier_floor(c: &mut Criterion) {
     for wall in WallShape::ALL {
         group.bench_function(format!("contact_only_1000_steps/{}", wall.name()), |b| {
             b.iter_batched(
-                || ContactOnly::load(wall),
+                || ContactOnly::load(wall, 1),
                 |mut world| {
                     for i in 0..FLOOR_STEPS {
                         world.step(i);
@@ -364,14 +407,36 @@ fn median_and_spread(mut values: Vec<f64>) -> (f64, f64, f64) {
     )
 }
 
-/// The closed loops on both plants and the contact-only floor with each wall shape, timed in
-/// turn round by round so that the machine's drift falls on all alike; prints medians and
-/// ratios.
+/// The contact floors the summary times: each wall alone, then the compound wall's rig in
+/// several copies stepped as one rapier world.
+const SUMMARY_FLOORS: [(WallShape, usize); 7] = [
+    (WallShape::Compound, 1),
+    (WallShape::Split, 1),
+    (WallShape::Nearest, 1),
+    (WallShape::Polyline, 1),
+    (WallShape::Trimesh, 1),
+    (WallShape::Compound, 4),
+    (WallShape::Compound, ContactOnly::MAX_COPIES),
+];
+
+/// `copies` rigs stepped `FLOOR_STEPS` times.
+fn floor_run(wall: WallShape, copies: usize) -> ContactOnly {
+    let mut world = ContactOnly::load(wall, copies);
+    for i in 0..FLOOR_STEPS {
+        world.step(i);
+    }
+    world
+}
+
+/// The closed loops on both plants and the contact-only floors ([`SUMMARY_FLOORS`]), timed in
+/// turn round by round so that the machine's drift falls on all alike; prints medians (a
+/// floor's per copy), each floor's contact force, whether every copy of a several-copy world
+/// ended bit for bit as the rig alone, and the ratios.
 fn summary(_: &mut Criterion) {
     const ROUNDS: usize = 9;
     let dir = recordings_dir();
     let (mut chain, mut multibody) = (Vec::new(), Vec::new());
-    let mut floors: Vec<Vec<f64>> = vec![Vec::new(); WallShape::ALL.len()];
+    let mut floors: Vec<Vec<f64>> = vec![Vec::new(); SUMMARY_FLOORS.len()];
     for _ in 0..ROUNDS {
         chain.push(time_per_step(
             || (),
@@ -381,14 +446,14 @@ fn summary(_: &mut Criterion) {
             || (),
             |()| recorded_fig08(ArmPlant::Multibody, &dir),
         ));
-        for (wall, floor) in WallShape::ALL.into_iter().zip(&mut floors) {
+        for ((wall, copies), floor) in SUMMARY_FLOORS.into_iter().zip(&mut floors) {
             floor.push(time_per_step(
-                || ContactOnly::load(wall),
+                || ContactOnly::load(wall, copies),
                 |mut world| {
                     for i in 0..FLOOR_STEPS {
                         world.step(i);
                     }
-                    FLOOR_STEPS as u64
+                    (FLOOR_STEPS * copies) as u64
                 },
             ));
         }
@@ -397,24 +462,31 @@ fn summary(_: &mut Criterion) {
     let floors: Vec<_> = floors.into_iter().map(median_and_spread).collect();
     let line = |name: &str, (median, low, high): (f64, f64, f64)| {
         println!(
-            "  {name:<52} {median:>6.2} µs per step ({low:.2}–{high:.2}), {:>5.0}× real time",
+            "  {name:<64} {median:>6.2} µs per step ({low:.2}–{high:.2}), {:>5.0}× real time",
             1e3 / median
         );
     };
     println!("summary: median of {ROUNDS} rounds, µs per 1 ms physics step (min–max)");
     line("fig08 recorded closed loop, arm = \"multibody\"", multibody);
     line("fig08 recorded closed loop, arm = \"chain\"", chain);
-    for (wall, floor) in WallShape::ALL.into_iter().zip(&floors) {
-        let mut world = ContactOnly::load(wall);
-        for i in 0..FLOOR_STEPS {
-            world.step(i);
-        }
+    let alone = floor_run(WallShape::Compound, 1).probe_states()[0];
+    for ((wall, copies), floor) in SUMMARY_FLOORS.into_iter().zip(&floors) {
+        let world = floor_run(wall, copies);
+        let name = if copies == 1 {
+            format!("rapier contact-only floor, wall {}", wall.name())
+        } else {
+            let as_alone = world.probe_states().iter().all(|state| *state == alone);
+            format!(
+                "  … {copies} copies in one world, per copy{}",
+                if as_alone {
+                    ", each as alone"
+                } else {
+                    ", NOT as alone"
+                }
+            )
+        };
         line(
-            &format!(
-                "rapier contact-only floor, wall {} ({:.2} N)",
-                wall.name(),
-                world.contact_force_n()
-            ),
+            &format!("{name} ({:.2} N)", world.contact_force_n()),
             *floor,
         );
     }
