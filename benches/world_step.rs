@@ -407,17 +407,18 @@ fn median_and_spread(mut values: Vec<f64>) -> (f64, f64, f64) {
     )
 }
 
-/// The contact floors the summary times: each wall alone, then the compound wall's rig in
-/// several copies stepped as one rapier world.
-const SUMMARY_FLOORS: [(WallShape, usize); 7] = [
-    (WallShape::Compound, 1),
-    (WallShape::Split, 1),
-    (WallShape::Nearest, 1),
-    (WallShape::Polyline, 1),
-    (WallShape::Trimesh, 1),
-    (WallShape::Compound, 4),
-    (WallShape::Compound, ContactOnly::MAX_COPIES),
-];
+/// The contact floors the summary times: each wall of [`WallShape::ALL`] alone, then the
+/// compound wall's rig in several copies stepped as one rapier world.
+fn summary_floors() -> Vec<(WallShape, usize)> {
+    WallShape::ALL
+        .into_iter()
+        .map(|wall| (wall, 1))
+        .chain([
+            (WallShape::Compound, 4),
+            (WallShape::Compound, ContactOnly::MAX_COPIES),
+        ])
+        .collect()
+}
 
 /// `copies` rigs stepped `FLOOR_STEPS` times.
 fn floor_run(wall: WallShape, copies: usize) -> ContactOnly {
@@ -428,7 +429,7 @@ fn floor_run(wall: WallShape, copies: usize) -> ContactOnly {
     world
 }
 
-/// The closed loops on both plants and the contact-only floors ([`SUMMARY_FLOORS`]), timed in
+/// The closed loops on both plants and the contact-only floors ([`summary_floors`]), timed in
 /// turn round by round so that the machine's drift falls on all alike; prints medians (a
 /// floor's per copy), each floor's contact force, whether every copy of a several-copy world
 /// ended bit for bit as the rig alone, and the ratios.
@@ -436,7 +437,8 @@ fn summary(_: &mut Criterion) {
     const ROUNDS: usize = 9;
     let dir = recordings_dir();
     let (mut chain, mut multibody) = (Vec::new(), Vec::new());
-    let mut floors: Vec<Vec<f64>> = vec![Vec::new(); SUMMARY_FLOORS.len()];
+    let floor_rigs = summary_floors();
+    let mut floors: Vec<Vec<f64>> = vec![Vec::new(); floor_rigs.len()];
     for _ in 0..ROUNDS {
         chain.push(time_per_step(
             || (),
@@ -446,7 +448,7 @@ fn summary(_: &mut Criterion) {
             || (),
             |()| recorded_fig08(ArmPlant::Multibody, &dir),
         ));
-        for ((wall, copies), floor) in SUMMARY_FLOORS.into_iter().zip(&mut floors) {
+        for ((wall, copies), floor) in floor_rigs.iter().copied().zip(&mut floors) {
             floor.push(time_per_step(
                 || ContactOnly::load(wall, copies),
                 |mut world| {
@@ -470,7 +472,7 @@ fn summary(_: &mut Criterion) {
     line("fig08 recorded closed loop, arm = \"multibody\"", multibody);
     line("fig08 recorded closed loop, arm = \"chain\"", chain);
     let alone = floor_run(WallShape::Compound, 1).probe_states()[0];
-    for ((wall, copies), floor) in SUMMARY_FLOORS.into_iter().zip(&floors) {
+    for ((wall, copies), floor) in floor_rigs.iter().copied().zip(&floors) {
         let world = floor_run(wall, copies);
         let name = if copies == 1 {
             format!("rapier contact-only floor, wall {}", wall.name())
