@@ -80,7 +80,8 @@ fn scenario_key(error: &WorldError) -> Option<&'static str> {
         WorldError::Sensor(_) => Some("sensor"),
         WorldError::Workpiece(_)
         | WorldError::Unreachable { .. }
-        | WorldError::NonFinite { .. } => None,
+        | WorldError::NonFinite { .. }
+        | WorldError::MotionUnderWay { .. } => None,
     }
 }
 

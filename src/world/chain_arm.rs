@@ -14,7 +14,7 @@ use nalgebra::{Isometry3, Matrix5, Translation3, Vector3, Vector5};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
-use super::contact::Probe;
+use super::contact::{CollisionSlot, Probe};
 use super::physics::{GRAVITY_Z_M_S2, Physics, contact_softness, flexure_springs, rig_parameters};
 use super::servo::{SERVO_DAMPING, SERVO_STIFFNESS, ServoIntegrators, ServoTargets};
 use super::{SimulatedArm, WorldConfig, WorldError, convert, fuse};
@@ -42,8 +42,6 @@ pub struct ChainArm {
     targets: ServoTargets,
     /// Servo torque limits (URDF effort), N·m.
     effort: [f64; JOINT_COUNT],
-    /// The contact world: the sensor body, the probe on its flexure, the wall.
-    physics: Physics,
     /// The sensor frame as a kinematic body that follows the flange.
     sensor_body: RigidBodyHandle,
     probe: Probe,
@@ -55,11 +53,31 @@ pub struct ChainArm {
 }
 
 impl ChainArm {
-    /// The arm at rest at joint angles `q0`, the probe hanging undeflected at the sensor.
+    /// The contact world's integration parameters for `config`: the rig's, with the contact
+    /// softness scaled to the reference's contact mass (see
+    /// [`reference_contact_mass_ratio`]).
+    pub fn parameters(config: &WorldConfig) -> Result<IntegrationParameters, WorldError> {
+        let robot = config.urdf.robot_with_probe(config.tool_radius_m)?;
+        let tool = tool_link(&robot, config)?;
+        let mut parameters = rig_parameters(
+            config.physics_step_s,
+            config.solver_substeps,
+            config.solver_iterations,
+        );
+        let softness = contact_softness(reference_contact_mass_ratio(tool));
+        parameters.contact_softness = softness;
+        parameters.static_contact_softness = softness;
+        Ok(parameters)
+    }
+
+    /// The arm at rest at joint angles `q0`, the probe hanging undeflected at the sensor, its
+    /// bodies added to `physics` (made with [`Self::parameters`]) in collision slot `slot`.
     pub fn build(
         config: &WorldConfig,
         model: &ArmModel,
         q0: &[f64; JOINT_COUNT],
+        physics: &mut Physics,
+        slot: CollisionSlot,
     ) -> Result<Self, WorldError> {
         let rapier_error = |message: String| WorldError::RapierUrdf {
             file: config.urdf.name(),
@@ -67,12 +85,7 @@ impl ChainArm {
         };
         let mut robot = config.urdf.robot_with_probe(config.tool_radius_m)?;
         let [sensor_mount, tool_mount, _] = FIXED_JOINT_NAMES;
-        let tool = robot
-            .links
-            .iter()
-            .find(|l| l.name == "tool")
-            .cloned()
-            .ok_or_else(|| rapier_error("link `tool` not found".to_owned()))?;
+        let tool = tool_link(&robot, config)?.clone();
         // The arm's links carry the sensor bolted to the flange; the tool rides the flexure.
         robot.joints.retain(|j| j.name != tool_mount);
         for link in &mut robot.links {
@@ -82,20 +95,6 @@ impl ChainArm {
             .map_err(|e| rapier_error(format!("cannot fuse `{sensor_mount}`: {e}")))?;
         let dynamics = ChainDynamics::from_urdf(&robot, model.joints()).map_err(rapier_error)?;
 
-        let mut parameters = rig_parameters(
-            config.physics_step_s,
-            config.solver_substeps,
-            config.solver_iterations,
-        );
-        let softness = contact_softness(reference_contact_mass_ratio(&tool));
-        parameters.contact_softness = softness;
-        parameters.static_contact_softness = softness;
-        let mut physics = Physics::new(
-            parameters,
-            RigidBodySet::new(),
-            ColliderSet::new(),
-            MultibodyJointSet::new(),
-        );
         let sensor_b = convert::pose(&model.fk(q0).sensor);
         let sensor_body = physics.bodies.insert(
             RigidBodyBuilder::kinematic_position_based()
@@ -119,16 +118,16 @@ impl ChainArm {
             &mut physics.colliders,
             &mut physics.impulse_joints,
         );
-        let tool_link = handles
+        let loaded_tool = handles
             .links
             .first()
             .ok_or_else(|| rapier_error("link `tool` was not loaded".to_owned()))?;
-        let tool_collider = tool_link
+        let tool_collider = loaded_tool
             .colliders
             .first()
             .map(|c| c.handle)
             .ok_or_else(|| rapier_error("link `tool` has no collision shape".to_owned()))?;
-        let tool_body = tool_link.body;
+        let tool_body = loaded_tool.body;
         let mass = physics.bodies.get_mut(tool_body).map_or(0.1, |body| {
             body.set_body_type(RigidBodyType::Dynamic, true);
             *body.activation_mut() = RigidBodyActivation::cannot_sleep();
@@ -147,11 +146,11 @@ impl ChainArm {
             true,
         );
         let probe = Probe::new(
-            &mut physics,
-            tool_body,
-            tool_collider,
+            physics,
+            (tool_body, tool_collider),
             k,
             super::sensor_to_tool_centre(model),
+            slot,
         );
         let pose = dynamics.pose(q0);
         Ok(Self {
@@ -166,7 +165,6 @@ impl ChainArm {
                 rate: [0.0; JOINT_COUNT],
             },
             effort: std::array::from_fn(|i| model.joints()[i].limits.effort),
-            physics,
             sensor_body,
             probe,
             flexure_stiffness: k,
@@ -221,9 +219,9 @@ impl ChainArm {
         }
     }
 
-    /// The sensor frame as the contact world holds it, base frame.
-    fn sensor_b(&self) -> Isometry3<f64> {
-        self.physics
+    /// The sensor frame as the contact world `physics` holds it, base frame.
+    fn sensor_b(&self, physics: &Physics) -> Isometry3<f64> {
+        physics
             .bodies
             .get(self.sensor_body)
             .map_or(Isometry3::identity(), |body| {
@@ -232,14 +230,29 @@ impl ChainArm {
     }
 
     /// How far the flexure has carried the tool from the sensor frame, base frame, m.
-    fn deflection_b(&self) -> Vector3<f64> {
-        self.physics
+    fn deflection_b(&self, physics: &Physics) -> Vector3<f64> {
+        physics
             .bodies
             .get(self.probe.body)
             .map_or(Vector3::zeros(), |tool| {
-                convert::vector(tool.translation()) - self.sensor_b().translation.vector
+                convert::vector(tool.translation()) - self.sensor_b(physics).translation.vector
             })
     }
+}
+
+/// The URDF's `tool` link (the probe).
+fn tool_link<'a>(
+    robot: &'a urdf_rs::Robot,
+    config: &WorldConfig,
+) -> Result<&'a urdf_rs::Link, WorldError> {
+    robot
+        .links
+        .iter()
+        .find(|l| l.name == "tool")
+        .ok_or_else(|| WorldError::RapierUrdf {
+            file: config.urdf.name(),
+            message: "link `tool` not found".to_owned(),
+        })
 }
 
 /// The probe's mass over the effective mass the reference's contact acts on, for a wall
@@ -269,17 +282,21 @@ fn reference_contact_mass_ratio(tool: &urdf_rs::Link) -> f64 {
 }
 
 impl SimulatedArm for ChainArm {
-    fn contact(&self) -> (&Physics, &Probe) {
-        (&self.physics, &self.probe)
+    fn probe(&self) -> &Probe {
+        &self.probe
     }
 
-    fn contact_mut(&mut self) -> (&mut Physics, &mut Probe) {
-        (&mut self.physics, &mut self.probe)
+    fn probe_mut(&mut self) -> &mut Probe {
+        &mut self.probe
     }
 
-    fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)> {
+    fn bodies(&self) -> Vec<RigidBodyHandle> {
+        vec![self.sensor_body, self.probe.body]
+    }
+
+    fn link_poses_b(&self, physics: &Physics) -> Vec<(&str, Isometry3<f64>)> {
         let [_, tool_mount, tool_centre_mount] = FIXED_JOINT_NAMES;
-        let deflection = Translation3::from(self.deflection_b());
+        let deflection = Translation3::from(self.deflection_b(physics));
         let on_flexure = |name: &str| {
             self.model.fixed_joints().iter().any(|j| {
                 (j.name == tool_mount || j.name == tool_centre_mount) && j.child_link == name
@@ -298,15 +315,15 @@ impl SimulatedArm for ChainArm {
             .collect()
     }
 
-    fn joint_angles(&self) -> [f64; 5] {
+    fn joint_angles(&self, _physics: &Physics) -> [f64; 5] {
         self.q
     }
 
-    fn set_targets(&mut self, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
+    fn set_targets(&mut self, _physics: &mut Physics, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
         self.targets = self.integrators.targets(q, rate, &self.q, dt);
     }
 
-    fn step(&mut self, dt: f64) {
+    fn before_step(&mut self, physics: &mut Physics, dt: f64) {
         let pose = &self.pose;
         // The joints' damping is implicit: −d·q̇⁺ over the step puts dt·d on the diagonal.
         let mass = self.dynamics.mass_matrix(pose);
@@ -315,10 +332,8 @@ impl SimulatedArm for ChainArm {
         let bias = self
             .dynamics
             .inverse_dynamics(pose, &self.qd, &Vector5::zeros(), &gravity);
-        let load = pose.torques_of_force_on_last_link(
-            &self.probe.centre_b(&self.physics),
-            &-self.flexure_force_b,
-        );
+        let load = pose
+            .torques_of_force_on_last_link(&self.probe.centre_b(physics), &-self.flexure_force_b);
         let momentum = mass * self.qd + (load - bias) * dt;
         self.qd = self.servoed_rates(&damped, &momentum, dt);
         for i in 0..JOINT_COUNT {
@@ -328,41 +343,41 @@ impl SimulatedArm for ChainArm {
         self.pose = self.dynamics.pose(&self.q);
         let sensor_end =
             convert::pose(&(self.pose.links[JOINT_COUNT - 1] * self.model.flange_to_sensor()));
-        let sensor_start = self
-            .physics
+        let sensor_start = physics
             .bodies
             .get(self.sensor_body)
             .map(|sensor| sensor.position().rotation);
         if let (Some(rotation), Some(tool)) =
-            (sensor_start, self.physics.bodies.get_mut(self.probe.body))
+            (sensor_start, physics.bodies.get_mut(self.probe.body))
         {
             tool.set_rotation(rotation, false);
         }
-        if let Some(sensor) = self.physics.bodies.get_mut(self.sensor_body) {
+        if let Some(sensor) = physics.bodies.get_mut(self.sensor_body) {
             sensor.set_next_kinematic_position(sensor_end);
         }
-        self.physics.parameters.dt = dt as Real;
-        self.physics.step();
+    }
 
+    fn after_step(&mut self, physics: &Physics) {
         // The flexure's spring and damper at the end of the step: the force its implicit
         // motors applied over it.
         let (Some(tool), Some(sensor)) = (
-            self.physics.bodies.get(self.probe.body),
-            self.physics.bodies.get(self.sensor_body),
+            physics.bodies.get(self.probe.body),
+            physics.bodies.get(self.sensor_body),
         ) else {
             return;
         };
         let relative_velocity = convert::vector(tool.linvel())
             - convert::vector(sensor.velocity_at_point(tool.translation()));
-        self.flexure_force_b = -self.deflection_b() * self.flexure_stiffness
+        self.flexure_force_b = -self.deflection_b(physics) * self.flexure_stiffness
             - relative_velocity * self.flexure_damping;
     }
 
-    fn flexure_wrench_s(&self) -> Wrench {
-        self.probe.flexure_wrench_s(&self.physics, &self.sensor_b())
+    fn flexure_wrench_s(&self, physics: &Physics) -> Wrench {
+        self.probe
+            .flexure_wrench_s(physics, &self.sensor_b(physics))
     }
 
-    fn is_finite(&self) -> bool {
-        self.qd.iter().all(|x| x.is_finite()) && self.probe.is_finite(&self.physics)
+    fn is_finite(&self, physics: &Physics) -> bool {
+        self.qd.iter().all(|x| x.is_finite()) && self.probe.is_finite(physics)
     }
 }

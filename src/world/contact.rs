@@ -9,6 +9,48 @@ use super::{Physics, WorldError, convert};
 use crate::controller::Wrench;
 use crate::workpiece::{TOOL_COLLISION_GROUP, WORKPIECE_COLLISION_GROUP, Workpiece};
 
+/// Which collision-group bits a rig's probe and wall carry in a rapier world: rig `k` of a
+/// world shared by several takes the workpiece's and the tool's bits shifted by `2k`, so
+/// each probe touches its own wall and nothing else. Rig 0 carries the workpiece's own bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CollisionSlot(u32);
+
+impl CollisionSlot {
+    /// How many rigs one world can keep apart: two bits each of rapier's 32.
+    pub const COUNT: usize = 16;
+    /// The slot of a rig alone in its world.
+    pub const FIRST: Self = Self(0);
+
+    /// Slot `index`, if it is below [`Self::COUNT`].
+    pub fn new(index: usize) -> Option<Self> {
+        (index < Self::COUNT).then_some(Self(index as u32))
+    }
+
+    /// Its index, 0 to [`Self::COUNT`] − 1.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// The wall collider's groups: it meets this slot's probe only.
+    pub fn wall_groups(self) -> InteractionGroups {
+        self.groups(WORKPIECE_COLLISION_GROUP, TOOL_COLLISION_GROUP)
+    }
+
+    /// The probe collider's groups: it meets this slot's wall only.
+    pub fn probe_groups(self) -> InteractionGroups {
+        self.groups(TOOL_COLLISION_GROUP, WORKPIECE_COLLISION_GROUP)
+    }
+
+    fn groups(self, member: u32, filter: u32) -> InteractionGroups {
+        let shift = 2 * self.0;
+        InteractionGroups::new(
+            Group::from_bits_truncate(member << shift),
+            Group::from_bits_truncate(filter << shift),
+            InteractionTestMode::And,
+        )
+    }
+}
+
 /// The probe on its flexure and the wall, as handles into a plant's [`Physics`].
 pub struct Probe {
     /// The tool body: the flexure-borne probe, its origin on the `tool` link frame.
@@ -17,6 +59,8 @@ pub struct Probe {
     collider: ColliderHandle,
     /// The workpiece wall, once added.
     wall: Option<ColliderHandle>,
+    /// The collision groups the probe and its wall carry.
+    slot: CollisionSlot,
     /// Stiffness of the flexure (per axis), N/m.
     flexure_stiffness: f64,
     /// Tool-centre offset in the tool/sensor frame, m.
@@ -26,25 +70,22 @@ pub struct Probe {
 impl Probe {
     /// The probe of `body` and `collider`, on a flexure of `flexure_stiffness` (N/m), its
     /// centre `sensor_to_tool_centre` (m) from the sensor frame's origin. The collider is
-    /// put in the tool's collision group: it touches the workpiece and nothing else.
+    /// put in `slot`'s probe groups: it touches its own workpiece and nothing else.
     pub fn new(
         physics: &mut Physics,
-        body: RigidBodyHandle,
-        collider: ColliderHandle,
+        (body, collider): (RigidBodyHandle, ColliderHandle),
         flexure_stiffness: f64,
         sensor_to_tool_centre: Vector3<f64>,
+        slot: CollisionSlot,
     ) -> Self {
         if let Some(c) = physics.colliders.get_mut(collider) {
-            c.set_collision_groups(InteractionGroups::new(
-                Group::from_bits_truncate(TOOL_COLLISION_GROUP),
-                Group::from_bits_truncate(WORKPIECE_COLLISION_GROUP),
-                InteractionTestMode::And,
-            ));
+            c.set_collision_groups(slot.probe_groups());
         }
         Self {
             body,
             collider,
             wall: None,
+            slot,
             flexure_stiffness,
             sensor_to_tool_centre,
         }
@@ -63,11 +104,7 @@ impl Probe {
         let shape = workpiece.wall_collider_shape()?;
         let collider = ColliderBuilder::new(shape)
             .position(convert::pose(&base_from_task))
-            .collision_groups(InteractionGroups::new(
-                Group::from_bits_truncate(WORKPIECE_COLLISION_GROUP),
-                Group::from_bits_truncate(TOOL_COLLISION_GROUP),
-                InteractionTestMode::And,
-            ))
+            .collision_groups(self.slot.wall_groups())
             .friction(friction as Real)
             .friction_combine_rule(CoefficientCombineRule::Min)
             .build();
@@ -132,6 +169,17 @@ impl Probe {
         }
     }
 
+    /// The probe sphere's collider.
+    pub fn collider(&self) -> ColliderHandle {
+        self.collider
+    }
+
+    /// The wall collider, once added: it hangs on no body, so a world that drops the rig
+    /// removes it on its own.
+    pub fn wall(&self) -> Option<ColliderHandle> {
+        self.wall
+    }
+
     /// Whether the tool body's state is finite.
     pub fn is_finite(&self, physics: &Physics) -> bool {
         physics.bodies.get(self.body).is_some_and(|b| {
@@ -139,5 +187,45 @@ impl Probe {
             let v = b.linvel();
             [t.x, t.y, t.z, v.x, v.y, v.z].iter().all(|x| x.is_finite())
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_slot_carries_the_workpieces_own_bits() {
+        let slot = CollisionSlot::FIRST;
+        assert_eq!(
+            slot.wall_groups().memberships.bits(),
+            WORKPIECE_COLLISION_GROUP
+        );
+        assert_eq!(slot.wall_groups().filter.bits(), TOOL_COLLISION_GROUP);
+        assert_eq!(slot.probe_groups().memberships.bits(), TOOL_COLLISION_GROUP);
+        assert_eq!(slot.probe_groups().filter.bits(), WORKPIECE_COLLISION_GROUP);
+    }
+
+    #[test]
+    fn each_probe_meets_its_own_wall_and_no_other() {
+        let slots: Vec<CollisionSlot> = (0..CollisionSlot::COUNT)
+            .map(|i| CollisionSlot::new(i).unwrap())
+            .collect();
+        for probe in &slots {
+            for wall in &slots {
+                assert_eq!(
+                    probe.probe_groups().test(wall.wall_groups()),
+                    probe == wall,
+                    "probe {} against wall {}",
+                    probe.index(),
+                    wall.index()
+                );
+            }
+            for other in &slots {
+                assert!(!probe.probe_groups().test(other.probe_groups()));
+                assert!(!probe.wall_groups().test(other.wall_groups()));
+            }
+        }
+        assert_eq!(CollisionSlot::new(CollisionSlot::COUNT), None);
     }
 }

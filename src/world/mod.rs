@@ -20,28 +20,30 @@
 //! itself is made stiff (2400 Hz contact softness), so the flexure is the softest element
 //! in the loop.
 
+mod batch;
 mod chain_arm;
 mod contact;
 mod convert;
 mod fuse;
 mod multibody_arm;
 mod physics;
+mod rig;
 mod servo;
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::clock::SimClock;
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 use crate::robot::{ArmModel, IkError, UrdfError, UrdfSource};
-use crate::sensor::{SensorConfig, WrenchSensor};
+use crate::sensor::SensorConfig;
 use crate::workpiece::{Workpiece, WorkpieceError};
-use chain_arm::ChainArm;
+pub use batch::{BatchError, WorldBatch};
+pub use contact::CollisionSlot;
 use contact::Probe;
 pub use fuse::fuse_fixed_child;
-use multibody_arm::MultibodyArm;
 pub use physics::{Physics, UrdfMultibody, flexure_joint, flexure_springs, rig_parameters};
+pub use rig::Rig;
 
 /// Which plant carries the arm's dynamics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -80,50 +82,53 @@ impl ArmPlant {
     }
 }
 
-/// A simulated arm carrying the tool on its flexure against the wall: what [`World`] steps.
-/// The probe and the wall live in the plant's rapier world either way, so what concerns
-/// only them is provided here.
+/// A simulated arm carrying the tool on its flexure against the wall: what a [`Rig`] steps.
+/// Its bodies live in a rapier world it is given, with the probe and the wall, so what
+/// concerns only them is provided here.
 trait SimulatedArm {
-    /// The rapier world that holds the probe and the wall, and the probe in it.
-    fn contact(&self) -> (&Physics, &Probe);
+    /// The probe in the world.
+    fn probe(&self) -> &Probe;
     /// The same, to change.
-    fn contact_mut(&mut self) -> (&mut Physics, &mut Probe);
+    fn probe_mut(&mut self) -> &mut Probe;
+    /// Every rapier body it put in the world.
+    fn bodies(&self) -> Vec<rapier3d::prelude::RigidBodyHandle>;
     /// The pose of every URDF link frame as simulated, base frame, by link name.
-    fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)>;
+    fn link_poses_b(&self, physics: &Physics) -> Vec<(&str, Isometry3<f64>)>;
     /// The joint angles (ideal encoders), rad.
-    fn joint_angles(&self) -> [f64; 5];
+    fn joint_angles(&self, physics: &Physics) -> [f64; 5];
     /// Sets each servo's target angle (rad) and rate (rad/s) for the next step of `dt` (s).
-    fn set_targets(&mut self, q: &[f64; 5], rate: &[f64; 5], dt: f64);
-    /// One physics step of `dt` (s).
-    fn step(&mut self, dt: f64);
+    fn set_targets(&mut self, physics: &mut Physics, q: &[f64; 5], rate: &[f64; 5], dt: f64);
+    /// What the arm does before rapier steps `dt` (s): whatever it moves outside rapier.
+    fn before_step(&mut self, physics: &mut Physics, dt: f64);
+    /// What the arm takes from rapier's step once it is made.
+    fn after_step(&mut self, physics: &Physics);
     /// The wrench the tool applies to the sensor through the flexure, sensor frame, about its
     /// origin.
-    fn flexure_wrench_s(&self) -> Wrench;
+    fn flexure_wrench_s(&self, physics: &Physics) -> Wrench;
     /// Whether the state is finite.
-    fn is_finite(&self) -> bool;
+    fn is_finite(&self, physics: &Physics) -> bool;
 
     /// Adds the workpiece wall at `base_from_task` with Coulomb friction `friction`.
     fn add_workpiece(
         &mut self,
+        physics: &mut Physics,
         workpiece: &Workpiece,
         base_from_task: Isometry3<f64>,
         friction: f64,
     ) -> Result<(), WorldError> {
-        let (physics, probe) = self.contact_mut();
-        probe.add_wall(physics, workpiece, base_from_task, friction)
+        self.probe_mut()
+            .add_wall(physics, workpiece, base_from_task, friction)
     }
 
     /// The probe's centre as simulated, base frame, m.
-    fn probe_centre_b(&self) -> Point3<f64> {
-        let (physics, probe) = self.contact();
-        probe.centre_b(physics)
+    fn probe_centre_b(&self, physics: &Physics) -> Point3<f64> {
+        self.probe().centre_b(physics)
     }
 
     /// The contact force the wall exerted on the tool over the last step of `dt` (s), base
     /// frame, N.
-    fn contact_force_b(&self, dt: f64) -> Vector3<f64> {
-        let (physics, probe) = self.contact();
-        probe.contact_force_b(physics, dt)
+    fn contact_force_b(&self, physics: &Physics, dt: f64) -> Vector3<f64> {
+        self.probe().contact_force_b(physics, dt)
     }
 }
 
@@ -222,28 +227,23 @@ pub enum WorldError {
         /// Simulated time, s.
         time_s: f64,
     },
+    /// A rig was read, or given a command, while its last motion was still under way: whoever
+    /// holds its world has not stepped it to the end.
+    #[error("t = {time_s:.3} s: the last command's motion has not been stepped to its end")]
+    MotionUnderWay {
+        /// Simulated time, s.
+        time_s: f64,
+    },
     /// A sensor parameter is invalid.
     #[error("sensor: {0}")]
     Sensor(#[from] crate::sensor::SensorConfigError),
 }
 
-/// The simulated rig: arm, tool, sensor and workpiece.
+/// The simulated rig alone in a rapier world of its own: arm, tool, sensor and workpiece. Its
+/// [`HardwareInterface::write`] runs the command's motion before it returns.
 pub struct World {
-    config: WorldConfig,
-    model: ArmModel,
-    arm: Box<dyn SimulatedArm + Send>,
-    sensor: WrenchSensor,
-    base_from_task: Isometry3<f64>,
-    /// Commanded tool-centre position, base frame, m.
-    target_b: Point3<f64>,
-    /// Time since the run started (after settling and tare).
-    clock: SimClock,
-    /// Length of the last physics step, s.
-    last_step_s: f64,
-    physics_steps: u64,
-    /// The encoders minus the commanded joint angles, averaged over the last command's
-    /// physics steps, rad.
-    servo_error_q: [f64; 5],
+    rig: Rig,
+    physics: Physics,
 }
 
 impl World {
@@ -254,114 +254,73 @@ impl World {
         workpiece: &Workpiece,
         start_t: Point3<f64>,
     ) -> Result<Self, WorldError> {
-        config.sensor.validate()?;
-        let model = config.urdf.model()?;
-        let base_from_task = workpiece.base_from_workpiece();
-        check_reach(&model, workpiece, base_from_task, start_t.z)?;
-        let target_b = base_from_task * start_t;
-        let q0 = model
-            .ik_tool_down(target_b, 0.0, crate::robot::Elbow::Up)
-            .map_err(|error| WorldError::Unreachable { time_s: 0.0, error })?;
-        let mut arm: Box<dyn SimulatedArm + Send> = match config.arm {
-            ArmPlant::Chain => Box::new(ChainArm::build(&config, &model, &q0)?),
-            ArmPlant::Multibody => Box::new(MultibodyArm::build(&config, &model, &q0)?),
-        };
-        arm.add_workpiece(workpiece, base_from_task, config.friction)?;
-        let sensor = WrenchSensor::new(config.sensor, config.seed)?;
-        let mut world = Self {
+        let mut physics = Physics::empty(Rig::parameters(&config)?);
+        let rig = Rig::build(
             config,
-            model,
-            arm,
-            sensor,
-            base_from_task,
-            target_b,
-            clock: SimClock::new(),
-            last_step_s: 0.0,
-            physics_steps: 0,
-            servo_error_q: [0.0; 5],
-        };
-        world.settle_and_tare(&q0)?;
+            workpiece,
+            start_t,
+            &mut physics,
+            CollisionSlot::FIRST,
+        )?;
+        let mut world = Self { rig, physics };
+        world.run_motion()?;
         Ok(world)
+    }
+
+    /// Steps the rig's motion under way to its end.
+    fn run_motion(&mut self) -> Result<(), WorldError> {
+        while let Some((_, dt)) = self.rig.steps_left() {
+            if self.rig.before_step(&mut self.physics) {
+                self.physics.parameters.dt = dt as rapier3d::prelude::Real;
+                self.physics.step();
+                self.rig.after_step(&self.physics);
+            }
+        }
+        self.rig.take_outcome().unwrap_or(Ok(()))
     }
 
     /// The sensor's reading before tare (what its ADC holds), sensor frame, about its origin.
     pub fn raw_wrench_s(&self) -> Wrench {
-        self.sensor.raw_reading()
+        self.rig.raw_wrench_s()
     }
 
     /// The pose of every URDF link frame as simulated, base frame (m), by link name: what a
     /// viewer draws.
     pub fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)> {
-        self.arm.link_poses_b()
+        self.rig.link_poses_b(&self.physics)
     }
 
     /// The workpiece frame in the robot base frame.
     pub fn base_from_task(&self) -> Isometry3<f64> {
-        self.base_from_task
+        self.rig.base_from_task()
     }
 
     /// The joint angles as simulated, rad, base to wrist roll: what the encoders read.
     pub fn joint_angles(&self) -> [f64; 5] {
-        self.arm.joint_angles()
+        self.rig.joint_angles()
     }
 
     /// How far the joint servos left the tool centre from where they were commanded over the
-    /// last control period: the encoders' tool centre minus the commanded one, averaged over
-    /// the period's physics steps (a box filter before the period's sampling), task frame,
-    /// m. Mapped from the mean joint-angle error through the tool-centre Jacobian, which is
-    /// exact to first order in errors of micro-radians.
+    /// last control period, task frame, m: [`Rig::servo_tracking_error_t`].
     pub fn servo_tracking_error_t(&self) -> Vector3<f64> {
-        let q = self.arm.joint_angles();
-        let error_b =
-            self.model.tool_centre_jacobian(&q) * nalgebra::Vector5::from(self.servo_error_q);
-        self.base_from_task.inverse_transform_vector(&error_b)
+        self.rig.servo_tracking_error_t()
     }
 
     /// Physics steps taken since the run started.
     pub fn physics_steps(&self) -> u64 {
-        self.physics_steps
+        self.rig.physics_steps()
     }
 
     /// The true force the wall exerts on the tool (from the solver's contact impulses),
     /// task frame, N — the ground truth the sensor reading is compared with.
     pub fn contact_force_t(&self) -> Vector3<f64> {
-        self.base_from_task
-            .inverse_transform_vector(&self.arm.contact_force_b(self.last_step_s))
+        self.rig.contact_force_t()
     }
 
     /// Where the probe's centre really is (the tool body as simulated, flexure deflection and
     /// all), task frame, m — the ground truth behind the encoder-based tool centre.
     pub fn probe_centre_t(&self) -> Point3<f64> {
-        self.base_from_task
-            .inverse_transform_point(&self.arm.probe_centre_b())
-    }
-
-    fn settle_and_tare(&mut self, q0: &[f64; 5]) -> Result<(), WorldError> {
-        let dt = self.config.physics_step_s;
-        let steps = (self.config.settle_s / dt).round().max(1.0) as usize;
-        let mut sum = Wrench::default();
-        let averaged = steps / 3 + 1;
-        for i in 0..steps {
-            self.arm.set_targets(q0, &[0.0; 5], dt);
-            self.arm.step(dt);
-            self.last_step_s = dt;
-            let t = (i + 1) as f64 * dt;
-            self.sensor.step(t, dt, &self.arm.flexure_wrench_s());
-            if i + averaged >= steps {
-                let raw = self.sensor.raw_reading();
-                sum.force += raw.force;
-                sum.torque += raw.torque;
-            }
-            if !self.arm.is_finite() {
-                return Err(WorldError::NonFinite { time_s: t });
-            }
-        }
-        let n = averaged as f64;
-        self.sensor.tare(&Wrench {
-            force: sum.force / n,
-            torque: sum.torque / n,
-        });
-        Ok(())
+        self.rig.probe_centre_t()
     }
 }
 
@@ -379,63 +338,12 @@ impl HardwareInterface for World {
     type Error = WorldError;
 
     fn read(&mut self) -> Result<Measurement, WorldError> {
-        let q = self.arm.joint_angles();
-        let pose = self.model.fk(&q);
-        let task_from_base = self.base_from_task.inverse();
-        Ok(Measurement {
-            time_s: self.clock.now_s(),
-            tool_centre_t: task_from_base * Point3::from(pose.tool_centre.translation.vector),
-            pose_t_s: task_from_base * pose.sensor,
-            wrench_s: self.sensor.reading(),
-        })
+        self.rig.read()
     }
 
     fn write(&mut self, command: &CartesianCommand) -> Result<(), WorldError> {
-        let (steps, dt) = physics_steps(command.duration_s, self.config.physics_step_s);
-        let start = self.target_b;
-        let delta_b = self
-            .base_from_task
-            .transform_vector(&command.displacement_t);
-        let mut previous = self.ik(start)?;
-        let mut error_sum = [0.0; 5];
-        for i in 1..=steps {
-            let target = start + delta_b * (i as f64 / steps as f64);
-            let q = self.ik(target)?;
-            let rate: [f64; 5] = std::array::from_fn(|j| (q[j] - previous[j]) / dt);
-            self.arm.set_targets(&q, &rate, dt);
-            self.arm.step(dt);
-            self.last_step_s = dt;
-            self.clock.advance(1, dt);
-            self.physics_steps += 1;
-            // The sensor's clock started at power-up, before the settling.
-            let sensor_time = self.config.settle_s + self.clock.now_s();
-            self.sensor
-                .step(sensor_time, dt, &self.arm.flexure_wrench_s());
-            if !self.arm.is_finite() {
-                return Err(WorldError::NonFinite {
-                    time_s: self.clock.now_s(),
-                });
-            }
-            let measured = self.arm.joint_angles();
-            for j in 0..5 {
-                error_sum[j] += measured[j] - q[j];
-            }
-            previous = q;
-        }
-        self.servo_error_q = error_sum.map(|sum| sum / steps as f64);
-        self.target_b = start + delta_b;
-        Ok(())
-    }
-}
-
-impl World {
-    fn ik(&self, target_b: Point3<f64>) -> Result<[f64; 5], WorldError> {
-        self.model
-            .ik_tool_down(target_b, 0.0, crate::robot::Elbow::Up)
-            .map_err(|error| WorldError::Unreachable {
-                time_s: self.clock.now_s(),
-                error,
-            })
+        self.rig.write(command)?;
+        self.run_motion()
     }
 }
 

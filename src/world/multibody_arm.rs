@@ -4,7 +4,7 @@
 use nalgebra::Isometry3;
 use rapier3d::prelude::*;
 
-use super::contact::Probe;
+use super::contact::{CollisionSlot, Probe};
 use super::physics::{Physics, UrdfMultibody, flexure_joint, rig_parameters};
 use super::servo::{SERVO_DAMPING, SERVO_STIFFNESS, ServoIntegrators};
 use super::{SimulatedArm, WorldConfig, WorldError};
@@ -16,7 +16,6 @@ use crate::robot::{ArmModel, FIXED_JOINT_NAMES};
 /// its joints servoed by rapier's force-based motors, with the tool on an impulse-joint
 /// flexure in the same rapier world.
 pub struct MultibodyArm {
-    physics: Physics,
     /// Every URDF link by name, with the body that carries it and the link frame in that
     /// body's frame (the tool's body is the flexure-borne probe; `ft_sensor` rides on the
     /// flange).
@@ -33,12 +32,23 @@ pub struct MultibodyArm {
 }
 
 impl MultibodyArm {
-    /// Loads the URDF into rapier with its joints at `q0`, the tool split off onto the
-    /// flexure.
+    /// The rapier world's integration parameters for `config`: the rig's.
+    pub fn parameters(config: &WorldConfig) -> IntegrationParameters {
+        rig_parameters(
+            config.physics_step_s,
+            config.solver_substeps,
+            config.solver_iterations,
+        )
+    }
+
+    /// Loads the URDF into `physics` (made with [`Self::parameters`]) with its joints at
+    /// `q0`, the tool split off onto the flexure, its probe in collision slot `slot`.
     pub fn build(
         config: &WorldConfig,
         model: &ArmModel,
         q0: &[f64; 5],
+        physics: &mut Physics,
+        slot: CollisionSlot,
     ) -> Result<Self, WorldError> {
         let rapier_error = |message: String| WorldError::RapierUrdf {
             file: config.urdf.name(),
@@ -56,10 +66,15 @@ impl MultibodyArm {
         // The sensor body is bolted to the flange: one body, one multibody link fewer.
         let flange_to_sensor = fuse::fuse_fixed_child(&mut robot, sensor_mount)
             .map_err(|e| rapier_error(format!("cannot fuse `{sensor_mount}`: {e}")))?;
-        let loaded = UrdfMultibody::load(&robot, config.urdf.mesh_dir());
+        let loaded = UrdfMultibody::insert(
+            &robot,
+            config.urdf.mesh_dir(),
+            &mut physics.bodies,
+            &mut physics.colliders,
+            &mut physics.multibody_joints,
+        );
         let link_of = |name: &str| {
-            loaded
-                .link(name)
+            UrdfMultibody::link_in(&loaded, name)
                 .ok_or_else(|| rapier_error(format!("link `{name}` was not loaded")))
         };
         let body_of = |name: &str| link_of(name).map(|link| link.body);
@@ -79,33 +94,20 @@ impl MultibodyArm {
             .map(|c| c.handle)
             .ok_or_else(|| rapier_error("link `tool` has no collision shape".to_owned()))?;
         let links = loaded
-            .links
             .iter()
             .map(|(name, link)| (name.clone(), link.body, Isometry3::identity()))
             .chain([("ft_sensor".to_owned(), flange_body, flange_to_sensor)])
             .collect();
 
         let effort = std::array::from_fn(|i| model.joints()[i].limits.effort);
-        let parameters = rig_parameters(
-            config.physics_step_s,
-            config.solver_substeps,
-            config.solver_iterations,
-        );
-        let mut physics = Physics::new(
-            parameters,
-            loaded.bodies,
-            loaded.colliders,
-            loaded.multibody_joints,
-        );
         let probe = Probe::new(
-            &mut physics,
-            tool_body,
-            tool_collider,
+            physics,
+            (tool_body, tool_collider),
             config.flexure_stiffness_n_per_m,
             super::sensor_to_tool_centre(model),
+            slot,
         );
         let mut arm = Self {
-            physics,
             links,
             joint_bodies,
             effort,
@@ -114,16 +116,15 @@ impl MultibodyArm {
             flange_to_sensor,
             probe,
         };
-        arm.set_configuration(model, q0);
-        arm.add_flexure(config);
+        arm.set_configuration(physics, model, q0);
+        arm.add_flexure(physics, config);
         Ok(arm)
     }
 
     /// Places the joints at `q` (rapier has no initial-configuration API: displace the
     /// coordinates, rerun forward kinematics, move the bodies), and the tool on the sensor.
-    fn set_configuration(&mut self, model: &ArmModel, q: &[f64; 5]) {
-        let Some(link) = self
-            .physics
+    fn set_configuration(&mut self, physics: &mut Physics, model: &ArmModel, q: &[f64; 5]) {
+        let Some(link) = physics
             .multibody_joints
             .rigid_body_link(self.joint_bodies[0])
             .copied()
@@ -133,31 +134,27 @@ impl MultibodyArm {
         let assembly: Vec<usize> = self
             .joint_bodies
             .iter()
-            .filter_map(|b| self.physics.multibody_joints.rigid_body_link(*b))
+            .filter_map(|b| physics.multibody_joints.rigid_body_link(*b))
             .filter_map(|l| {
-                self.physics
+                physics
                     .multibody_joints
                     .get_multibody(l.multibody)?
                     .link(l.id)
             })
             .map(|l| l.assembly_id())
             .collect();
-        if let Some(multibody) = self
-            .physics
-            .multibody_joints
-            .get_multibody_mut(link.multibody)
-        {
+        if let Some(multibody) = physics.multibody_joints.get_multibody_mut(link.multibody) {
             let mut displacement: Vec<Real> = vec![0.0; multibody.ndofs()];
             for (dof, angle) in assembly.iter().zip(q) {
                 displacement[*dof] = *angle as Real;
             }
             multibody.apply_displacements(&displacement);
             multibody.generalized_velocity_mut().fill(0.0);
-            multibody.forward_kinematics(&self.physics.bodies, true);
-            multibody.update_rigid_bodies(&mut self.physics.bodies, true);
+            multibody.forward_kinematics(&physics.bodies, true);
+            multibody.update_rigid_bodies(&mut physics.bodies, true);
         }
         let sensor_pose = convert::pose(&model.fk(q).sensor);
-        if let Some(tool) = self.physics.bodies.get_mut(self.probe.body) {
+        if let Some(tool) = physics.bodies.get_mut(self.probe.body) {
             tool.set_body_type(RigidBodyType::Dynamic, true);
             *tool.activation_mut() = RigidBodyActivation::cannot_sleep();
             tool.set_position(sensor_pose, true);
@@ -166,35 +163,44 @@ impl MultibodyArm {
 
     /// The flexure: three linear springs of stiffness k (rotations locked) between the
     /// sensor face and the tool, critically-ish damped with the tool's mass.
-    fn add_flexure(&mut self, config: &WorldConfig) {
+    fn add_flexure(&mut self, physics: &mut Physics, config: &WorldConfig) {
         let k = config.flexure_stiffness_n_per_m;
-        let mass = self
-            .physics
+        let mass = physics
             .bodies
             .get(self.probe.body)
             .map_or(0.1, |b| b.mass() as f64);
         let c = 2.0 * config.flexure_damping_ratio * (k * mass).sqrt();
         let joint = flexure_joint(k, c, convert::pose(&self.flange_to_sensor));
-        self.physics
+        physics
             .impulse_joints
             .insert(self.flange_body, self.probe.body, joint, true);
     }
 }
 
 impl SimulatedArm for MultibodyArm {
-    fn contact(&self) -> (&Physics, &Probe) {
-        (&self.physics, &self.probe)
+    fn probe(&self) -> &Probe {
+        &self.probe
     }
 
-    fn contact_mut(&mut self) -> (&mut Physics, &mut Probe) {
-        (&mut self.physics, &mut self.probe)
+    fn probe_mut(&mut self) -> &mut Probe {
+        &mut self.probe
     }
 
-    fn link_poses_b(&self) -> Vec<(&str, Isometry3<f64>)> {
+    fn bodies(&self) -> Vec<RigidBodyHandle> {
+        let mut bodies: Vec<RigidBodyHandle> = Vec::new();
+        for (_, body, _) in &self.links {
+            if !bodies.contains(body) {
+                bodies.push(*body);
+            }
+        }
+        bodies
+    }
+
+    fn link_poses_b(&self, physics: &Physics) -> Vec<(&str, Isometry3<f64>)> {
         self.links
             .iter()
             .filter_map(|(name, handle, body_to_link)| {
-                let body = self.physics.bodies.get(*handle)?;
+                let body = physics.bodies.get(*handle)?;
                 Some((
                     name.as_str(),
                     convert::isometry(body.position()) * body_to_link,
@@ -203,13 +209,13 @@ impl SimulatedArm for MultibodyArm {
             .collect()
     }
 
-    fn joint_angles(&self) -> [f64; 5] {
+    fn joint_angles(&self, physics: &Physics) -> [f64; 5] {
         std::array::from_fn(|i| {
-            self.physics
+            physics
                 .multibody_joints
                 .rigid_body_link(self.joint_bodies[i])
                 .and_then(|l| {
-                    self.physics
+                    physics
                         .multibody_joints
                         .get_multibody(l.multibody)?
                         .link(l.id)
@@ -218,20 +224,18 @@ impl SimulatedArm for MultibodyArm {
         })
     }
 
-    fn set_targets(&mut self, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
-        let measured = self.joint_angles();
+    fn set_targets(&mut self, physics: &mut Physics, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
+        let measured = self.joint_angles(physics);
         let targets = self.integrators.targets(q, rate, &measured, dt);
         for i in 0..5 {
-            let Some(link) = self
-                .physics
+            let Some(link) = physics
                 .multibody_joints
                 .rigid_body_link(self.joint_bodies[i])
                 .copied()
             else {
                 continue;
             };
-            let Some(link) = self
-                .physics
+            let Some(link) = physics
                 .multibody_joints
                 .get_multibody_mut(link.multibody)
                 .and_then(|m| m.link_mut(link.id))
@@ -252,20 +256,20 @@ impl SimulatedArm for MultibodyArm {
         }
     }
 
-    fn step(&mut self, dt: f64) {
-        self.physics.parameters.dt = dt as Real;
-        self.physics.step();
-    }
+    /// rapier's motors carry the arm: nothing to do outside rapier's step.
+    fn before_step(&mut self, _physics: &mut Physics, _dt: f64) {}
 
-    fn flexure_wrench_s(&self) -> Wrench {
-        let Some(flange) = self.physics.bodies.get(self.flange_body) else {
+    fn after_step(&mut self, _physics: &Physics) {}
+
+    fn flexure_wrench_s(&self, physics: &Physics) -> Wrench {
+        let Some(flange) = physics.bodies.get(self.flange_body) else {
             return Wrench::default();
         };
         let sensor_b = convert::isometry(flange.position()) * self.flange_to_sensor;
-        self.probe.flexure_wrench_s(&self.physics, &sensor_b)
+        self.probe.flexure_wrench_s(physics, &sensor_b)
     }
 
-    fn is_finite(&self) -> bool {
-        self.probe.is_finite(&self.physics)
+    fn is_finite(&self, physics: &Physics) -> bool {
+        self.probe.is_finite(physics)
     }
 }

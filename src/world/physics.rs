@@ -62,6 +62,40 @@ impl Physics {
         }
     }
 
+    /// A world of these integration parameters with nothing in it yet.
+    pub fn empty(parameters: IntegrationParameters) -> Self {
+        Self::new(
+            parameters,
+            RigidBodySet::new(),
+            ColliderSet::new(),
+            MultibodyJointSet::new(),
+        )
+    }
+
+    /// Removes `body` with its colliders and the joints attached to it.
+    pub fn remove_body(&mut self, body: RigidBodyHandle) {
+        self.bodies.remove(
+            body,
+            &mut self.islands,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            true,
+        );
+    }
+
+    /// Removes `collider`, one attached to no body (a fixed wall).
+    pub fn remove_collider(&mut self, collider: ColliderHandle) {
+        self.colliders.remove(
+            collider,
+            &mut self.islands,
+            &mut self.bodies,
+            &mut self.soft_bodies,
+            false,
+        );
+    }
+
     /// One step of `parameters.dt` under gravity.
     pub fn step(&mut self) {
         self.pipeline.step(
@@ -97,8 +131,35 @@ pub struct UrdfMultibody {
 }
 
 impl UrdfMultibody {
-    /// Loads `robot`, its meshes relative to `mesh_dir`.
+    /// Loads `robot`, its meshes relative to `mesh_dir`, into sets of its own.
     pub fn load(robot: &urdf_rs::Robot, mesh_dir: &Path) -> Self {
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let links = Self::insert(
+            robot,
+            mesh_dir,
+            &mut bodies,
+            &mut colliders,
+            &mut multibody_joints,
+        );
+        Self {
+            bodies,
+            colliders,
+            multibody_joints,
+            links,
+        }
+    }
+
+    /// Loads `robot`, its meshes relative to `mesh_dir`, into the given sets; returns every
+    /// loaded link, by URDF name, with its handles, in loading order.
+    pub fn insert(
+        robot: &urdf_rs::Robot,
+        mesh_dir: &Path,
+        bodies: &mut RigidBodySet,
+        colliders: &mut ColliderSet,
+        multibody_joints: &mut MultibodyJointSet,
+    ) -> Vec<(String, UrdfLinkHandle)> {
         let options = UrdfLoaderOptions {
             make_roots_fixed: true,
             ..UrdfLoaderOptions::default()
@@ -109,13 +170,10 @@ impl UrdfMultibody {
             .iter()
             .map(|l| robot.links[l.urdf_link_index].name.clone())
             .collect();
-        let mut bodies = RigidBodySet::new();
-        let mut colliders = ColliderSet::new();
-        let mut multibody_joints = MultibodyJointSet::new();
         let handles = urdf_robot.insert_using_multibody_joints(
-            &mut bodies,
-            &mut colliders,
-            &mut multibody_joints,
+            bodies,
+            colliders,
+            multibody_joints,
             UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
         );
         for link in &handles.links {
@@ -123,20 +181,23 @@ impl UrdfMultibody {
                 *body.activation_mut() = RigidBodyActivation::cannot_sleep();
             }
         }
-        Self {
-            bodies,
-            colliders,
-            multibody_joints,
-            links: names.into_iter().zip(handles.links).collect(),
-        }
+        names.into_iter().zip(handles.links).collect()
+    }
+
+    /// The handles of the loaded link `name` among `links`, as [`Self::insert`] returns them.
+    pub fn link_in<'a>(
+        links: &'a [(String, UrdfLinkHandle)],
+        name: &str,
+    ) -> Option<&'a UrdfLinkHandle> {
+        links
+            .iter()
+            .find(|(link, _)| link == name)
+            .map(|(_, handles)| handles)
     }
 
     /// The handles of the loaded link `name`.
     pub fn link(&self, name: &str) -> Option<&UrdfLinkHandle> {
-        self.links
-            .iter()
-            .find(|(link, _)| link == name)
-            .map(|(_, handles)| handles)
+        Self::link_in(&self.links, name)
     }
 }
 
