@@ -12,6 +12,7 @@ pub mod clock;
 pub mod equivalence;
 pub mod law_bench;
 pub mod link;
+pub mod lockstep;
 pub mod output;
 pub mod parallel;
 pub mod plant;

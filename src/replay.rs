@@ -122,6 +122,33 @@ pub fn replay_with(
         .collect()
 }
 
+/// The first controller `source` makes for `scenario`'s run on a plant of its own: what one
+/// sweep variant is.
+pub fn run_first(scenario: &Scenario, source: &dyn ControllerSource) -> Result<LawRun, String> {
+    first_controller(scenario, source).and_then(|controller| alone(scenario, controller))
+}
+
+/// The first controller `source` makes for `scenario`.
+pub fn first_controller(
+    scenario: &Scenario,
+    source: &dyn ControllerSource,
+) -> Result<BoxedController, String> {
+    source
+        .controllers(scenario)?
+        .into_iter()
+        .next()
+        .ok_or_else(|| "the controller source made no controller".to_owned())
+}
+
+/// `controller`'s run of `scenario` on a plant of its own.
+pub fn alone(scenario: &Scenario, controller: BoxedController) -> Result<LawRun, String> {
+    replay_with(scenario, vec![controller], &mut ())
+        .map_err(|error| error.to_string())?
+        .into_iter()
+        .next()
+        .ok_or_else(|| "the replay made no run".to_owned())
+}
+
 /// The plant of a scenario, of either kind, behind the one hardware interface.
 pub enum ScenarioPlant {
     /// `[plant] kind = "ideal"`: the spring wall.

@@ -180,19 +180,10 @@ where
         controller.setpoint_n(),
         max_duration_s,
     );
-    while let Ok(measurement) = session.read() {
-        match panic::catch_unwind(AssertUnwindSafe(|| controller.update(&measurement))) {
-            Ok(step) => {
-                if let Ok(row) = session.apply(&step) {
-                    let row = *row;
-                    observe(&row, &**session.hardware());
-                }
-            }
-            Err(payload) => session.fail(RunEnd::Controller(format!(
-                "panicked at t = {:.3} s: {}",
-                measurement.time_s,
-                panic_message(payload.as_ref())
-            ))),
+    while let Some(step) = session.decide(controller) {
+        if let Ok(row) = session.apply(&step) {
+            let row = *row;
+            observe(&row, &**session.hardware());
         }
     }
     session.into_record()
@@ -212,6 +203,8 @@ pub struct Session<H> {
     rows: Vec<TraceRow>,
     /// The measurement read and not yet answered, with the ground truth at it.
     pending: Option<Reading>,
+    /// A step accepted for the hardware and not yet completed, with the reading it answers.
+    in_flight: Option<(Reading, ControlStep)>,
     end: Option<RunEnd>,
 }
 
@@ -251,6 +244,7 @@ where
             // Grown as the run goes: a run that finishes early never holds its limit's rows.
             rows: Vec::new(),
             pending: None,
+            in_flight: None,
             end: end.map(RunEnd::Controller),
         }
     }
@@ -293,37 +287,73 @@ where
         Some(measurement)
     }
 
+    /// Reads the next measurement and asks `controller` for its answer: `None` once the run
+    /// has ended, or ends now (the hardware failed, the time is up, the controller panicked).
+    pub fn decide(&mut self, controller: &mut dyn Controller) -> Option<ControlStep> {
+        let measurement = self.read().ok()?;
+        match panic::catch_unwind(AssertUnwindSafe(|| controller.update(&measurement))) {
+            Ok(step) => Some(step),
+            Err(payload) => {
+                self.fail(RunEnd::Controller(format!(
+                    "panicked at t = {:.3} s: {}",
+                    measurement.time_s,
+                    panic_message(payload.as_ref())
+                )));
+                None
+            }
+        }
+    }
+
     /// Applies `step`, the answer to the last measurement read: checks its command, writes
     /// it to the hardware and records the period. A step whose phase finishes or stops ends
     /// the run after it is recorded; a command the rig cannot apply ends it unapplied.
     pub fn apply(&mut self, step: &ControlStep) -> Result<&TraceRow, &RunEnd> {
-        if self.record_step(step) {
-            Ok(self.rows.last().expect("a recorded step is the last row"))
-        } else {
-            Err(self.ended())
-        }
+        let Some(command) = self.accept(step) else {
+            return Err(self.ended());
+        };
+        let written = self.hardware.write(&command);
+        self.complete(written)
     }
 
-    /// Applies and records `step`; `false` when the run has ended, or ends now unapplied.
-    fn record_step(&mut self, step: &ControlStep) -> bool {
+    /// The first half of [`Self::apply`], for a driver that carries the command out itself
+    /// (several rigs stepped in lockstep): checks `step`, the answer to the last measurement
+    /// read, and returns the command to write, holding the step until [`Self::complete`].
+    /// `None` when the run has ended, or ends now unapplied.
+    pub fn accept(&mut self, step: &ControlStep) -> Option<CartesianCommand> {
         if self.end.is_some() {
-            return false;
+            return None;
         }
         let Some(reading) = self.pending.take() else {
             let reason = "applied a step with no measurement read before it".to_owned();
             self.fail(RunEnd::Controller(reason));
-            return false;
+            return None;
         };
-        let measurement = &reading.measurement;
         if let Err(reason) = check_command(&step.command, self.period_s) {
-            let reason = format!("its command at t = {:.3} s {reason}", measurement.time_s);
+            let time_s = reading.measurement.time_s;
+            let reason = format!("its command at t = {time_s:.3} s {reason}");
             self.fail(RunEnd::Controller(reason));
-            return false;
+            return None;
         }
-        if let Err(error) = self.hardware.write(&step.command) {
+        self.in_flight = Some((reading, *step));
+        Some(step.command)
+    }
+
+    /// The second half of [`Self::apply`]: how writing the accepted step's command went.
+    /// Records the period if it was written; a hardware error ends the run unrecorded.
+    pub fn complete(&mut self, written: Result<(), H::Error>) -> Result<&TraceRow, &RunEnd> {
+        if self.end.is_some() {
+            return Err(self.ended());
+        }
+        let Some((reading, step)) = self.in_flight.take() else {
+            let reason = "completed a step that was never accepted".to_owned();
+            self.fail(RunEnd::Controller(reason));
+            return Err(self.ended());
+        };
+        if let Err(error) = written {
             self.fail(RunEnd::Hardware(error.to_string()));
-            return false;
+            return Err(self.ended());
         }
+        let measurement = &reading.measurement;
         self.rows.push(TraceRow {
             time_s: step.time_s,
             phase: step.phase.kind(),
@@ -344,7 +374,7 @@ where
             Phase::Stopped(reason) => self.end = Some(RunEnd::Stopped(reason)),
             _ => {}
         }
-        true
+        Ok(self.rows.last().expect("a recorded step is the last row"))
     }
 
     /// Ends the run for a reason of the caller's (a controller that failed), unless it has
@@ -380,6 +410,12 @@ where
     /// The hardware the run drives.
     pub fn hardware(&self) -> &H {
         &self.hardware
+    }
+
+    /// The hardware the run drives, for a driver that steps it itself between
+    /// [`Self::accept`] and [`Self::complete`].
+    pub fn hardware_mut(&mut self) -> &mut H {
+        &mut self.hardware
     }
 
     /// The record so far: a run still going is [`RunEnd::Unfinished`] at its last period.

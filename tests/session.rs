@@ -2,7 +2,7 @@
 //! keys (`Scenario::with_changes`): what the Python package's `Rig` and `with_changes` are
 //! built on.
 
-use scorbot_sim::controller::{CartesianCommand, ControlStep, Measurement, Phase};
+use scorbot_sim::controller::{BoxedController, CartesianCommand, ControlStep, Measurement, Phase};
 use scorbot_sim::replay;
 use scorbot_sim::runner::{self, RunEnd, Session};
 use scorbot_sim::scenario::{Scenario, ScenarioError};
@@ -14,23 +14,36 @@ fn fig08_ideal() -> Scenario {
         .unwrap()
 }
 
-#[test]
-fn a_session_stepped_by_hand_records_what_the_run_loop_records() {
-    let scenario = fig08_ideal();
+/// The run loop's record of `scenario`'s own controller, and a fresh controller with a
+/// session of its own on a fresh plant, to step the same run by hand.
+fn looped_and_by_hand(
+    scenario: &Scenario,
+) -> (
+    runner::RunRecord,
+    BoxedController,
+    Session<replay::ScenarioPlant>,
+) {
     let mut controller = scenario.controllers().remove(0);
     let looped = runner::run(
         controller.as_mut(),
-        &mut replay::plant(&scenario).unwrap(),
+        &mut replay::plant(scenario).unwrap(),
         scenario.max_duration_s,
         |_, _| {},
     );
-    let mut controller = scenario.controllers().remove(0);
-    let mut session = Session::new(
-        replay::plant(&scenario).unwrap(),
+    let controller = scenario.controllers().remove(0);
+    let session = Session::new(
+        replay::plant(scenario).unwrap(),
         controller.period_s(),
         controller.setpoint_n(),
         scenario.max_duration_s,
     );
+    (looped, controller, session)
+}
+
+#[test]
+fn a_session_stepped_by_hand_records_what_the_run_loop_records() {
+    let scenario = fig08_ideal();
+    let (looped, mut controller, mut session) = looped_and_by_hand(&scenario);
     while let Ok(measurement) = session.read() {
         // Reading again before answering gives the same measurement.
         assert_eq!(session.read().ok(), Some(measurement));
@@ -146,4 +159,53 @@ fn changed_keys_are_validated_as_a_file_is_and_errors_name_the_file_and_the_key(
         }) => assert_eq!((key, message), (file_key, file_message)),
         other => panic!("expected the file to be refused, got {other:?}"),
     }
+}
+
+#[test]
+fn a_step_accepted_written_and_completed_by_hand_records_what_apply_records() {
+    use scorbot_sim::controller::HardwareInterface;
+    let scenario = fig08_ideal();
+    let (looped, mut controller, mut session) = looped_and_by_hand(&scenario);
+    while let Some(step) = session.decide(controller.as_mut()) {
+        let Some(command) = session.accept(&step) else {
+            break;
+        };
+        // Nothing is recorded until the write is completed.
+        let rows = session.rows().len();
+        let written = session.hardware_mut().write(&command);
+        assert_eq!(session.rows().len(), rows);
+        let _ = session.complete(written);
+    }
+    assert_eq!(session.into_record(), looped);
+}
+
+#[test]
+fn completing_a_step_never_accepted_or_written_wrong_ends_the_run() {
+    let scenario = fig08_ideal();
+    let period = scenario.period_s();
+    let new_session = || {
+        let plant = replay::plant(&scenario).unwrap();
+        Session::new(plant, period, scenario.setpoint_n(), 1.0)
+    };
+    let mut session = new_session();
+    assert!(session.complete(Ok(())).is_err());
+    assert!(
+        matches!(session.end(), Some(RunEnd::Controller(reason)) if reason.contains("never accepted")),
+        "{:?}",
+        session.end()
+    );
+    assert!(session.rows().is_empty());
+
+    let mut session = new_session();
+    let m = session.read().unwrap();
+    let hold = ControlStep::from_command(&m, 5.0, Phase::Approach, CartesianCommand::hold(period));
+    assert!(session.accept(&hold).is_some());
+    let failed = Err(scorbot_sim::world::WorldError::NonFinite { time_s: 0.01 });
+    assert!(session.complete(failed).is_err());
+    assert!(
+        matches!(session.end(), Some(RunEnd::Hardware(message)) if message.contains("not finite")),
+        "{:?}",
+        session.end()
+    );
+    assert!(session.rows().is_empty(), "a failed write records nothing");
 }
