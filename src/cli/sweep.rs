@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::stdout::{out, outln};
 use super::{EXIT_BAD_INPUT, EXIT_NOTHING_FOUND, EXIT_RUN_FAILED, bad_input};
+use crate::lockstep;
 use crate::parallel;
 use crate::replay::ControllerSource;
 use crate::sweep::{self, SweepDir, SweepSpec, array_syntax};
@@ -38,14 +39,19 @@ pub enum SweepCommand {
         #[arg(long)]
         index: Option<usize>,
     },
-    /// Run every variant not done yet on this machine's cores; stop it and run it again, and
-    /// it carries on.
+    /// Run every variant not done yet on this machine's cores, up to --batch of them at a
+    /// time in one rapier world on each (each result as it is alone, bit for bit); stop it
+    /// and run it again, and it carries on.
     Run {
         /// The sweep folder.
         dir: PathBuf,
         /// Worker threads. Default: the available cores.
         #[arg(long)]
         jobs: Option<usize>,
+        /// Variants stepped together in one rapier world per worker, 1 to 16 (1: each in a
+        /// world of its own, as run-one runs it).
+        #[arg(long, default_value_t = lockstep::MAX_BATCH, value_parser = batch_size)]
+        batch: usize,
     },
     /// Print how many variants are done (passed or not), could not run and are missing, with
     /// the indices that could not run and the missing ones in array syntax for
@@ -79,7 +85,9 @@ pub fn sweep(
     match command {
         SweepCommand::Plan { sweep, out } => plan(&sweep, &out, &exe),
         SweepCommand::RunOne { dir, index } => run_one(&dir, index, source),
-        SweepCommand::Run { dir, jobs } => run(&dir, jobs.unwrap_or(jobs_default), source),
+        SweepCommand::Run { dir, jobs, batch } => {
+            run(&dir, jobs.unwrap_or(jobs_default), batch, source)
+        }
         SweepCommand::Status { dir } => status(&dir),
         SweepCommand::Report { dir } => report(&dir, &exe),
         SweepCommand::Compare { dirs } => compare(&dirs, &exe),
@@ -151,6 +159,17 @@ fn run_one(dir: &Path, index: Option<usize>, source: &dyn ControllerSource) -> E
     }
 }
 
+/// A `--batch` value: 1 to [`lockstep::MAX_BATCH`].
+fn batch_size(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(size) if (1..=lockstep::MAX_BATCH).contains(&size) => Ok(size),
+        _ => Err(format!(
+            "{text:?} is not a batch size from 1 to {}",
+            lockstep::MAX_BATCH
+        )),
+    }
+}
+
 /// The index an engine set, or why the variable holds no index.
 fn index_from_environment() -> Option<Result<usize, String>> {
     INDEX_VARIABLES.iter().find_map(|name| {
@@ -164,7 +183,7 @@ fn index_from_environment() -> Option<Result<usize, String>> {
     })
 }
 
-fn run(dir: &Path, jobs: usize, source: &dyn ControllerSource) -> ExitCode {
+fn run(dir: &Path, jobs: usize, batch: usize, source: &dyn ControllerSource) -> ExitCode {
     let sweep = match open(dir) {
         Ok(sweep) => sweep,
         Err(code) => return code,
@@ -180,23 +199,32 @@ fn run(dir: &Path, jobs: usize, source: &dyn ControllerSource) -> ExitCode {
     );
     progress.set_position(already as u64);
     let (passed, failed) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let errors = parallel::map(&todo, jobs, |&index| {
-        let outcome = sweep.run_one(index, source);
-        match &outcome {
-            Ok((result, _)) if result.pass => {
-                passed.fetch_add(1, Ordering::Relaxed);
+    // One share of the variants per worker, each share stepped `batch` at a time in its
+    // worker's world, results kept as each variant ends.
+    let workers = jobs.clamp(1, todo.len().max(1));
+    let shares: Vec<&[usize]> = todo.chunks(todo.len().div_ceil(workers).max(1)).collect();
+    let errors = parallel::map(&shares, workers, |share| {
+        let mut first_error = None;
+        sweep.run_batch(share, source, batch, |_, outcome| {
+            match &outcome {
+                Ok((result, _)) if result.pass => {
+                    passed.fetch_add(1, Ordering::Relaxed);
+                }
+                _ => {
+                    failed.fetch_add(1, Ordering::Relaxed);
+                }
             }
-            _ => {
-                failed.fetch_add(1, Ordering::Relaxed);
+            progress.set_message(format!(
+                "this run: {} passed, {} not",
+                passed.load(Ordering::Relaxed),
+                failed.load(Ordering::Relaxed)
+            ));
+            progress.inc(1);
+            if let Err(error) = outcome {
+                first_error.get_or_insert(error.to_string());
             }
-        }
-        progress.set_message(format!(
-            "this run: {} passed, {} not",
-            passed.load(Ordering::Relaxed),
-            failed.load(Ordering::Relaxed)
-        ));
-        progress.inc(1);
-        outcome.err().map(|e| e.to_string())
+        });
+        first_error
     });
     progress.finish();
     if let Some(error) = errors.into_iter().flatten().next() {

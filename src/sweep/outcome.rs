@@ -9,9 +9,10 @@ use serde::{Deserialize, Serialize};
 
 use super::plan::{MANIFEST, SWEEP, Variant, scenario_file};
 use super::spec::{PassCriterion, SweepSpec};
+use crate::lockstep;
 use crate::output::{self, OutputError};
 use crate::qualify;
-use crate::replay::{ControllerSource, LawRun, replay_with};
+use crate::replay::{ControllerSource, LawRun, run_first};
 use crate::runner::RunEnd;
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -252,14 +253,57 @@ impl SweepDir {
     }
 
     /// Runs variant `index` from its scenario file with the controllers `source` makes, unless
-    /// it is done; returns its result and whether it ran now. A controller that cannot be
-    /// made, or that fails the rig (a panic, a command the rig cannot apply), counts as a run
-    /// that could not be made.
+    /// it is done, on a plant of its own; returns its result and whether it ran now. A
+    /// controller that cannot be made, or that fails the rig (a panic, a command the rig cannot
+    /// apply), counts as a run that could not be made.
     pub fn run_one(
         &self,
         index: usize,
         source: &dyn ControllerSource,
     ) -> Result<(VariantResult, bool), OutcomeError> {
+        if let Some(done) = self.done(index)? {
+            return Ok((done, false));
+        }
+        let run = self
+            .prepared(index)?
+            .and_then(|scenario| run_first(&scenario, source));
+        Ok((self.keep(index, run)?, true))
+    }
+
+    /// Runs the variants `indices` as [`Self::run_one`] does, but up to `batch` of them at a
+    /// time in one rapier world ([`lockstep`]: each result the same as alone, bit for bit),
+    /// handing each result to `done` as it is kept, with whether it ran now.
+    pub fn run_batch(
+        &self,
+        indices: &[usize],
+        source: &dyn ControllerSource,
+        batch: usize,
+        mut done: impl FnMut(usize, Result<(VariantResult, bool), OutcomeError>),
+    ) {
+        let mut todo = Vec::new();
+        let mut scenarios = Vec::new();
+        for &index in indices {
+            match self.done(index) {
+                Ok(Some(result)) => done(index, Ok((result, false))),
+                Err(error) => done(index, Err(error)),
+                Ok(None) => match self.prepared(index) {
+                    Err(error) => done(index, Err(error)),
+                    Ok(Err(error)) => done(index, self.keep(index, Err(error)).map(|r| (r, true))),
+                    Ok(Ok(scenario)) => {
+                        todo.push(index);
+                        scenarios.push(scenario);
+                    }
+                },
+            }
+        }
+        lockstep::replay_first(&scenarios, source, batch, |k, run| {
+            let index = todo[k];
+            done(index, self.keep(index, run).map(|result| (result, true)));
+        });
+    }
+
+    /// Variant `index`'s result if it is done; an error if there is no such variant.
+    fn done(&self, index: usize) -> Result<Option<VariantResult>, OutcomeError> {
         if index >= self.sweep.count {
             return Err(OutcomeError::NoSuchIndex {
                 dir: self.dir.clone(),
@@ -267,30 +311,27 @@ impl SweepDir {
                 count: self.sweep.count,
             });
         }
-        if let Some(done) = self.result(index) {
-            return Ok((done, false));
-        }
+        Ok(self.result(index))
+    }
+
+    /// Variant `index`'s scenario as it runs (qualified first if the sweep says so), or why
+    /// its run cannot be made; an error if its file is bad input.
+    fn prepared(&self, index: usize) -> Result<Result<Scenario, String>, OutcomeError> {
         let scenario = Scenario::load(&self.dir.join(scenario_file(index)))?;
-        let qualified = if self.sweep.qualify {
+        Ok(if self.sweep.qualify {
             qualified(&scenario)
         } else {
             Ok(scenario)
-        };
-        let runs = qualified
-            .and_then(|scenario| {
-                source
-                    .controllers(&scenario)
-                    .map(|controllers| (scenario, controllers))
-            })
-            .and_then(|(scenario, controllers)| {
-                replay_with(&scenario, controllers, &mut ()).map_err(|error| error.to_string())
-            })
-            .and_then(|runs| {
-                runs.into_iter()
-                    .next()
-                    .ok_or_else(|| "the controller source made no controller".to_owned())
-            });
-        let result = match runs {
+        })
+    }
+
+    /// Judges variant `index`'s `run` and writes its result whole.
+    fn keep(
+        &self,
+        index: usize,
+        run: Result<LawRun, String>,
+    ) -> Result<VariantResult, OutcomeError> {
+        let result = match run {
             Ok(run) => judge(index, &run, &self.sweep.pass),
             Err(error) => VariantResult::could_not_run(index, error),
         };
@@ -301,7 +342,7 @@ impl SweepDir {
             output::create_dir(folder)?;
         }
         output::write_atomically(&path, |out| out.write_all(text.as_bytes()))?;
-        Ok((result, true))
+        Ok(result)
     }
 
     /// Every variant's state: done (with a result), failed (its run could not be made) or
