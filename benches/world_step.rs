@@ -35,7 +35,8 @@ use scorbot_sim::replay::{self, LawRun};
 use scorbot_sim::scenario::Scenario;
 use scorbot_sim::trace::{Recorder, RecordingTarget};
 use scorbot_sim::world::{
-    ArmPlant, Physics, UrdfMultibody, flexure_springs, fuse_fixed_child, rig_parameters,
+    ArmPlant, CollisionSlot, Physics, UrdfMultibody, WorldBatch, flexure_springs, fuse_fixed_child,
+    rig_parameters,
 };
 
 fn urdf_path() -> std::path::PathBuf {
@@ -186,7 +187,7 @@ impl ContactOnly {
     const PRESS_M: f64 = 0.55 * 9.806_65 / 5000.0;
     /// The most copies one world holds: a probe and its wall take a collision group each of
     /// rapier's 32.
-    const MAX_COPIES: usize = 16;
+    const MAX_COPIES: usize = CollisionSlot::COUNT;
 
     /// `copies` rigs (1 to [`Self::MAX_COPIES`]) with the wall built as `wall`.
     fn load(wall: WallShape, copies: usize) -> Self {
@@ -261,14 +262,7 @@ impl ContactOnly {
         let mut colliders = ColliderSet::new();
         let (mut sensors, mut probes) = (Vec::new(), Vec::new());
         for copy in 0..copies {
-            let groups = |member: usize, filter: usize| {
-                InteractionGroups::new(
-                    Group::from_bits_truncate(1 << member),
-                    Group::from_bits_truncate(1 << filter),
-                    InteractionTestMode::And,
-                )
-            };
-            let (probe_group, wall_group) = (copy, Self::MAX_COPIES + copy);
+            let slot = CollisionSlot::new(copy).expect("at most MAX_COPIES copies");
             let sensor = bodies.insert(
                 RigidBodyBuilder::kinematic_position_based()
                     .translation(start)
@@ -285,7 +279,7 @@ impl ContactOnly {
                 .mass(mass as Real)
                 .friction(config.friction as Real)
                 .friction_combine_rule(CoefficientCombineRule::Min)
-                .collision_groups(groups(probe_group, wall_group))
+                .collision_groups(slot.probe_groups())
                 .build();
             colliders.insert_with_parent(probe_collider, probe, &mut bodies);
             for (pose, shape) in &parts {
@@ -293,7 +287,7 @@ impl ContactOnly {
                     .position(*pose)
                     .friction(config.friction as Real)
                     .friction_combine_rule(CoefficientCombineRule::Min)
-                    .collision_groups(groups(wall_group, probe_group))
+                    .collision_groups(slot.wall_groups())
                     .build();
                 colliders.insert(wall);
             }
@@ -408,13 +402,14 @@ fn median_and_spread(mut values: Vec<f64>) -> (f64, f64, f64) {
 }
 
 /// The contact floors the summary times: each wall of [`WallShape::ALL`] alone, then the
-/// compound wall's rig in several copies stepped as one rapier world.
+/// compound wall's rig in several copies stepped as one rapier world: as many as a sweep puts
+/// in one ([`WorldBatch::CAPACITY`]), and as many as the collision groups allow.
 fn summary_floors() -> Vec<(WallShape, usize)> {
     WallShape::ALL
         .into_iter()
         .map(|wall| (wall, 1))
         .chain([
-            (WallShape::Compound, 4),
+            (WallShape::Compound, WorldBatch::CAPACITY),
             (WallShape::Compound, ContactOnly::MAX_COPIES),
         ])
         .collect()
