@@ -48,7 +48,7 @@ pub enum SweepCommand {
         /// Worker threads. Default: the available cores.
         #[arg(long)]
         jobs: Option<usize>,
-        /// Variants stepped together in one rapier world per worker, 1 to 16 (1: each in a
+        /// Variants stepped together in one rapier world per worker, 1 to 3 (1: each in a
         /// world of its own, as run-one runs it).
         #[arg(long, default_value_t = lockstep::MAX_BATCH, value_parser = batch_size)]
         batch: usize,

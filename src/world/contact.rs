@@ -5,9 +5,9 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 
-use super::{Physics, WorldError, convert};
+use super::{Physics, convert};
 use crate::controller::Wrench;
-use crate::workpiece::{TOOL_COLLISION_GROUP, WORKPIECE_COLLISION_GROUP, Workpiece};
+use crate::workpiece::{TOOL_COLLISION_GROUP, WORKPIECE_COLLISION_GROUP};
 
 /// Which collision-group bits a rig's probe and wall carry in a rapier world: rig `k` of a
 /// world shared by several takes the workpiece's and the tool's bits shifted by `2k`, so
@@ -91,17 +91,18 @@ impl Probe {
         }
     }
 
-    /// Adds the workpiece wall as a fixed collider at `base_from_task`, with Coulomb
-    /// friction `friction` against the probe: both colliders carry μ and combine by `Min`,
-    /// so the pair's coefficient is μ exactly (one coefficient, no static/dynamic split).
+    /// Adds the workpiece wall, `shape` in the workpiece frame
+    /// ([`crate::workpiece::Workpiece::wall_collider_shape`]), as a fixed collider at `base_from_task`, with
+    /// Coulomb friction `friction` against the probe: both colliders carry μ and combine by
+    /// `Min`, so the pair's coefficient is μ exactly (one coefficient, no static/dynamic
+    /// split).
     pub fn add_wall(
         &mut self,
         physics: &mut Physics,
-        workpiece: &Workpiece,
+        shape: SharedShape,
         base_from_task: Isometry3<f64>,
         friction: f64,
-    ) -> Result<(), WorldError> {
-        let shape = workpiece.wall_collider_shape()?;
+    ) {
         let collider = ColliderBuilder::new(shape)
             .position(convert::pose(&base_from_task))
             .collision_groups(self.slot.wall_groups())
@@ -113,7 +114,6 @@ impl Probe {
             tool.set_friction(friction as Real);
             tool.set_friction_combine_rule(CoefficientCombineRule::Min);
         }
-        Ok(())
     }
 
     /// The wrench the tool applies to the sensor through the flexure, in the sensor frame

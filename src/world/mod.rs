@@ -108,16 +108,17 @@ trait SimulatedArm {
     /// Whether the state is finite.
     fn is_finite(&self, physics: &Physics) -> bool;
 
-    /// Adds the workpiece wall at `base_from_task` with Coulomb friction `friction`.
-    fn add_workpiece(
+    /// Adds the workpiece wall, `shape` in the workpiece frame, at `base_from_task` with
+    /// Coulomb friction `friction`.
+    fn add_wall(
         &mut self,
         physics: &mut Physics,
-        workpiece: &Workpiece,
+        shape: rapier3d::prelude::SharedShape,
         base_from_task: Isometry3<f64>,
         friction: f64,
-    ) -> Result<(), WorldError> {
+    ) {
         self.probe_mut()
-            .add_wall(physics, workpiece, base_from_task, friction)
+            .add_wall(physics, shape, base_from_task, friction);
     }
 
     /// The probe's centre as simulated, base frame, m.

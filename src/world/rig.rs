@@ -139,14 +139,17 @@ impl Rig {
         let q0 = model
             .ik_tool_down(target_b, 0.0, Elbow::Up)
             .map_err(|error| WorldError::Unreachable { time_s: 0.0, error })?;
+        // What can fail comes first, so that a rig that cannot be built leaves nothing in a
+        // world it shares.
+        let wall = workpiece.wall_collider_shape()?;
+        let sensor = WrenchSensor::new(config.sensor, config.seed)?;
         let mut arm: Box<dyn SimulatedArm + Send> = match config.arm {
             ArmPlant::Chain => Box::new(ChainArm::build(&config, &model, &q0, physics, slot)?),
             ArmPlant::Multibody => {
                 Box::new(MultibodyArm::build(&config, &model, &q0, physics, slot)?)
             }
         };
-        arm.add_workpiece(physics, workpiece, base_from_task, config.friction)?;
-        let sensor = WrenchSensor::new(config.sensor, config.seed)?;
+        arm.add_wall(physics, wall, base_from_task, config.friction);
         let dt = config.physics_step_s;
         let count = (config.settle_s / dt).round().max(1.0) as usize;
         let encoders = arm.joint_angles(physics);
