@@ -5,9 +5,9 @@
 //!
 //! A rig is hardware as a real arm is: [`HardwareInterface::write`] hands it a command and
 //! returns, the motion runs while the world steps, and [`HardwareInterface::read`] reads the
-//! encoders and the sensor once the motion is over. Everything a read needs (the encoders, the
-//! sensor, the ground truth) is kept with the rig at the end of each step, so it reads without
-//! the world.
+//! encoders and the sensor once the motion is over. Everything a read needs is kept with the
+//! rig (the encoders and the sensor at every step, the ground truth at the end of each
+//! motion), so it reads without the world.
 
 use nalgebra::{Isometry3, Point3, Vector3, Vector5};
 use rapier3d::prelude::{ColliderHandle, RigidBodyHandle};
