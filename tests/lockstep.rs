@@ -3,7 +3,8 @@
 //! contour), with and without friction, a part placed off, a run cut short by its time limit
 //! (its slot refilled mid-way), a controller whose period splits into physics steps of
 //! another length (dropped from the batch and made alone), a world that steps otherwise (a
-//! second batch), and the reference and the ideal plant (alone).
+//! second batch), and the reference and the ideal plant (alone); and the first twelve
+//! variants of `sweeps/fig08_robustness.toml`, three to a world as `sweep run` steps them.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -185,4 +186,34 @@ fn a_world_takes_three_chain_rigs_that_step_alike() {
         add(&mut batch, fig08.world_config()).is_ok(),
         "the freed slot"
     );
+}
+
+#[test]
+fn the_robustness_sweeps_first_variants_three_to_a_world_are_their_runs_alone() {
+    use scorbot_sim::sweep::{SweepSpec, plan};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/fig08_robustness.toml");
+    let mut sweep = SweepSpec::load(&path).unwrap();
+    sweep.count = 12;
+    let dir = std::env::temp_dir().join("scorbot-lockstep-variants");
+    let scenarios: Vec<Scenario> = plan::variants(&sweep, &path, &dir)
+        .unwrap()
+        .into_iter()
+        .map(|variant| Scenario::from_spec(&dir.join(&variant.scenario_file), variant.scenario))
+        .collect::<Result<_, _>>()
+        .unwrap();
+    let alone: Vec<String> = scenarios
+        .iter()
+        .map(|s| fingerprint(&run_first(s, &BuiltIn).unwrap()))
+        .collect();
+    let mut shared = BTreeMap::new();
+    lockstep::replay_first(&scenarios, &BuiltIn, lockstep::MAX_BATCH, |index, run| {
+        shared.insert(index, fingerprint(&run.unwrap()));
+    });
+    for (index, alone) in alone.iter().enumerate() {
+        assert!(
+            shared[&index] == *alone,
+            "variant {index} differs in the shared world: {}",
+            first_difference(alone, &shared[&index])
+        );
+    }
 }
