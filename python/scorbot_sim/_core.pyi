@@ -142,4 +142,10 @@ def run(
 def sweep_run_one(
     directory: _Path, index: int, factory: Callable[[Scenario], Controller]
 ) -> tuple[dict[str, Any], bool]: ...
+def sweep_run_batch(
+    directory: _Path,
+    indices: list[int],
+    factory: Callable[[Scenario], Controller],
+    batch: int = 3,
+) -> list[tuple[int, bool, bool]]: ...
 def sweep_status(directory: _Path) -> dict[str, Any]: ...

@@ -8,7 +8,8 @@ Plan the sweep with the CLI (``scorbot-sim sweep plan SWEEP.toml --out DIR``), t
 Each variant's result goes to ``DIR/results/<index>.json``, written by the same code as
 ``scorbot-sim sweep run-one``, so ``scorbot-sim sweep status DIR`` and ``sweep report DIR``
 read them as their own. A variant with a result is skipped, so a sweep stopped half-way
-resumes where it stopped.
+resumes where it stopped. Each process steps its share of the variants three to a rapier
+world, as ``scorbot-sim sweep run`` does, each result bit for bit the one it gets alone.
 """
 
 from __future__ import annotations
@@ -27,20 +28,16 @@ def sweep_status(directory: str | os.PathLike) -> dict:
     return _core.sweep_status(os.fspath(directory))
 
 
-def _run_variant(directory: str, index: int, factory: Callable) -> tuple[int, bool, bool]:
-    result, ran = _core.sweep_run_one(directory, index, factory)
-    return index, bool(result["pass"]), ran
-
-
 def run_sweep(
     directory: str | os.PathLike,
     factory: Callable,
     workers: Optional[int] = None,
+    batch: int = 3,
 ) -> dict:
     """Runs every variant of the sweep planned in ``directory`` that has no result yet, with
     the controller ``factory(scenario)`` makes for each variant's :class:`Scenario`, on
-    ``workers`` processes (default: one per core; 1 runs them in this process). Returns
-    :func:`sweep_status` afterwards.
+    ``workers`` processes (default: one per core; 1 runs them in this process), each stepping
+    its share ``batch`` (1 to 3) to a rapier world. Returns :func:`sweep_status` afterwards.
 
     ``factory`` must be picklable for ``workers > 1`` (a class or a function defined at a
     module's top level), as for any process pool. A controller that raises or answers with
@@ -53,12 +50,18 @@ def run_sweep(
         workers = os.cpu_count() or 1
     if workers < 1:
         raise ValueError(f"workers must be at least 1, not {workers}")
-    if workers == 1 or len(missing) <= 1:
-        for index in missing:
-            _run_variant(directory, index, factory)
+    workers = min(workers, max(len(missing), 1))
+    size = -(-len(missing) // workers) if missing else 1
+    shares = [missing[i : i + size] for i in range(0, len(missing), size)]
+    if workers == 1:
+        for share in shares:
+            _core.sweep_run_batch(directory, share, factory, batch)
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(_run_variant, directory, i, factory) for i in missing]
+            futures = [
+                pool.submit(_core.sweep_run_batch, directory, share, factory, batch)
+                for share in shares
+            ]
             for future in futures:
                 future.result()
     return sweep_status(directory)

@@ -1,11 +1,14 @@
 //! A planned sweep's variants run with a Python controller, into the sweep folder's own
 //! `results/<index>.json`, so `scorbot-sim sweep status` and `sweep report` read them as their
-//! own. The package's `run_sweep` spreads the variants over processes, one per core.
+//! own. The package's `run_sweep` spreads the variants over processes, one per core, each
+//! stepping its share three to a rapier world as `sweep run` does.
 
 use std::path::PathBuf;
 
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use scorbot_sim::lockstep;
 use scorbot_sim::sweep::outcome::SweepDir;
 
 use crate::boundary::{RigError, ScenarioError, guarded};
@@ -36,6 +39,48 @@ pub fn sweep_run_one(
             .call_method1("loads", (text,))?
             .cast_into::<PyDict>()?;
         Ok((dict.unbind(), ran))
+    })
+}
+
+/// Runs the variants `indices` of the sweep planned in `directory` with the controllers
+/// `factory(scenario)` makes, as `sweep run` runs a worker's share: up to `batch` (1 to 3) in
+/// one rapier world, each result bit for bit the one `sweep_run_one` gives, written to
+/// `results/<index>.json` as its variant ends; a variant with a result is skipped. Returns
+/// `(index, passed, ran_now)` for each, in the order they ended. Raises `RigError` for the
+/// first variant whose result could not be kept, after the others are done.
+#[pyfunction]
+#[pyo3(signature = (directory, indices, factory, batch = lockstep::MAX_BATCH))]
+pub fn sweep_run_batch(
+    py: Python<'_>,
+    directory: PathBuf,
+    indices: Vec<usize>,
+    factory: Py<PyAny>,
+    batch: usize,
+) -> PyResult<Vec<(usize, bool, bool)>> {
+    guarded(|| {
+        if !(1..=lockstep::MAX_BATCH).contains(&batch) {
+            return Err(PyValueError::new_err(format!(
+                "batch must be from 1 to {}, not {batch}",
+                lockstep::MAX_BATCH
+            )));
+        }
+        let sweep = SweepDir::open_for_one(&directory)
+            .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+        let source = PyControllerSource { factory };
+        let (ended, first_error) = py.detach(|| {
+            let (mut ended, mut first_error) = (Vec::new(), None);
+            sweep.run_batch(&indices, &source, batch, |index, outcome| match outcome {
+                Ok((result, ran)) => ended.push((index, result.pass, ran)),
+                Err(error) => {
+                    first_error.get_or_insert(error.to_string());
+                }
+            });
+            (ended, first_error)
+        });
+        match first_error {
+            Some(error) => Err(RigError::new_err(error)),
+            None => Ok(ended),
+        }
     })
 }
 

@@ -82,3 +82,26 @@ def test_a_sweep_resumes_where_it_stopped(tmp_path, cli):
 def test_a_folder_that_is_no_sweep_is_a_scenario_error(tmp_path):
     with pytest.raises(scorbot_sim.ScenarioError, match="sweep.json: cannot read"):
         scorbot_sim.run_sweep(tmp_path, PiLaw)
+
+
+def test_variants_three_to_a_world_are_their_runs_alone(tmp_path, cli):
+    (tmp_path / "one").mkdir()
+    (tmp_path / "batched").mkdir()
+    one = plan(tmp_path / "one", cli, count=4, base="rapier")
+    batched = plan(tmp_path / "batched", cli, count=4, base="rapier")
+    for index in range(4):
+        scorbot_sim._core.sweep_run_one(str(one), index, PiLaw)
+    status = scorbot_sim.run_sweep(batched, PiLaw, workers=1, batch=3)
+    assert status["done"] == 4 and status["missing"] == []
+    for index in range(4):
+        alone = json.loads((one / "results" / f"{index}.json").read_text())
+        shared = json.loads((batched / "results" / f"{index}.json").read_text())
+        for result in (alone, shared):
+            result["metrics"].pop("wall_time_s")
+        assert shared == alone, index
+
+
+def test_a_batch_out_of_range_is_a_value_error(tmp_path, cli):
+    directory = plan(tmp_path, cli, count=1)
+    with pytest.raises(ValueError, match="batch must be from 1 to 3, not 4"):
+        scorbot_sim.run_sweep(directory, PiLaw, workers=1, batch=4)
