@@ -59,10 +59,14 @@ pub(super) struct ToolDownGeometry {
     lateral: f64,
     /// Shoulder axis, arm plane, m.
     shoulder: Vector2<f64>,
-    /// Shoulder axis → elbow axis at zero, arm plane, m.
-    upper_arm: Vector2<f64>,
-    /// Elbow axis → wrist pitch axis at zero, arm plane, m.
-    forearm: Vector2<f64>,
+    /// Length of the shoulder axis → elbow axis, arm plane, m.
+    upper_arm_length: f64,
+    /// Length of the elbow axis → wrist pitch axis, arm plane, m.
+    forearm_length: f64,
+    /// Elevation of the shoulder axis → elbow axis at zero, rad.
+    upper_arm_offset: f64,
+    /// Elevation of the elbow axis → wrist pitch axis at zero, rad.
+    forearm_offset: f64,
     /// For the shoulder, elbow and wrist pitch: +1 if q > 0 raises the link, else −1.
     pitch_signs: [f64; 3],
     /// +1 if the roll axis points along the tool axis, else −1.
@@ -123,8 +127,10 @@ impl ToolDownGeometry {
             base_sign: base.1.z.signum(),
             lateral: centre.y - base.0.y,
             shoulder: shoulder_point,
-            upper_arm,
-            forearm,
+            upper_arm_length: upper_arm.norm(),
+            forearm_length: forearm.norm(),
+            upper_arm_offset: upper_arm.y.atan2(upper_arm.x),
+            forearm_offset: forearm.y.atan2(forearm.x),
             pitch_signs,
             roll_sign: roll.1.dot(&tool_axis).signum(),
             tool_elevation,
@@ -174,7 +180,7 @@ pub(super) fn ik_tool_down(
     let wrist = Vector2::new(forward, target_c.z) - g.wrist_to_centre;
     let reach = wrist - g.shoulder;
     let span = reach.norm();
-    let (a, b) = (g.upper_arm.norm(), g.forearm.norm());
+    let (a, b) = (g.upper_arm_length, g.forearm_length);
     let cos_bend = (span * span - a * a - b * b) / (2.0 * a * b);
     if cos_bend > 1.0 + COS_TOLERANCE {
         return Err(unreachable(UnreachableReason::BeyondReach {
@@ -195,10 +201,8 @@ pub(super) fn ik_tool_down(
         Elbow::Down => bend_magnitude,
     };
     let upper_arm_direction = reach.y.atan2(reach.x) - (b * bend.sin()).atan2(a + b * bend.cos());
-    let upper_arm_offset = g.upper_arm.y.atan2(g.upper_arm.x);
-    let forearm_offset = g.forearm.y.atan2(g.forearm.x);
-    let shoulder = upper_arm_direction - upper_arm_offset;
-    let elbow_angle = bend + upper_arm_offset - forearm_offset;
+    let shoulder = upper_arm_direction - g.upper_arm_offset;
+    let elbow_angle = bend + g.upper_arm_offset - g.forearm_offset;
     let pitch = g.tool_elevation - shoulder - elbow_angle;
 
     let mut q = [
