@@ -100,8 +100,6 @@ struct Member {
     session: Session<Rig>,
     /// Whether its settling is over (its run has begun).
     settled: bool,
-    /// Whether a step was accepted and its motion is under way.
-    awaiting: bool,
     /// The error its settling ended with.
     failed: Option<WorldError>,
 }
@@ -124,7 +122,6 @@ impl Member {
             wall_time_s: 0.0,
             session,
             settled: false,
-            awaiting: false,
             failed: None,
         }
     }
@@ -142,10 +139,10 @@ impl Member {
                 return;
             }
             self.settled = true;
-        } else if self.awaiting {
-            self.awaiting = false;
-            // Whether the period was recorded shows in the session's end.
-            let _ = self.session.complete(outcome.unwrap_or(Ok(())));
+        } else if let Some(written) = outcome {
+            // The motion of the step it accepted is over. Whether the period was recorded
+            // shows in the session's end.
+            let _ = self.session.complete(written);
         }
         let Some(step) = self.session.decide(self.controller.as_mut()) else {
             return;
@@ -153,11 +150,8 @@ impl Member {
         let Some(command) = self.session.accept(&step) else {
             return;
         };
-        match self.session.hardware_mut().write(&command) {
-            Ok(()) => self.awaiting = true,
-            Err(error) => {
-                let _ = self.session.complete(Err(error));
-            }
+        if let Err(error) = self.session.hardware_mut().write(&command) {
+            let _ = self.session.complete(Err(error));
         }
     }
 
