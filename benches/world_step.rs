@@ -4,6 +4,10 @@
 //!   approach, the loop round corners A–E, 38.8 s, about 38 800 physics steps at 1 ms) as
 //!   `run` replays it: realistic sensor, controller, inverse kinematics, and the rerun
 //!   recording written to a file; on each arm plant. The summary divides by the physics steps.
+//! - `world/fig08_closed_loop_recorded/chain_real_arm`: the same on the chain plant with
+//!   every effect of the real arm on (`scenarios/fig08_real_arm.toml`: latency, tuned servos
+//!   on motors with inertia, encoder counts, D/A steps, backlash and joint give); it runs
+//!   longer (the paper's law limit-cycles on that arm), so the summary compares µs per step.
 //! - `rapier_floor/arm_alone_1000_steps`: rapier by itself: the URDF with the sensor and
 //!   the tool fused onto the flange (six multibody links, as the world has, the probe rigid),
 //!   loaded by rapier3d-urdf into a fixed-base multibody, five joint motors holding the arm
@@ -43,16 +47,25 @@ fn urdf_path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scorbot_er7.urdf")
 }
 
+/// The scenario of the real arm's closed loop.
+const REAL_ARM: &str = "fig08_real_arm";
+
 /// Steps of each floor benchmark.
 const FLOOR_STEPS: usize = 1000;
 
 /// `fig08_path` on `arm`, replayed as `run` replays it, its recording written into `dir`;
 /// returns the physics steps taken.
 fn recorded_fig08(arm: ArmPlant, dir: &Path) -> u64 {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
+    recorded("fig08_path", arm, dir)
+}
+
+/// The scenario `name` on `arm`, replayed as `run` replays it, its recording written into
+/// `dir`; returns the physics steps taken.
+fn recorded(name: &str, arm: ArmPlant, dir: &Path) -> u64 {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
     let mut scenario = Scenario::load(&path).unwrap();
     scenario.spec.plant.arm = arm;
-    let target = RecordingTarget::File(dir.join(format!("{}.rrd", arm.key())));
+    let target = RecordingTarget::File(dir.join(format!("{name}_{}.rrd", arm.key())));
     let mut recorder = Recorder::new(&scenario, target).unwrap();
     let runs = replay::replay(&scenario, &mut recorder).unwrap();
     recorder.finish(&runs).unwrap();
@@ -68,6 +81,9 @@ fn closed_loop(c: &mut Criterion) {
             b.iter(|| black_box(recorded_fig08(arm, &dir)))
         });
     }
+    group.bench_function("chain_real_arm", |b| {
+        b.iter(|| black_box(recorded(REAL_ARM, ArmPlant::Chain, &dir)))
+    });
     group.finish();
 }
 
@@ -431,7 +447,7 @@ fn floor_run(wall: WallShape, copies: usize) -> ContactOnly {
 fn summary(_: &mut Criterion) {
     const ROUNDS: usize = 9;
     let dir = recordings_dir();
-    let (mut chain, mut multibody) = (Vec::new(), Vec::new());
+    let (mut chain, mut multibody, mut real_arm) = (Vec::new(), Vec::new(), Vec::new());
     let floor_rigs = summary_floors();
     let mut floors: Vec<Vec<f64>> = vec![Vec::new(); floor_rigs.len()];
     for _ in 0..ROUNDS {
@@ -442,6 +458,10 @@ fn summary(_: &mut Criterion) {
         multibody.push(time_per_step(
             || (),
             |()| recorded_fig08(ArmPlant::Multibody, &dir),
+        ));
+        real_arm.push(time_per_step(
+            || (),
+            |()| recorded(REAL_ARM, ArmPlant::Chain, &dir),
         ));
         for ((wall, copies), floor) in floor_rigs.iter().copied().zip(&mut floors) {
             floor.push(time_per_step(
@@ -455,7 +475,11 @@ fn summary(_: &mut Criterion) {
             ));
         }
     }
-    let (chain, multibody) = (median_and_spread(chain), median_and_spread(multibody));
+    let (chain, multibody, real_arm) = (
+        median_and_spread(chain),
+        median_and_spread(multibody),
+        median_and_spread(real_arm),
+    );
     let floors: Vec<_> = floors.into_iter().map(median_and_spread).collect();
     let line = |name: &str, (median, low, high): (f64, f64, f64)| {
         println!(
@@ -466,6 +490,7 @@ fn summary(_: &mut Criterion) {
     println!("summary: median of {ROUNDS} rounds, µs per 1 ms physics step (min–max)");
     line("fig08 recorded closed loop, arm = \"multibody\"", multibody);
     line("fig08 recorded closed loop, arm = \"chain\"", chain);
+    line("fig08 recorded closed loop, chain, the real arm (fig08_real_arm)", real_arm);
     let alone = floor_run(WallShape::Compound, 1).probe_states()[0];
     for ((wall, copies), floor) in floor_rigs.iter().copied().zip(&floors) {
         let world = floor_run(wall, copies);
@@ -488,8 +513,9 @@ fn summary(_: &mut Criterion) {
         );
     }
     println!(
-        "  multibody / chain {:.2}×, chain / contact floor (compound wall) {:.2}×",
+        "  multibody / chain {:.2}×, real arm / chain {:.3}×, chain / contact floor (compound wall) {:.2}×",
         multibody.0 / chain.0,
+        real_arm.0 / chain.0,
         chain.0 / floors[0].0
     );
 }

@@ -13,6 +13,7 @@ use nalgebra::{Isometry3, Point2, Point3, Vector2, Vector3};
 use crate::clock::SimClock;
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 use crate::workpiece::{Contour, Workpiece};
+use crate::world::{CommandDelay, DriveConfig, SensorDelay};
 
 /// An exact wall in the task plane, as seen by a spherical tool.
 pub trait Wall {
@@ -30,6 +31,10 @@ pub trait Wall {
 ///
 /// Time advances by each command's duration; the tool runs in the task plane z = 0, and the
 /// sensor frame is aligned with the task frame, so the reported wrench is already in T.
+///
+/// With latency ([`Self::with_latency`]) a command's ramp acts from its delay after the
+/// write on (the mount moves by the part of the ramps that acts within each period), and a
+/// read hands over the force of its sensor delay before (as of the end of a period).
 #[derive(Debug, Clone)]
 pub struct SpringWallPlant<W> {
     wall: W,
@@ -38,8 +43,12 @@ pub struct SpringWallPlant<W> {
     friction: f64,
     clock: SimClock,
     tool_centre_t: Point2<f64>,
-    /// The last command's displacement, m.
+    /// The last period's displacement, m.
     last_displacement_t: Vector2<f64>,
+    /// The commands on their way, when they are delayed.
+    command_delay: Option<CommandDelay>,
+    /// The forces kept for a delayed read.
+    sensor_delay: Option<SensorDelay>,
 }
 
 impl<W: Wall> SpringWallPlant<W> {
@@ -54,7 +63,28 @@ impl<W: Wall> SpringWallPlant<W> {
             clock: SimClock::new(),
             tool_centre_t: start_t,
             last_displacement_t: Vector2::zeros(),
+            command_delay: None,
+            sensor_delay: None,
         }
+    }
+
+    /// The same plant with the interface latency of `drive` (its joint drives do not apply:
+    /// the plant has no joints), the jitter seeded by `seed`.
+    pub fn with_latency(self, drive: &DriveConfig, seed: u64) -> Self {
+        let mut sensor_delay = drive
+            .delays_sensor()
+            .then(|| SensorDelay::new(drive.sensor_delay_s, drive.sensor_jitter_s, seed));
+        let mut plant = Self {
+            command_delay: drive
+                .delays_commands()
+                .then(|| CommandDelay::new(drive.command_delay_s, drive.command_jitter_s, seed)),
+            ..self
+        };
+        if let Some(delay) = &mut sensor_delay {
+            delay.record(plant.clock.now_s(), plant.force_reading());
+        }
+        plant.sensor_delay = sensor_delay;
+        plant
     }
 
     /// The same plant with Coulomb friction `friction` (μ ≥ 0) between probe and wall.
@@ -85,6 +115,15 @@ impl<W: Wall> SpringWallPlant<W> {
     pub fn probe_centre_t(&self) -> Point2<f64> {
         // The mount's spring carries the whole contact force: F/k apart.
         self.tool_centre_t + self.contact_force_t() / self.stiffness_n_per_m
+    }
+
+    /// What the perfect sensor reads now: the contact force, task frame.
+    fn force_reading(&self) -> Wrench {
+        let force = self.contact_force_t();
+        Wrench {
+            force: Vector3::new(force.x, force.y, 0.0),
+            torque: Vector3::zeros(),
+        }
     }
 
     fn normal_force_t(&self) -> Vector2<f64> {
@@ -127,22 +166,37 @@ impl<W: Wall> HardwareInterface for SpringWallPlant<W> {
     type Error = Infallible;
 
     fn read(&mut self) -> Result<Measurement, Infallible> {
-        let force = self.contact_force_t();
+        let now_s = self.clock.now_s();
+        let wrench_s = match self.sensor_delay.as_mut() {
+            Some(delay) => delay.reading_at(now_s),
+            None => self.force_reading(),
+        };
         Ok(Measurement {
-            time_s: self.clock.now_s(),
+            time_s: now_s,
             tool_centre_t: Point3::new(self.tool_centre_t.x, self.tool_centre_t.y, 0.0),
             pose_t_s: Isometry3::identity(),
-            wrench_s: Wrench {
-                force: Vector3::new(force.x, force.y, 0.0),
-                torque: Vector3::zeros(),
-            },
+            wrench_s,
         })
     }
 
     fn write(&mut self, command: &CartesianCommand) -> Result<(), Infallible> {
-        self.last_displacement_t = command.displacement_t.xy();
+        let displacement_t = command.displacement_t.xy();
+        self.last_displacement_t = match &mut self.command_delay {
+            None => displacement_t,
+            Some(delay) => {
+                let start_s = self.clock.now_s();
+                let end_s = start_s + command.duration_s;
+                delay.push(start_s, command.duration_s, command.displacement_t);
+                let before = delay.acting_at(start_s);
+                (delay.acting_at(end_s) - before).xy()
+            }
+        };
         self.tool_centre_t += self.last_displacement_t;
         self.clock.advance(1, command.duration_s);
+        let (now_s, reading) = (self.clock.now_s(), self.force_reading());
+        if let Some(delay) = &mut self.sensor_delay {
+            delay.record(now_s, reading);
+        }
         Ok(())
     }
 }

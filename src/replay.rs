@@ -227,6 +227,7 @@ pub fn ideal_plant(scenario: &Scenario) -> SpringWallPlant<ToolPathWall> {
         scenario.start_t,
     )
     .with_friction(scenario.spec.plant.friction)
+    .with_latency(&scenario.drive, scenario.spec.seed)
 }
 
 /// The rapier world of `scenario`, settled and tared at its start.

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::stdout::outln;
-use crate::law_bench::{Constraints, Entrant, FEEDS_MM_S, LAWS, bench, variant, write};
+use crate::law_bench::{Constraints, Entrant, FEEDS_MM_S, LAWS, bench, delay_axis, variant, write};
 use crate::scenario::Scenario;
 
 /// The paper's part (run both ways round), the hand-written contour and the paper's part on a
@@ -43,6 +43,11 @@ pub struct BenchLawsArgs {
     /// (`best.toml`, `tunings/tuned/*.toml`); its feed is the bench's. Repeat for several.
     #[arg(long, value_name = "FRAGMENT")]
     tuned: Vec<PathBuf>,
+    /// Also climb the delay axis: each law at 10 mm/s with its commands 0, 5, … 100 ms late
+    /// until it fails the constraints (its delay margin), and each law on the paper's arm
+    /// (`drive.preset = "scorbot_er7_pc"`).
+    #[arg(long)]
+    delays: bool,
 }
 
 /// The scenarios the bench runs: the files given, or the default set with fig08_path also
@@ -96,7 +101,10 @@ pub fn bench_laws(args: &BenchLawsArgs, cores: usize) -> Result<(), String> {
         }
         entrants.push(entrant);
     }
-    let report = bench(&set, &entrants, constraints, workers);
+    let mut report = bench(&set, &entrants, constraints, workers);
+    if args.delays {
+        report.delay = Some(delay_axis(&set, &entrants, constraints, workers));
+    }
     let files = write(&args.out, &report).map_err(|e| e.to_string())?;
     for law in &report.laws {
         let feed = law
@@ -106,6 +114,24 @@ pub fn bench_laws(args: &BenchLawsArgs, cores: usize) -> Result<(), String> {
             "{:<11} highest feed meeting the constraints: {feed}",
             law.law
         );
+    }
+    if let Some(delay) = &report.delay {
+        for law in &delay.laws {
+            let margin = law
+                .margin_ms
+                .map_or("none".to_owned(), |d| format!("{d} ms"));
+            let preset = if law.meets_on_preset {
+                "meets"
+            } else {
+                "fails"
+            };
+            outln!(
+                "{:<11} at {} mm/s: delay margin {margin}; on the {} arm it {preset} the constraints",
+                law.law,
+                delay.feed_mm_s,
+                delay.preset
+            );
+        }
     }
     outln!("  outputs in {}:", args.out.display());
     for file in files {

@@ -78,7 +78,10 @@ fn scenario_key(error: &WorldError) -> Option<&'static str> {
         WorldError::PathOutOfReach { .. } => Some("workpiece.origin_mm"),
         WorldError::Unreachable { time_s, .. } if *time_s == 0.0 => Some("run.start_mm"),
         WorldError::Sensor(_) => Some("sensor"),
+        WorldError::DrivesNeedChain => Some("drive"),
+        WorldError::FollowingError { time_s, .. } if *time_s == 0.0 => Some("drive"),
         WorldError::Workpiece(_)
+        | WorldError::FollowingError { .. }
         | WorldError::Unreachable { .. }
         | WorldError::NonFinite { .. }
         | WorldError::MotionUnderWay { .. } => None,

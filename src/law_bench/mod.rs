@@ -91,6 +91,18 @@ const FEED_KEY: &str = "controller.feed.max_speed_mm_s";
 /// The feeds the bench runs each law at, mm/s.
 pub const FEEDS_MM_S: [f64; 6] = [5.0, 10.0, 20.0, 30.0, 40.0, 50.0];
 
+/// The command delays the delay axis ([`delay_axis`]) climbs, ms: 0 to 100 in steps of 5.
+pub const DELAYS_MS: [f64; 21] = [
+    0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0,
+    80.0, 85.0, 90.0, 95.0, 100.0,
+];
+
+/// The feed of the delay axis and of the preset arm's cells, mm/s: the paper's.
+pub const DELAY_FEED_MM_S: f64 = 10.0;
+
+/// The arm the delay axis also runs every entrant on: the paper's.
+pub const PRESET_ARM: crate::scenario::DrivePreset = crate::scenario::DrivePreset::ScorbotEr7Pc;
+
 /// What a cell must keep within to count.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Constraints {
@@ -157,6 +169,50 @@ pub struct LawSummary {
     pub highest_feed_mm_s: Option<f64>,
 }
 
+/// One rung of the delay axis: every entrant still meeting the constraints, on every
+/// scenario, with commands `delay_ms` late.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DelayRung {
+    /// The command delay, ms (`drive.command_delay_ms`).
+    pub delay_ms: f64,
+    /// The cells of the rung.
+    pub cells: Vec<Cell>,
+}
+
+/// An entrant on the delay axis and on the preset arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DelaySummary {
+    /// The entrant's label.
+    pub law: String,
+    /// The largest delay up to which it meets the constraints at every rung, ms (`None`:
+    /// not even without delay).
+    pub margin_ms: Option<f64>,
+    /// The first delay at which it does not, ms (`None`: it meets them up to the top rung).
+    pub fails_at_ms: Option<f64>,
+    /// Whether it meets the constraints on the preset arm, on every scenario.
+    pub meets_on_preset: bool,
+    /// Its worst force RMS error on the preset arm, N.
+    pub preset_force_rms_n: f64,
+    /// Its worst path error away from sharp corners on the preset arm, mm.
+    pub preset_path_away_max_mm: f64,
+}
+
+/// What the delay axis found (`bench-laws --delays`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DelayReport {
+    /// The feed of every cell, mm/s.
+    pub feed_mm_s: f64,
+    /// The rungs run, from no delay up: each holds the entrants that had met the
+    /// constraints at every rung below.
+    pub rungs: Vec<DelayRung>,
+    /// The preset arm, by its `drive.preset` name.
+    pub preset: String,
+    /// Every entrant on the preset arm.
+    pub preset_cells: Vec<Cell>,
+    /// Each entrant's margin and its preset results.
+    pub laws: Vec<DelaySummary>,
+}
+
 /// Everything `bench-laws` found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BenchReport {
@@ -170,6 +226,9 @@ pub struct BenchReport {
     pub cells: Vec<Cell>,
     /// Each entrant's highest feed.
     pub laws: Vec<LawSummary>,
+    /// The delay axis and the preset arm, when asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delay: Option<DelayReport>,
 }
 
 /// A cell to run: the scenario as changed, or why it cannot be.
@@ -183,7 +242,18 @@ struct Planned {
 /// `base` with `entrant`'s law and parameters at `feed_mm_s`, its comparison run left out,
 /// validated as a scenario.
 pub fn variant(base: &Scenario, entrant: &Entrant, feed_mm_s: f64) -> Result<Scenario, String> {
+    variant_with(base, entrant, feed_mm_s, &[])
+}
+
+/// [`variant`] with `arm`'s keys set too (the `[drive]` of a delay rung or of the preset).
+fn variant_with(
+    base: &Scenario,
+    entrant: &Entrant,
+    feed_mm_s: f64,
+    arm: &[(String, toml::Value)],
+) -> Result<Scenario, String> {
     let mut changes = entrant.changes.clone();
+    changes.extend_from_slice(arm);
     changes.extend([
         (
             "controller.law".to_owned(),
@@ -240,7 +310,98 @@ pub fn bench(
         scenarios: bases.iter().map(|b| b.name().to_owned()).collect(),
         cells,
         laws,
+        delay: None,
     }
+}
+
+/// Every entrant at [`DELAY_FEED_MM_S`] on every scenario of `bases`, its commands delayed
+/// by each of [`DELAYS_MS`] in turn until it fails the constraints (a rung runs the entrants
+/// that met them at every rung below, on `workers` threads), then on the [`PRESET_ARM`].
+pub fn delay_axis(
+    bases: &[Scenario],
+    entrants: &[Entrant],
+    constraints: Constraints,
+    workers: usize,
+) -> DelayReport {
+    let arm_cells = |indices: &[usize], arm: &[(String, toml::Value)]| {
+        let planned: Vec<Planned> = indices
+            .iter()
+            .flat_map(|&e| {
+                bases.iter().map(move |base| Planned {
+                    label: entrants[e].label.clone(),
+                    scenario: base.name().to_owned(),
+                    feed_mm_s: DELAY_FEED_MM_S,
+                    variant: variant_with(base, &entrants[e], DELAY_FEED_MM_S, arm),
+                })
+            })
+            .collect();
+        crate::parallel::map(&planned, workers, |p| run_cell(p, &constraints))
+    };
+    let meets =
+        |cells: &[Cell], label: &str| cells.iter().filter(|c| c.law == label).all(|c| c.meets);
+    let mut alive: Vec<usize> = (0..entrants.len()).collect();
+    let mut margin_ms = vec![None; entrants.len()];
+    let mut fails_at_ms = vec![None; entrants.len()];
+    let mut rungs = Vec::new();
+    for delay_ms in DELAYS_MS {
+        if alive.is_empty() {
+            break;
+        }
+        let arm = [(
+            "drive.command_delay_ms".to_owned(),
+            toml::Value::Float(delay_ms),
+        )];
+        let cells = arm_cells(&alive, &arm);
+        for &e in &alive {
+            if meets(&cells, &entrants[e].label) {
+                margin_ms[e] = Some(delay_ms);
+            } else {
+                fails_at_ms[e] = Some(delay_ms);
+            }
+        }
+        alive.retain(|&e| fails_at_ms[e].is_none());
+        rungs.push(DelayRung { delay_ms, cells });
+    }
+    let everyone: Vec<usize> = (0..entrants.len()).collect();
+    let preset = [(
+        "drive.preset".to_owned(),
+        toml::Value::String(PRESET_ARM.key().to_owned()),
+    )];
+    let preset_cells = arm_cells(&everyone, &preset);
+    let worst = |label: &str, metric: fn(&Cell) -> f64| {
+        worst_of(preset_cells.iter().filter(|c| c.law == label).map(metric))
+    };
+    let laws = entrants
+        .iter()
+        .enumerate()
+        .map(|(e, entrant)| DelaySummary {
+            law: entrant.label.clone(),
+            margin_ms: margin_ms[e],
+            fails_at_ms: fails_at_ms[e],
+            meets_on_preset: meets(&preset_cells, &entrant.label),
+            preset_force_rms_n: worst(&entrant.label, |c| c.force_rms_error_n),
+            preset_path_away_max_mm: worst(&entrant.label, |c| c.path_away_max_mm),
+        })
+        .collect();
+    DelayReport {
+        feed_mm_s: DELAY_FEED_MM_S,
+        rungs,
+        preset: PRESET_ARM.key().to_owned(),
+        preset_cells,
+        laws,
+    }
+}
+
+/// The largest of `values`, or NaN when one has no figure (its cell could not run): a law
+/// must not look better for a scenario it left out.
+fn worst_of(values: impl Iterator<Item = f64>) -> f64 {
+    values.fold(f64::NEG_INFINITY, |worst, value| {
+        if worst.is_nan() || value.is_nan() {
+            f64::NAN
+        } else {
+            worst.max(value)
+        }
+    })
 }
 
 fn run_cell(planned: &Planned, constraints: &Constraints) -> Cell {

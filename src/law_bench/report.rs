@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{BenchReport, Cell, FEEDS_MM_S};
+use super::{BenchReport, Cell, DelayReport, FEEDS_MM_S, worst_of};
 use crate::output;
 use crate::report::figures::{self, Panel, PanelKind, Threshold};
 use crate::report::{ReportFilesError, table_number};
@@ -20,18 +20,13 @@ pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, ReportFil
     // The worst over the set, or no point at all when a cell has no figure (it could not
     // run): a line must not look better for a scenario it left out.
     let worst = |law: &str, feed: f64, metric: fn(&Cell) -> f64| -> f64 {
-        report
-            .cells
-            .iter()
-            .filter(|c| c.law == law && c.feed_mm_s == feed)
-            .map(metric)
-            .fold(f64::NEG_INFINITY, |worst, value| {
-                if worst.is_nan() || value.is_nan() {
-                    f64::NAN
-                } else {
-                    worst.max(value)
-                }
-            })
+        worst_of(
+            report
+                .cells
+                .iter()
+                .filter(|c| c.law == law && c.feed_mm_s == feed)
+                .map(metric),
+        )
     };
     let lines = |metric: fn(&Cell) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
         report
@@ -136,6 +131,9 @@ pub fn table(report: &BenchReport) -> String {
             .map_or("none".to_owned(), |f| format!("{f} mm/s"));
         out.push_str(&format!("| {} | {feed} |\n", law.law));
     }
+    if let Some(delay) = &report.delay {
+        out.push_str(&delay_table(delay));
+    }
     out.push_str(
         "\n| law | feed mm/s | scenario | end | force RMS N | max abs error N | true normal RMS N | path away RMS mm | path away max mm | loop time s | contact losses | meets |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -156,6 +154,45 @@ pub fn table(report: &BenchReport) -> String {
             table_number(cell.path_away_rms_mm, 4),
             table_number(cell.path_away_max_mm, 4),
             table_number(cell.loop_time_s, 2),
+            cell.contact_losses,
+            if cell.meets { "yes" } else { "no" }
+        ));
+    }
+    out
+}
+
+/// The delay axis and the preset arm as Markdown: each entrant's margin and its results on
+/// the preset, then the preset's cells.
+fn delay_table(delay: &DelayReport) -> String {
+    let mut out = format!(
+        "\nAt {} mm/s: the largest command delay (`drive.command_delay_ms`, rungs of 5 ms up to 100 ms) up to which each law meets the constraints at every rung, and each law on the preset arm (`drive.preset = \"{}\"`)\n\n| law | delay margin | first failing delay | preset arm: meets | preset arm: worst force RMS N | preset arm: worst path away max mm |\n|---|---|---|---|---|---|\n",
+        delay.feed_mm_s, delay.preset
+    );
+    let ms = |value: Option<f64>, none: &str| value.map_or(none.to_owned(), |v| format!("{v} ms"));
+    for law in &delay.laws {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} |\n",
+            law.law,
+            ms(law.margin_ms, "none"),
+            ms(law.fails_at_ms, "above 100 ms"),
+            if law.meets_on_preset { "yes" } else { "no" },
+            table_number(law.preset_force_rms_n, 4),
+            table_number(law.preset_path_away_max_mm, 4),
+        ));
+    }
+    out.push_str("\n| law | scenario | preset arm: end | force RMS N | max abs error N | path away max mm | contact losses | meets |\n|---|---|---|---|---|---|---|---|\n");
+    for cell in &delay.preset_cells {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            cell.law,
+            cell.scenario,
+            cell.stop_reason
+                .as_deref()
+                .unwrap_or("completed")
+                .replace('|', "/"),
+            table_number(cell.force_rms_error_n, 4),
+            table_number(cell.force_max_abs_error_n, 3),
+            table_number(cell.path_away_max_mm, 4),
             cell.contact_losses,
             if cell.meets { "yes" } else { "no" }
         ));

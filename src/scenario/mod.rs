@@ -7,6 +7,7 @@
 
 mod changes;
 mod controller_spec;
+mod drive_spec;
 mod error;
 pub mod keys;
 mod qualification_spec;
@@ -26,12 +27,13 @@ use crate::controller::{
 use crate::robot::UrdfSource;
 use crate::sensor::SensorConfig;
 use crate::workpiece::{Workpiece, WorkpieceSpec};
-use crate::world::{ArmPlant, WorldConfig};
+use crate::world::{ArmPlant, DriveConfig, WorldConfig};
 
 pub use controller_spec::{
     AdmittanceSpec, ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec,
     FrictionCompensationSpec, FuzzySetsSpec, LawKind, LoopClosureSpec, PiSpec,
 };
+pub use drive_spec::{DrivePreset, DriveSpec};
 pub use error::ScenarioError;
 pub(crate) use error::read_toml;
 pub use qualification_spec::{
@@ -68,6 +70,9 @@ pub struct ScenarioSpec {
     /// The wrist sensor's signal chain (with `plant.sensor = "realistic"`).
     #[serde(default)]
     pub sensor: SensorSpec,
+    /// The real arm's latency and joint drives (none: the ideal arm).
+    #[serde(default, skip_serializing_if = "DriveSpec::is_ideal")]
+    pub drive: DriveSpec,
     /// Start and limits of the run.
     #[serde(default)]
     pub run: RunSpec,
@@ -272,6 +277,8 @@ pub struct Scenario {
     pub compared_controller: Option<TrackingController>,
     /// The realistic sensor's signal chain, SI units.
     pub sensor: SensorConfig,
+    /// The interface's latency and the arm's joint drives, SI units.
+    pub drive: DriveConfig,
     /// The rejection filter for the recorded path, set for the controller's direction and
     /// contact threshold.
     pub filter: RejectionFilter,
@@ -381,6 +388,14 @@ impl Scenario {
             .sensor
             .to_config()
             .map_err(|(key, message)| invalid(&key, message))?;
+        let drive = match (spec.plant.kind, spec.plant.arm) {
+            (PlantKind::Ideal, _) => spec.drive.to_config(false, "the ideal plant"),
+            (PlantKind::Rapier, ArmPlant::Multibody) => spec
+                .drive
+                .to_config(false, "the multibody reference (plant.arm = \"multibody\")"),
+            (PlantKind::Rapier, ArmPlant::Chain) => spec.drive.to_config(true, "the chain arm"),
+        }
+        .map_err(|(key, message)| invalid(&key, message))?;
         let [sx, sy] = spec.run.start_mm;
         if !(sx.is_finite() && sy.is_finite()) {
             return Err(invalid("run.start_mm", "must be finite numbers".into()));
@@ -475,6 +490,7 @@ impl Scenario {
             controller,
             compared_controller,
             sensor,
+            drive,
             filter,
             compensation: RadiusCompensation {
                 tool_radius_m: calibrated_radius_m,
@@ -542,6 +558,14 @@ impl Scenario {
             },
             seed: self.spec.seed,
             settle_s: 1.0,
+            drive: if arm == self.spec.plant.arm {
+                self.drive
+            } else {
+                DriveConfig {
+                    joints: None,
+                    ..self.drive
+                }
+            },
         }
     }
 

@@ -322,6 +322,51 @@ pub const RANGES: &[KeyRange] = &[
     range!("sensor.sample_rate_hz", 10.0, 100_000.0, |s| one(s
         .sensor
         .sample_rate_hz)),
+    range!("drive.command_delay_ms", 0.0, 1000.0, |s| vec![
+        s.drive.command_delay_ms
+    ]),
+    range!("drive.command_jitter_ms", 0.0, 1000.0, |s| vec![
+        s.drive.command_jitter_ms
+    ]),
+    range!("drive.sensor_delay_ms", 0.0, 1000.0, |s| vec![
+        s.drive.sensor_delay_ms
+    ]),
+    range!("drive.sensor_jitter_ms", 0.0, 1000.0, |s| vec![
+        s.drive.sensor_jitter_ms
+    ]),
+    range!("drive.servo_bandwidth_hz[]", 0.5, 500.0, |s| drive(
+        s.drive.servo_bandwidth_hz
+    )),
+    range!("drive.servo_damping_ratio[]", 0.1, 5.0, |s| drive(
+        s.drive.servo_damping_ratio
+    )),
+    range!("drive.motor_inertia_kg_m2[]", 0.0, 100.0, |s| drive(
+        s.drive.motor_inertia_kg_m2
+    )),
+    range!("drive.max_torque_n_m[]", 0.01, 10000.0, |s| drive(
+        s.drive.max_torque_n_m
+    )),
+    range!("drive.max_rate_deg_s[]", 0.1, 100000.0, |s| drive(
+        s.drive.max_rate_deg_s
+    )),
+    range!("drive.following_error_trip_deg[]", 0.001, 360.0, |s| {
+        drive(s.drive.following_error_trip_deg)
+    }),
+    range!("drive.encoder_counts[]", 16.0, 1e9, |s| drive(
+        s.drive.encoder_counts
+    )),
+    range!("drive.dac_bits", 1.0, 32.0, |s| vec![
+        s.drive.dac_bits.map(f64::from)
+    ]),
+    range!("drive.backlash_deg[]", 0.0, 10.0, |s| drive(
+        s.drive.backlash_deg
+    )),
+    range!("drive.joint_stiffness_n_m_per_rad[]", 1.0, 1e9, |s| {
+        drive(s.drive.joint_stiffness_n_m_per_rad)
+    }),
+    range!("drive.joint_damping_ratio", 0.0, 10.0, |s| vec![
+        s.drive.joint_damping_ratio
+    ]),
     range!("run.start_mm[]", -1000.0, 1000.0, |s| many(&s.run.start_mm)),
     range!("run.max_duration_s", 0.1, 3600.0, |s| one(s
         .run
@@ -330,6 +375,11 @@ pub const RANGES: &[KeyRange] = &[
         .report
         .feature_margin_s)),
 ];
+
+/// A `[drive]` key's values, one per joint, if it is given.
+fn drive(values: Option<[f64; 5]>) -> Vec<Option<f64>> {
+    values.map_or_else(Vec::new, |values| many(&values))
+}
 
 fn fuzzy(spec: &ScenarioSpec, field: fn(&FuzzySetsSpec) -> Vec<f64>) -> Vec<Option<f64>> {
     spec.controller

@@ -15,6 +15,7 @@ use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 use super::contact::{CollisionSlot, Probe};
+use super::joint_drive::{DriveState, FollowingError};
 use super::physics::{GRAVITY_Z_M_S2, Physics, contact_softness, flexure_springs, rig_parameters};
 use super::servo::{SERVO_DAMPING, SERVO_STIFFNESS, ServoIntegrators, ServoTargets};
 use super::{SimulatedArm, WorldConfig, WorldError, convert, fuse};
@@ -40,6 +41,9 @@ pub struct ChainArm {
     pose: ChainPose,
     integrators: ServoIntegrators,
     targets: ServoTargets,
+    /// The joint drives of a real arm, or `None` for the ideal arm's stiff servos on exact
+    /// encoders and rigid joints (the fields above).
+    drive: Option<DriveState>,
     /// Servo torque limits (URDF effort), N·m.
     effort: [f64; JOINT_COUNT],
     /// The sensor frame as a kinematic body that follows the flange.
@@ -94,8 +98,26 @@ impl ChainArm {
         fuse::fuse_fixed_child(&mut robot, sensor_mount)
             .map_err(|e| rapier_error(format!("cannot fuse `{sensor_mount}`: {e}")))?;
         let dynamics = ChainDynamics::from_urdf(&robot, model.joints()).map_err(rapier_error)?;
+        let effort = std::array::from_fn(|i| model.joints()[i].limits.effort);
+        let drive = config.drive.joints.map(|joints| {
+            let rest = dynamics.pose(q0);
+            let gravity = Vector3::new(0.0, 0.0, GRAVITY_Z_M_S2);
+            let hold =
+                dynamics.inverse_dynamics(&rest, &Vector5::zeros(), &Vector5::zeros(), &gravity);
+            DriveState::new(
+                joints,
+                &dynamics.mass_matrix(&rest),
+                effort,
+                q0,
+                &hold.into(),
+                config.physics_step_s,
+            )
+        });
+        // With drives the arm starts as it stands after homing: the motors on their
+        // encoders' targets, the links hanging on the transmissions.
+        let q_link = drive.as_ref().map_or(*q0, DriveState::link_angles_at_rest);
 
-        let sensor_b = convert::pose(&model.fk(q0).sensor);
+        let sensor_b = convert::pose(&model.fk(&q_link).sensor);
         let sensor_body = physics.bodies.insert(
             RigidBodyBuilder::kinematic_position_based()
                 .pose(sensor_b)
@@ -152,11 +174,11 @@ impl ChainArm {
             super::sensor_to_tool_centre(model),
             slot,
         );
-        let pose = dynamics.pose(q0);
+        let pose = dynamics.pose(&q_link);
         Ok(Self {
             dynamics,
             model: model.clone(),
-            q: *q0,
+            q: q_link,
             qd: Vector5::zeros(),
             pose,
             integrators: ServoIntegrators::default(),
@@ -164,7 +186,8 @@ impl ChainArm {
                 angle: *q0,
                 rate: [0.0; JOINT_COUNT],
             },
-            effort: std::array::from_fn(|i| model.joints()[i].limits.effort),
+            drive,
+            effort,
             sensor_body,
             probe,
             flexure_stiffness: k,
@@ -316,11 +339,32 @@ impl SimulatedArm for ChainArm {
     }
 
     fn joint_angles(&self, _physics: &Physics) -> [f64; 5] {
-        self.q
+        match &self.drive {
+            Some(drive) => drive.encoders(),
+            None => self.q,
+        }
     }
 
     fn set_targets(&mut self, _physics: &mut Physics, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
-        self.targets = self.integrators.targets(q, rate, &self.q, dt);
+        match &mut self.drive {
+            Some(drive) => drive.set_targets(q, rate, dt),
+            None => self.targets = self.integrators.targets(q, rate, &self.q, dt),
+        }
+    }
+
+    fn motor_angles(&self, _physics: &Physics) -> [f64; 5] {
+        match &self.drive {
+            Some(drive) => drive.motor_angles(),
+            None => self.q,
+        }
+    }
+
+    fn link_angles(&self, _physics: &Physics) -> [f64; 5] {
+        self.q
+    }
+
+    fn following_error(&self) -> Option<FollowingError> {
+        self.drive.as_ref().and_then(DriveState::tripped)
     }
 
     fn before_step(&mut self, physics: &mut Physics, dt: f64) {
@@ -335,7 +379,10 @@ impl SimulatedArm for ChainArm {
         let load = pose
             .torques_of_force_on_last_link(&self.probe.centre_b(physics), &-self.flexure_force_b);
         let momentum = mass * self.qd + (load - bias) * dt;
-        self.qd = self.servoed_rates(&damped, &momentum, dt);
+        self.qd = match &mut self.drive {
+            Some(drive) => drive.step(&damped, &momentum, &self.q, dt),
+            None => self.servoed_rates(&damped, &momentum, dt),
+        };
         for i in 0..JOINT_COUNT {
             self.q[i] += self.qd[i] * dt;
         }

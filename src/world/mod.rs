@@ -24,7 +24,11 @@ mod batch;
 mod chain_arm;
 mod contact;
 mod convert;
+mod delay;
+mod drive;
 mod fuse;
+mod joint_drive;
+mod joint_response;
 mod multibody_arm;
 mod physics;
 mod rig;
@@ -41,7 +45,11 @@ use crate::workpiece::{Workpiece, WorkpieceError};
 pub use batch::{BatchError, WorldBatch};
 pub use contact::CollisionSlot;
 use contact::Probe;
+pub use delay::{CommandDelay, SensorDelay};
+pub use drive::{DriveConfig, JointDrives, ServoTuning};
 pub use fuse::fuse_fixed_child;
+pub use joint_drive::{FollowingError, natural_frequency, servo_gains};
+pub use joint_response::{JointResponse, joint_response};
 pub use physics::{Physics, UrdfMultibody, flexure_joint, flexure_springs, rig_parameters};
 pub use rig::Rig;
 
@@ -108,6 +116,24 @@ trait SimulatedArm {
     /// Whether the state is finite.
     fn is_finite(&self, physics: &Physics) -> bool;
 
+    /// The motors' angles as simulated, rad: what exact encoders on them would read (the
+    /// encoders' own angles on the ideal arm).
+    fn motor_angles(&self, physics: &Physics) -> [f64; 5] {
+        self.joint_angles(physics)
+    }
+
+    /// The links' angles as simulated, rad: beyond any backlash and give (the encoders' own
+    /// angles on the ideal arm).
+    fn link_angles(&self, physics: &Physics) -> [f64; 5] {
+        self.joint_angles(physics)
+    }
+
+    /// The first following error that tripped the joint drives, if any has (never on the
+    /// ideal arm's servos).
+    fn following_error(&self) -> Option<FollowingError> {
+        None
+    }
+
     /// Adds the workpiece wall, `shape` in the workpiece frame, at `base_from_task` with
     /// Coulomb friction `friction`.
     fn add_wall(
@@ -173,6 +199,8 @@ pub struct WorldConfig {
     pub seed: u64,
     /// Time the arm holds still at the start before the tare, s. Default 0.3 s.
     pub settle_s: f64,
+    /// The interface's latency and the joint drives. Default [`DriveConfig::IDEAL`].
+    pub drive: DriveConfig,
 }
 
 impl WorldConfig {
@@ -235,6 +263,20 @@ pub enum WorldError {
         /// Simulated time, s.
         time_s: f64,
     },
+    /// A joint lagged its command by more than its drive's trip angle: the drives stop the
+    /// arm, as a real controller does.
+    #[error("t = {time_s:.3} s: following error on joint {} ({}): the encoder lags the command by {:.4}°, past the drive's trip at {:.4}°; the drives stopped the arm", error.joint + 1, crate::robot::JOINT_NAMES[error.joint], error.lag_rad.abs().to_degrees(), error.trip_rad.to_degrees())]
+    FollowingError {
+        /// Simulated time, s.
+        time_s: f64,
+        /// Which joint, by how much.
+        error: FollowingError,
+    },
+    /// Joint drives asked of the multibody reference, which models the ideal arm's only.
+    #[error(
+        "the joint drives (backlash, give, servo tuning, encoder counts, limits) need plant.arm = \"chain\"; the multibody reference models the ideal arm's servos only"
+    )]
+    DrivesNeedChain,
     /// A sensor parameter is invalid.
     #[error("sensor: {0}")]
     Sensor(#[from] crate::sensor::SensorConfigError),
@@ -299,6 +341,16 @@ impl World {
     /// The joint angles as simulated, rad, base to wrist roll: what the encoders read.
     pub fn joint_angles(&self) -> [f64; 5] {
         self.rig.joint_angles()
+    }
+
+    /// The motors' angles, rad: [`Rig::motor_angles`].
+    pub fn motor_angles(&self) -> [f64; 5] {
+        self.rig.motor_angles()
+    }
+
+    /// The links' angles, rad: [`Rig::link_angles`].
+    pub fn link_angles(&self) -> [f64; 5] {
+        self.rig.link_angles()
     }
 
     /// How far the joint servos left the tool centre from where they were commanded over the

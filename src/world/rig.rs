@@ -13,6 +13,7 @@ use nalgebra::{Isometry3, Point3, Vector3, Vector5};
 use rapier3d::prelude::{ColliderHandle, RigidBodyHandle};
 
 use super::contact::CollisionSlot;
+use super::delay::{CommandDelay, SensorDelay};
 use super::{ArmPlant, Physics, SimulatedArm, WorldConfig, WorldError, physics_steps};
 use crate::clock::SimClock;
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
@@ -33,8 +34,16 @@ pub struct Rig {
     sensor: WrenchSensor,
     base_from_task: Isometry3<f64>,
     slot: CollisionSlot,
-    /// Commanded tool-centre position, base frame, m.
+    /// Commanded tool-centre position, base frame, m: where the commands written so far
+    /// take it.
     target_b: Point3<f64>,
+    /// The tool-centre target at the start, base frame, m: where a delayed command's
+    /// displacement counts from.
+    start_b: Point3<f64>,
+    /// The commands on their way to the servos, when they are delayed.
+    command_delay: Option<CommandDelay>,
+    /// The sensor readings kept for a read to hand over an old one, when it is delayed.
+    sensor_delay: Option<SensorDelay>,
     /// Time since the run started (after settling and tare).
     clock: SimClock,
     /// Length of the last physics step, s.
@@ -42,6 +51,10 @@ pub struct Rig {
     physics_steps: u64,
     /// The encoders at the end of the last step, rad.
     encoders: [f64; 5],
+    /// The motors' and the links' angles at the end of the last step, rad (the encoders'
+    /// exact angles, and beyond backlash and give).
+    motor_angles: [f64; 5],
+    link_angles: [f64; 5],
     /// The encoders minus the commanded joint angles, averaged over the last command's
     /// physics steps, rad.
     servo_error_q: [f64; 5],
@@ -132,6 +145,9 @@ impl Rig {
         slot: CollisionSlot,
     ) -> Result<Self, WorldError> {
         config.sensor.validate()?;
+        if config.drive.joints.is_some() && config.arm == ArmPlant::Multibody {
+            return Err(WorldError::DrivesNeedChain);
+        }
         let model = config.urdf.model()?;
         let base_from_task = workpiece.base_from_workpiece();
         super::check_reach(&model, workpiece, base_from_task, start_t.z)?;
@@ -153,6 +169,8 @@ impl Rig {
         let dt = config.physics_step_s;
         let count = (config.settle_s / dt).round().max(1.0) as usize;
         let encoders = arm.joint_angles(physics);
+        let (motor_angles, link_angles) = (arm.motor_angles(physics), arm.link_angles(physics));
+        let (drive, seed) = (config.drive, config.seed);
         let rig = Self {
             config,
             model,
@@ -161,10 +179,19 @@ impl Rig {
             base_from_task,
             slot,
             target_b,
+            start_b: target_b,
+            command_delay: drive
+                .delays_commands()
+                .then(|| CommandDelay::new(drive.command_delay_s, drive.command_jitter_s, seed)),
+            sensor_delay: drive
+                .delays_sensor()
+                .then(|| SensorDelay::new(drive.sensor_delay_s, drive.sensor_jitter_s, seed)),
             clock: SimClock::new(),
             last_step_s: 0.0,
             physics_steps: 0,
             encoders,
+            motor_angles,
+            link_angles,
             servo_error_q: [0.0; 5],
             motion: Some(Motion::Settle {
                 steps: Steps { count, done: 0, dt },
@@ -213,7 +240,10 @@ impl Rig {
                 ..
             } => {
                 let Steps { count, done, dt } = *steps;
-                let target_b = *start_b + *delta_b * ((done + 1) as f64 / count as f64);
+                let target_b = match &mut self.command_delay {
+                    None => *start_b + *delta_b * ((done + 1) as f64 / count as f64),
+                    Some(delay) => self.start_b + delay.acting_at(self.clock.now_s() + dt),
+                };
                 let q = match self
                     .model
                     .ik_tool_down(target_b, 0.0, Elbow::Up)
@@ -245,6 +275,8 @@ impl Rig {
         };
         self.arm.after_step(physics);
         self.encoders = self.arm.joint_angles(physics);
+        self.motor_angles = self.arm.motor_angles(physics);
+        self.link_angles = self.arm.link_angles(physics);
         let finite = self.arm.is_finite(physics);
         match motion {
             Motion::Settle {
@@ -265,6 +297,8 @@ impl Rig {
                 steps.done += 1;
                 if !finite {
                     self.end_motion(Err(WorldError::NonFinite { time_s: t }));
+                } else if let Some(error) = self.arm.following_error() {
+                    self.end_motion(Err(WorldError::FollowingError { time_s: 0.0, error }));
                 } else if steps.done == steps.count {
                     let n = *averaged as f64;
                     let tare = Wrench {
@@ -272,6 +306,9 @@ impl Rig {
                         torque: sum.torque / n,
                     };
                     self.sensor.tare(&tare);
+                    if let Some(delay) = &mut self.sensor_delay {
+                        delay.record(0.0, self.sensor.reading());
+                    }
                     self.finish_motion(physics);
                 }
             }
@@ -291,9 +328,16 @@ impl Rig {
                 let sensor_time = self.config.settle_s + self.clock.now_s();
                 self.sensor
                     .step(sensor_time, dt, &self.arm.flexure_wrench_s(physics));
+                let time_s = self.clock.now_s();
+                if let Some(delay) = &mut self.sensor_delay {
+                    delay.record(time_s, self.sensor.reading());
+                }
                 if !finite {
-                    let time_s = self.clock.now_s();
                     self.end_motion(Err(WorldError::NonFinite { time_s }));
+                    return;
+                }
+                if let Some(error) = self.arm.following_error() {
+                    self.end_motion(Err(WorldError::FollowingError { time_s, error }));
                     return;
                 }
                 for j in 0..5 {
@@ -362,9 +406,22 @@ impl Rig {
         self.base_from_task
     }
 
-    /// The joint angles as simulated, rad, base to wrist roll: what the encoders read.
+    /// The joint angles as simulated, rad, base to wrist roll: what the encoders read (in
+    /// whole counts where the drives count them).
     pub fn joint_angles(&self) -> [f64; 5] {
         self.encoders
+    }
+
+    /// The motors' angles, rad, base to wrist roll: what exact encoders would read (the
+    /// encoders' own on the ideal arm) — ground truth behind [`Self::joint_angles`].
+    pub fn motor_angles(&self) -> [f64; 5] {
+        self.motor_angles
+    }
+
+    /// The links' angles, rad, base to wrist roll: where the links are, beyond the
+    /// transmissions' backlash and give (the encoders' own on the ideal arm) — ground truth.
+    pub fn link_angles(&self) -> [f64; 5] {
+        self.link_angles
     }
 
     /// How far the joint servos left the tool centre from where they were commanded over the
@@ -429,7 +486,10 @@ impl HardwareInterface for Rig {
             time_s: self.clock.now_s(),
             tool_centre_t: task_from_base * Point3::from(pose.tool_centre.translation.vector),
             pose_t_s: task_from_base * pose.sensor,
-            wrench_s: self.sensor.reading(),
+            wrench_s: match &mut self.sensor_delay {
+                Some(delay) => delay.reading_at(self.clock.now_s()),
+                None => self.sensor.reading(),
+            },
         })
     }
 
@@ -446,9 +506,23 @@ impl HardwareInterface for Rig {
         self.outcome = None;
         let (count, dt) = physics_steps(command.duration_s, self.config.physics_step_s);
         let start_b = self.target_b;
+        let delta_b = self
+            .base_from_task
+            .transform_vector(&command.displacement_t);
+        // The servos start from what acts now: the commands written so far, or with a delay
+        // those that have reached them.
+        let acting_b = match &mut self.command_delay {
+            None => start_b,
+            Some(delay) => {
+                let now_s = self.clock.now_s();
+                let acting_b = self.start_b + delay.acting_at(now_s);
+                delay.push(now_s, command.duration_s, delta_b);
+                acting_b
+            }
+        };
         let previous = self
             .model
-            .ik_tool_down(start_b, 0.0, Elbow::Up)
+            .ik_tool_down(acting_b, 0.0, Elbow::Up)
             .map_err(|error| WorldError::Unreachable {
                 time_s: self.clock.now_s(),
                 error,
@@ -456,9 +530,7 @@ impl HardwareInterface for Rig {
         self.motion = Some(Motion::Command {
             steps: Steps { count, done: 0, dt },
             start_b,
-            delta_b: self
-                .base_from_task
-                .transform_vector(&command.displacement_t),
+            delta_b,
             previous,
             target: previous,
             error_sum: [0.0; 5],

@@ -21,12 +21,35 @@ pub struct ServoTargets {
 }
 
 /// The servos' integral action, joint by joint.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ServoIntegrators {
     integral: [f64; 5],
+    /// Each joint's integral time, s.
+    integral_time_s: [f64; 5],
+}
+
+impl Default for ServoIntegrators {
+    /// The ideal arm's: [`SERVO_INTEGRAL_TIME_S`] on every joint.
+    fn default() -> Self {
+        Self::with_integral_times([SERVO_INTEGRAL_TIME_S; 5])
+    }
 }
 
 impl ServoIntegrators {
+    /// Integral action with each joint's integral time, s (> 0).
+    pub fn with_integral_times(integral_time_s: [f64; 5]) -> Self {
+        Self {
+            integral: [0.0; 5],
+            integral_time_s,
+        }
+    }
+
+    /// Sets each joint's integral action to `offset` (rad): the set point's lead that holds
+    /// a load from the start.
+    pub fn preload(&mut self, offset: [f64; 5]) {
+        self.integral = offset;
+    }
+
     /// The targets for one step of `dt` (s) towards commanded angles `q` and rates `rate`
     /// from the `measured` angles (rad): the error is integrated over the step and added to
     /// the set point.
@@ -38,7 +61,7 @@ impl ServoIntegrators {
         dt: f64,
     ) -> ServoTargets {
         for i in 0..5 {
-            self.integral[i] += (q[i] - measured[i]) * dt / SERVO_INTEGRAL_TIME_S;
+            self.integral[i] += (q[i] - measured[i]) * dt / self.integral_time_s[i];
         }
         ServoTargets {
             angle: std::array::from_fn(|i| q[i] + self.integral[i]),
