@@ -490,7 +490,10 @@ fn summary(_: &mut Criterion) {
     println!("summary: median of {ROUNDS} rounds, µs per 1 ms physics step (min–max)");
     line("fig08 recorded closed loop, arm = \"multibody\"", multibody);
     line("fig08 recorded closed loop, arm = \"chain\"", chain);
-    line("fig08 recorded closed loop, chain, the real arm (fig08_real_arm)", real_arm);
+    line(
+        "fig08 recorded closed loop, chain, the real arm (fig08_real_arm)",
+        real_arm,
+    );
     let alone = floor_run(WallShape::Compound, 1).probe_states()[0];
     for ((wall, copies), floor) in floor_rigs.iter().copied().zip(&floors) {
         let world = floor_run(wall, copies);

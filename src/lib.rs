@@ -9,6 +9,7 @@
 
 pub mod cli;
 pub mod clock;
+pub mod drive_effects;
 pub mod equivalence;
 pub mod law_bench;
 pub mod link;

@@ -12,10 +12,10 @@ use crate::controller::{
     BoxedController, CartesianCommand, FrictionCompensation, HardwareInterface, Measurement,
 };
 use crate::plant::{SpringWallPlant, ToolPathWall};
-use crate::report::{self, RigSetting, RunCost};
+use crate::report::{self, ArmSetting, RigSetting, RunCost};
 use crate::runner::{self, GroundTruth, RunRecord, TraceRow};
 use crate::scenario::{PlantKind, ReportSpec, Scenario};
-use crate::world::{World, WorldError};
+use crate::world::{DriveConfig, World, WorldError};
 
 /// What a replay returns per controller; defined with the report that judges and scores it.
 pub use crate::report::LawRun;
@@ -82,7 +82,21 @@ pub fn rig_setting(scenario: &Scenario) -> RigSetting {
         stiffness_n_per_m: scenario.stiffness_n_per_m,
         believed_stiffness_n_per_m: 1.0 / scenario.compensation.compliance_m_per_n,
         stiffness_source: scenario.compensation.stiffness,
+        arm: arm_setting(scenario),
     }
+}
+
+/// The real arm of `scenario` as the metrics state it, or `None` on the ideal arm.
+fn arm_setting(scenario: &Scenario) -> Option<ArmSetting> {
+    let drive = &scenario.drive;
+    (*drive != DriveConfig::IDEAL).then(|| ArmSetting {
+        preset: scenario.spec.drive.preset.map(|p| p.key()),
+        command_delay_ms: drive.command_delay_s * 1e3,
+        command_jitter_ms: drive.command_jitter_s * 1e3,
+        sensor_delay_ms: drive.sensor_delay_s * 1e3,
+        sensor_jitter_ms: drive.sensor_jitter_s * 1e3,
+        joint_drives: drive.joints.is_some(),
+    })
 }
 
 /// Runs the scenario's own controllers on a fresh plant of its kind each, in order.

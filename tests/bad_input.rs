@@ -323,7 +323,7 @@ fn an_unwritable_output_folder() {
 /// index of the element or segment.
 #[test]
 fn every_key_outside_its_range_is_named() {
-    use scorbot_sim::scenario::{FuzzySetsSpec, RANGES, Scenario};
+    use scorbot_sim::scenario::{DrivePreset, DriveSpec, FuzzySetsSpec, RANGES, Scenario};
     let base_path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/user_contour_example.toml");
     let base = Scenario::load(&base_path).unwrap().spec;
@@ -332,9 +332,17 @@ fn every_key_outside_its_range_is_named() {
         "fuzzy".into(),
         toml::Value::try_from(FuzzySetsSpec::default()).unwrap(),
     );
+    // Every [drive] key written out, so that each array has its elements.
+    let drive = DriveSpec {
+        max_torque_n_m: Some([10.0; 5]),
+        ..DrivePreset::ScorbotEr7Pc.spec()
+    };
+    doc.as_table_mut()
+        .unwrap()
+        .insert("drive".into(), toml::Value::try_from(drive).unwrap());
     assert!(Scenario::from_toml(&base_path, &toml::to_string(&doc).unwrap()).is_ok());
     for range in RANGES {
-        let integer = range.key.starts_with("plant.solver_");
+        let integer = range.key.starts_with("plant.solver_") || range.key == "drive.dac_bits";
         let outside = [(range.min, -1.0), (range.max, 1.0)].map(|(bound, side)| {
             if integer {
                 toml::Value::Integer(bound as i64 + side as i64)

@@ -3,6 +3,7 @@
 mod bench_laws;
 mod check;
 mod curve;
+mod drive_effects;
 mod equivalence;
 mod link;
 pub mod outputs;
@@ -139,6 +140,10 @@ enum Command {
     /// feeds 5 to 50 mm/s: report.md, report.json and plots, and each law's highest feed
     /// meeting the constraints.
     BenchLaws(bench_laws::BenchLawsArgs),
+    /// The scenario's law on the ideal arm, with each effect of a real arm's `[drive]`
+    /// preset alone (latency, servos, encoder counts, D/A steps, joint give, backlash) and
+    /// with all of it: effects.md, effects.json and the table printed.
+    DriveEffects(drive_effects::DriveEffectsArgs),
     /// Tune a law's parameters with CMA-ES, each generation run as a sweep on the training
     /// scenarios; judge the best against the hand defaults on held-out scenarios too:
     /// best.toml, report.md, report.json, convergence.png.
@@ -317,6 +322,12 @@ pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
             Ok(()) => ExitCode::SUCCESS,
             Err(error) => bad_input(&error),
         },
+        Command::DriveEffects(args) => {
+            match drive_effects::drive_effects(&args, available_cores()) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(error) => bad_input(&error),
+            }
+        }
         Command::ControllerCurve { scenario, format } => {
             let (law, setpoint_n) = match scenario {
                 Some(path) => match Scenario::load(&path) {

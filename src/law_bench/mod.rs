@@ -129,6 +129,17 @@ impl Default for Constraints {
     }
 }
 
+impl Constraints {
+    /// Whether `cell` completed and kept every bound but the path's: the force and the
+    /// contact, what the law itself holds.
+    pub fn force_met(&self, cell: &Cell) -> bool {
+        cell.completed
+            && cell.force_rms_error_n <= self.max_force_rms_n
+            && cell.force_max_abs_error_n <= self.max_abs_error_n
+            && cell.contact_losses <= self.max_contact_losses
+    }
+}
+
 /// One entrant on one scenario at one feed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Cell {
@@ -191,6 +202,10 @@ pub struct DelaySummary {
     pub fails_at_ms: Option<f64>,
     /// Whether it meets the constraints on the preset arm, on every scenario.
     pub meets_on_preset: bool,
+    /// Whether it meets every constraint but the path's on the preset arm, on every
+    /// scenario: the path rebuilt from motor encoders errs by the arm's give, whatever the
+    /// law does.
+    pub meets_force_on_preset: bool,
     /// Its worst force RMS error on the preset arm, N.
     pub preset_force_rms_n: f64,
     /// Its worst path error away from sharp corners on the preset arm, mm.
@@ -379,6 +394,10 @@ pub fn delay_axis(
             margin_ms: margin_ms[e],
             fails_at_ms: fails_at_ms[e],
             meets_on_preset: meets(&preset_cells, &entrant.label),
+            meets_force_on_preset: preset_cells
+                .iter()
+                .filter(|c| c.law == entrant.label)
+                .all(|c| constraints.force_met(c)),
             preset_force_rms_n: worst(&entrant.label, |c| c.force_rms_error_n),
             preset_path_away_max_mm: worst(&entrant.label, |c| c.path_away_max_mm),
         })
@@ -447,10 +466,7 @@ fn run_cell(planned: &Planned, constraints: &Constraints) -> Cell {
         contact_losses: m.contact_loss.count,
         meets: false,
     };
-    cell.meets = cell.completed
-        && cell.force_rms_error_n <= constraints.max_force_rms_n
-        && cell.force_max_abs_error_n <= constraints.max_abs_error_n
-        && cell.path_away_max_mm <= constraints.max_path_away_mm
-        && cell.contact_losses <= constraints.max_contact_losses;
+    cell.meets =
+        constraints.force_met(&cell) && cell.path_away_max_mm <= constraints.max_path_away_mm;
     cell
 }

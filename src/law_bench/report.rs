@@ -99,7 +99,7 @@ pub fn write(dir: &Path, report: &BenchReport) -> Result<Vec<PathBuf>, ReportFil
         .collect();
     figures::panels(
         &loop_time,
-        &format!("Loop time against the feed, {first}"),
+        "Loop time against the feed",
         &[Panel {
             title: format!("simulated time to close {first}"),
             x_desc: "feed [mm/s]".to_owned(),
@@ -165,17 +165,22 @@ pub fn table(report: &BenchReport) -> String {
 /// the preset, then the preset's cells.
 fn delay_table(delay: &DelayReport) -> String {
     let mut out = format!(
-        "\nAt {} mm/s: the largest command delay (`drive.command_delay_ms`, rungs of 5 ms up to 100 ms) up to which each law meets the constraints at every rung, and each law on the preset arm (`drive.preset = \"{}\"`)\n\n| law | delay margin | first failing delay | preset arm: meets | preset arm: worst force RMS N | preset arm: worst path away max mm |\n|---|---|---|---|---|---|\n",
+        "\nAt {} mm/s: the largest command delay (`drive.command_delay_ms`, rungs of 5 ms up to 100 ms) up to which each law meets the constraints at every rung, and each law on the preset arm (`drive.preset = \"{}\"`)\n\n| law | delay margin | first failing delay | preset arm: meets | preset arm: meets but the path | preset arm: worst force RMS N | preset arm: worst path away max mm |\n|---|---|---|---|---|---|---|\n",
         delay.feed_mm_s, delay.preset
     );
     let ms = |value: Option<f64>, none: &str| value.map_or(none.to_owned(), |v| format!("{v} ms"));
     for law in &delay.laws {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
             law.law,
             ms(law.margin_ms, "none"),
             ms(law.fails_at_ms, "above 100 ms"),
             if law.meets_on_preset { "yes" } else { "no" },
+            if law.meets_force_on_preset {
+                "yes"
+            } else {
+                "no"
+            },
             table_number(law.preset_force_rms_n, 4),
             table_number(law.preset_path_away_max_mm, 4),
         ));

@@ -55,6 +55,28 @@ pub struct Metrics {
     /// The force the part felt (the plant's ground truth), not the sensor's reading (`None`
     /// without the ground truth).
     pub true_force: Option<TrueForceStats>,
+    /// The real arm the run was made on (`[drive]`): its latency and whether its joints had
+    /// drives; left out on the ideal arm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub arm: Option<ArmSetting>,
+}
+
+/// The real arm of a run (`[drive]`), as the metrics state it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ArmSetting {
+    /// The `drive.preset` the values came from, if one.
+    pub preset: Option<&'static str>,
+    /// From a command's write to its effect, ms (plus up to the jitter).
+    pub command_delay_ms: f64,
+    /// The command's jitter, ms.
+    pub command_jitter_ms: f64,
+    /// The age of the sensor reading a read hands over, ms (plus up to the jitter).
+    pub sensor_delay_ms: f64,
+    /// The reading's jitter, ms.
+    pub sensor_jitter_ms: f64,
+    /// Whether the joints had drives (servo tuning, encoder counts, D/A, backlash, give)
+    /// rather than the ideal arm's.
+    pub joint_drives: bool,
 }
 
 /// The wall's friction and its estimate.
@@ -135,6 +157,8 @@ pub struct RigSetting {
     pub believed_stiffness_n_per_m: f64,
     /// Where radius compensation takes the stiffness from.
     pub stiffness_source: StiffnessSource,
+    /// The real arm, or `None` for the ideal one.
+    pub arm: Option<ArmSetting>,
 }
 
 /// The approach and the first contact.
@@ -416,6 +440,7 @@ pub fn compute(
         stiffness: stiffness_stats(rows, path, rig),
         normal: record.ground_truth.then_some(normal),
         true_force: record.ground_truth.then_some(true_force),
+        arm: rig.arm,
     }
 }
 

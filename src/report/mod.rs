@@ -11,8 +11,8 @@ mod run_report;
 pub use files_error::ReportFilesError;
 pub use law_run::{LawRun, RunCost};
 pub use metrics::{
-    ContactLoss, FeatureStats, FirstContact, ForceStats, FrictionStats, Metrics, NormalStats,
-    PathStats, RigSetting, StiffnessStats, TrueForceStats, compute,
+    ArmSetting, ContactLoss, FeatureStats, FirstContact, ForceStats, FrictionStats, Metrics,
+    NormalStats, PathStats, RigSetting, StiffnessStats, TrueForceStats, compute,
 };
 pub use path::{JudgedPath, PathSample, judge};
 pub use run_report::{LawEntry, RunReport};
