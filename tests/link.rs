@@ -8,7 +8,7 @@
 //! | killing the robot side: the controller latches a safety stop, outputs complete | `killing_the_robot_side_stops_the_controller_within_its_watchdog` |
 //! | arbitrary datagrams at a live `serve`: none applied, none panics | `bad_datagrams_at_serve_are_counted_and_never_applied` |
 //! | arbitrary datagrams at `control`: only fresh, valid states answered | `bad_datagrams_at_control_are_counted_and_never_answered` |
-//! | the decoder on arbitrary bytes and damaged frames: never a panic, never a message | `the_decoder_*` (proptest) |
+//! | the decoder on arbitrary bytes and damaged frames: never a panic, never a message; behind a valid checksum, random bodies: never a panic, only `Malformed`; every message of every field round-trips bit for bit | `the_decoder_*` (proptest) |
 //! | a hello for another scenario or other settings: refused in one line | `a_hello_for_another_scenario_or_other_settings_is_refused_in_one_line` |
 //! | a version mismatch is refused at connect, both ways | `a_version_mismatch_is_refused_at_connect` |
 //! | bad flags: one line naming the flag, exit 2, no panic | `bad_link_flags_name_the_flag` |
@@ -28,8 +28,8 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use scorbot_sim::link::{
-    self, Bye, Command as LinkCommand, Hello, MAX_DATAGRAM, Message, Pacing, RobotStatus, SimTruth,
-    State, Welcome,
+    self, Bye, Command as LinkCommand, Hello, MAX_DATAGRAM, Message, Pacing, Refuse, RobotStatus,
+    SimTruth, State, Welcome,
 };
 use serde_json::Value;
 
@@ -824,34 +824,79 @@ fn bad_link_flags_name_the_flag() {
     assert!(!dir.join("out").join("trace.csv").exists());
 }
 
-fn any_state() -> impl Strategy<Value = Message> {
-    (
-        any::<u64>(),
-        any::<u64>(),
-        -1e3..1e3f64,
-        prop::array::uniform3(-1.0..1.0f64),
-        prop::array::uniform3(-50.0..50.0f64),
-        prop::option::of(prop::array::uniform3(-50.0..50.0f64)),
-    )
-        .prop_map(|(session, seq, time_s, position, force, truth)| {
-            Message::State(Box::new(State {
-                session,
-                seq,
-                time_s,
-                joint_angles_rad: Some([position[0], position[1], position[2], 0.0, 0.0]),
-                tool_centre_t: position,
-                sensor_origin_t: position,
-                sensor_rotation_t: [0.0, 0.0, 0.0, 1.0],
-                force_s: force,
-                torque_s: force,
-                status: RobotStatus::Running,
-                sim_truth: truth.map(|t| SimTruth {
-                    contact_force_t: t,
-                    probe_centre_t: position,
-                    physics_steps: seq,
-                }),
-            }))
+/// A unit quaternion (i, j, k, w), uniform over the rotations and both signs: a point drawn
+/// uniformly in the unit 4-ball (away from its centre) pushed out onto the sphere.
+fn any_rotation() -> impl Strategy<Value = [f64; 4]> {
+    prop::array::uniform4(-1.0..1.0f64)
+        .prop_filter("in the unit ball, away from its centre", |q| {
+            (0.1..=1.0).contains(&q.iter().map(|c| c * c).sum::<f64>().sqrt())
         })
+        .prop_map(|q| {
+            let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+            q.map(|c| c / norm)
+        })
+}
+
+/// Any text a message may carry: up to 50 characters of any kind (at most 4 bytes each, so
+/// within [`link::MAX_TEXT`]).
+fn any_text() -> impl Strategy<Value = String> {
+    prop::collection::vec(any::<char>(), 0..=50).prop_map(String::from_iter)
+}
+
+/// Every status, with its count or reason drawn.
+fn any_status() -> impl Strategy<Value = RobotStatus> {
+    prop_oneof![
+        Just(RobotStatus::Running),
+        any::<u32>().prop_map(|missed_periods| RobotStatus::Holding { missed_periods }),
+        any_text().prop_map(|reason| RobotStatus::Stopped { reason }),
+    ]
+}
+
+/// A state with every field drawn: any rotation, torque apart from the force, any status,
+/// with or without joints and ground truth.
+fn any_state() -> impl Strategy<Value = Message> {
+    let point = || prop::array::uniform3(-1.0..1.0f64);
+    (
+        (any::<u64>(), any::<u64>(), -1e3..1e3f64),
+        prop::option::of(prop::array::uniform5(-4.0..4.0f64)),
+        (point(), point(), any_rotation()),
+        (
+            prop::array::uniform3(-50.0..50.0f64),
+            prop::array::uniform3(-5.0..5.0f64),
+        ),
+        any_status(),
+        prop::option::of((prop::array::uniform3(-50.0..50.0f64), point(), any::<u64>())),
+    )
+        .prop_map(
+            |(
+                (session, seq, time_s),
+                joints,
+                (centre, origin, rotation),
+                (force, torque),
+                status,
+                truth,
+            )| {
+                Message::State(Box::new(State {
+                    session,
+                    seq,
+                    time_s,
+                    joint_angles_rad: joints,
+                    tool_centre_t: centre,
+                    sensor_origin_t: origin,
+                    sensor_rotation_t: rotation,
+                    force_s: force,
+                    torque_s: torque,
+                    status,
+                    sim_truth: truth.map(|(contact_force_t, probe_centre_t, physics_steps)| {
+                        SimTruth {
+                            contact_force_t,
+                            probe_centre_t,
+                            physics_steps,
+                        }
+                    }),
+                }))
+            },
+        )
 }
 
 fn any_command() -> impl Strategy<Value = Message> {
@@ -860,16 +905,116 @@ fn any_command() -> impl Strategy<Value = Message> {
         any::<u64>(),
         any::<u64>(),
         prop::array::uniform3(-1e-3..1e-3f64),
+        1e-4..1.0f64,
     )
-        .prop_map(|(session, seq, answers, displacement_t)| {
+        .prop_map(|(session, seq, answers, displacement_t, duration_s)| {
             Message::Command(LinkCommand {
                 session,
                 seq,
                 answers,
                 displacement_t,
-                duration_s: 0.01,
+                duration_s,
             })
         })
+}
+
+/// Any message of the protocol, each variant with every field drawn.
+fn any_message() -> impl Strategy<Value = Message> {
+    let hello = (
+        any::<u64>(),
+        any_text(),
+        any::<u32>(),
+        any::<u32>(),
+        1e-4..1.0f64,
+    )
+        .prop_map(|(session, scenario, scenario_crc, run_index, period_s)| {
+            Message::Hello(Hello {
+                session,
+                scenario,
+                scenario_crc,
+                run_index,
+                period_s,
+            })
+        });
+    let pacing = prop_oneof![
+        Just(Pacing::Lockstep),
+        (1e-3..1e3f64).prop_map(|pace| Pacing::RealTime { pace }),
+    ];
+    let welcome = (
+        any::<u64>(),
+        any::<u32>(),
+        1e-4..1.0f64,
+        pacing,
+        0.0..10.0f64,
+        any::<u32>(),
+    )
+        .prop_map(
+            |(session, run_index, period_s, pacing, resend_s, watchdog_periods)| {
+                Message::Welcome(Welcome {
+                    session,
+                    run_index,
+                    period_s,
+                    pacing,
+                    resend_s,
+                    watchdog_periods,
+                })
+            },
+        );
+    let refuse = (any::<u64>(), any_text())
+        .prop_map(|(session, reason)| Message::Refuse(Refuse { session, reason }));
+    let bye = (any::<u64>(), any::<bool>(), any_text()).prop_map(|(session, completed, reason)| {
+        Message::Bye(Bye {
+            session,
+            completed,
+            reason,
+        })
+    });
+    prop_oneof![hello, welcome, refuse, any_state(), any_command(), bye]
+}
+
+/// `body` framed as this protocol's version with a valid checksum, built from the layout
+/// docs/link.md gives rather than by the encoder: magic, version (u16 little-endian), body,
+/// CRC-32 (IEEE) of all before it (u32 little-endian).
+fn framed(body: &[u8]) -> Vec<u8> {
+    let mut bytes = b"SCBL".to_vec();
+    bytes.extend(link::PROTOCOL_VERSION.to_le_bytes());
+    bytes.extend(body);
+    let crc = crc32fast::hash(&bytes);
+    bytes.extend(crc.to_le_bytes());
+    bytes
+}
+
+/// A message body behind a valid checksum, for the parsing behind it: random bytes after
+/// a variant index in range (so each message's fields are read), or a valid message's body
+/// with a byte changed, cut short or with bytes inserted.
+fn any_checksummed_body() -> impl Strategy<Value = Vec<u8>> {
+    let random =
+        (0..6u8, prop::collection::vec(any::<u8>(), 0..480)).prop_map(|(variant, rest)| {
+            let mut body = vec![variant];
+            body.extend(rest);
+            body
+        });
+    let damaged = (
+        any_message(),
+        any::<prop::sample::Index>(),
+        any::<u8>(),
+        0..3u8,
+        prop::collection::vec(any::<u8>(), 1..16),
+    )
+        .prop_map(|(message, at, byte, how, inserted)| {
+            let bytes = link::encode(&message);
+            let mut body = bytes[6..bytes.len() - 4].to_vec();
+            let at = at.index(body.len());
+            match how {
+                0 => body[at] = byte,
+                1 => body.truncate(at),
+                _ => {
+                    body.splice(at..at, inserted);
+                }
+            }
+            body
+        });
+    prop_oneof![random, damaged]
 }
 
 proptest! {
@@ -885,8 +1030,24 @@ proptest! {
     }
 
     #[test]
+    fn the_decoder_never_panics_behind_a_valid_checksum(body in any_checksummed_body()) {
+        // A whole frame of this version: the message decodes, or is malformed (a frame
+        // with no message at all is short of the shortest); what decodes is a message the
+        // encoder sends and the decoder takes back as it is.
+        match link::decode(&framed(&body)) {
+            Ok(message) => {
+                prop_assert_eq!(link::decode(&link::encode(&message)), Ok(message));
+            }
+            Err(error) if body.is_empty() => {
+                prop_assert_eq!(error, link::DecodeError::Truncated);
+            }
+            Err(error) => prop_assert_eq!(error, link::DecodeError::Malformed),
+        }
+    }
+
+    #[test]
     fn the_decoder_refuses_every_damaged_frame(
-        message in prop_oneof![any_state(), any_command()],
+        message in any_message(),
         at in any::<prop::sample::Index>(),
         flip in 1..=255u8,
         cut in any::<prop::sample::Index>(),
@@ -894,7 +1055,13 @@ proptest! {
     ) {
         let bytes = link::encode(&message);
         prop_assert!(bytes.len() <= MAX_DATAGRAM);
-        prop_assert_eq!(link::decode(&bytes), Ok(message));
+        // The frame is the documented one, and the message comes back exactly: equal, and
+        // sent again as the same bytes (every f64 bit for bit, the sign of a zero too).
+        let body = &bytes[6..bytes.len() - 4];
+        prop_assert_eq!(&framed(body), &bytes);
+        let decoded = link::decode(&bytes);
+        prop_assert_eq!(&decoded, &Ok(message));
+        prop_assert_eq!(link::encode(&decoded.unwrap()), bytes.clone());
         // One byte changed: CRC-32 catches every error confined to 32 bits.
         let mut flipped = bytes.clone();
         flipped[at.index(bytes.len())] ^= flip;

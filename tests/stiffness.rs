@@ -7,13 +7,16 @@
 //! | a belief 20 % off moves the path; the estimate takes the error out | `the_estimate_takes_out_a_wrong_belief` |
 //! | an estimate that never becomes sure never steers the compensation: the believed stiffness, stated | `an_estimate_never_sure_falls_back_to_the_belief` |
 //! | a bad key is one line naming it | `a_bad_stiffness_key_is_one_line_naming_it` |
-//! | the stick before the first slide (inside the loop once loading holds the feed) is left out of the path, not misplaced | `the_stick_before_the_first_slide_is_left_out_of_the_path` |
+//! | the stick before the first slide (inside the loop once loading holds the feed; the slide found from the true contact force) is left out of the path, not misplaced, and no more | `the_stick_before_the_first_slide_is_left_out_of_the_path` |
 
 use std::path::Path;
 
 use scorbot_sim::controller::{PhaseKind, RejectReason, Verdict};
 use scorbot_sim::replay::{LawRun, replay};
+use scorbot_sim::report::PathSample;
+use scorbot_sim::runner::TraceRow;
 use scorbot_sim::scenario::Scenario;
+use scorbot_sim::workpiece::Contour;
 
 mod common;
 use common::{run_without_recording, scratch};
@@ -150,6 +153,22 @@ fn a_bad_stiffness_key_is_one_line_naming_it() {
     );
 }
 
+/// The wall's friction in [`the_stick_before_the_first_slide_is_left_out_of_the_path`].
+const STICKING_MU: f64 = 0.35;
+
+/// Whether the wall's true push on the probe is on the edge of its friction cone,
+/// |F_t| ≥ 0.99·μ·F_n along the true wall normal at the true probe centre: Coulomb's law
+/// for a sliding contact. Sticking, the push stays inside the cone (0.91 of its edge in the
+/// period before the first slide below); sliding, rapier holds it on the edge (0.99999 at
+/// the first slide, never below 0.988 along the bottom wall after it).
+fn on_the_friction_cone(row: &TraceRow, contour: &Contour) -> bool {
+    let normal = contour.closest_point(row.probe_centre_t.xy()).inward_normal;
+    let force = row.true_force_t.xy();
+    let normal_n = force.dot(&normal);
+    let tangential_n = (force - normal * normal_n).norm();
+    normal_n > 0.0 && tangential_n >= 0.99 * STICKING_MU * normal_n
+}
+
 #[test]
 fn the_stick_before_the_first_slide_is_left_out_of_the_path() {
     // Loading gently holds the feed until contact settles, so the loop starts with the probe
@@ -157,22 +176,57 @@ fn the_stick_before_the_first_slide_is_left_out_of_the_path() {
     // turned by the full atan μ̂ put those samples 0.18 mm off the wall.
     let scenario = friction_scenario(&[
         estimated(),
-        ("plant.friction", toml::Value::Float(0.35)),
+        ("plant.friction", toml::Value::Float(STICKING_MU)),
         ("plant.stiffness_n_per_mm", toml::Value::Float(4.0)),
     ]);
     let run = run(&scenario);
     let unslid = run.metrics.path.rejected_by_reason["before_sliding"];
     assert!(unslid > 0, "{:?}", run.metrics.path.rejected_by_reason);
-    let first_slide = run
-        .record
-        .rows
+    // The first slide as it truly happened, from the ground truth rather than from the
+    // controller's friction estimate the path rebuild goes by: the first tracking period
+    // whose true contact force is on the friction cone.
+    let rows = &run.record.rows;
+    let contour = scenario.workpiece.contour();
+    let first_slide = rows
         .iter()
-        .position(|r| r.friction.samples > 0 || r.friction.steering_mu != 0.0)
+        .position(|r| r.phase == PhaseKind::Tracking && on_the_friction_cone(r, contour))
         .expect("the tool slides");
-    for sample in &run.path.samples {
-        let before = sample.verdict == Verdict::Rejected(RejectReason::BeforeSliding);
-        assert_eq!(before, sample.row < first_slide, "row {}", sample.row);
+    let slid_at_s = rows[first_slide].time_s;
+    // No sample from before it is in the path, and there are such samples in the loop.
+    let before =
+        |sample: &PathSample| sample.verdict == Verdict::Rejected(RejectReason::BeforeSliding);
+    let sticking: Vec<&PathSample> = run
+        .path
+        .samples
+        .iter()
+        .filter(|s| s.row < first_slide)
+        .collect();
+    assert!(!sticking.is_empty(), "the loop starts at the first slide");
+    for sample in sticking {
+        assert!(
+            before(sample),
+            "row {} sticks, yet {:?}",
+            sample.row,
+            sample.verdict
+        );
     }
+    // The samples left out come first, and end within 0.1 s of the slide, the time the
+    // onset reading takes to read μ off it (docs of `sliding_onset`; 60 ms measured).
+    let left_out = run.path.samples.iter().take_while(|s| before(s)).count();
+    let judged = &run.path.samples[left_out..];
+    for sample in judged {
+        assert!(
+            !before(sample),
+            "row {} left out among judged ones",
+            sample.row
+        );
+    }
+    let first_judged = judged.first().expect("samples judged after the slide");
+    let lag_s = rows[first_judged.row].time_s - slid_at_s;
+    assert!(
+        lag_s <= 0.1 + 1e-9,
+        "the path starts {lag_s:.3} s after the first slide (row {first_slide})"
+    );
     let away = run.metrics.path.max_error_away_from_sharp_corners_mm;
     assert!(away <= 0.05, "path away from sharp corners {away} mm");
 }

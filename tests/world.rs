@@ -295,19 +295,36 @@ fn a_target_out_of_reach_mid_run_is_an_error_with_its_time() {
     assert!(error.to_string().contains("out of reach"), "{error}");
 }
 
+/// The lower and upper limits of the revolute joint `name`, rad, read from the URDF
+/// independently of the loader.
+fn urdf_joint_limits(name: &str) -> (f64, f64) {
+    let robot = urdf_rs::read_file(URDF).unwrap();
+    let joint = robot.joints.iter().find(|j| j.name == name).unwrap();
+    (joint.limit.lower, joint.limit.upper)
+}
+
 #[test]
 fn a_target_beyond_a_joint_limit_is_an_error_naming_the_joint() {
-    // Swing the tool round the base axis, 2° per period, at its start radius: every target is
-    // within the arm's reach, until the waist passes its -125° limit.
+    // Lift the probe clear of the pocket's 20 mm walls (it starts 10 mm up; left in, it jams
+    // against them and the arm never swings), then swing the tool round the base axis at its
+    // start radius, 0.5° per period (0.87 rad/s, within the waist's 1.5 rad/s; at 2° per
+    // period the waist overshot its command by 0.16 rad): every target is within the arm's
+    // reach, until the waist passes its lower limit. The waist angle a target needs is its
+    // azimuth about the base axis.
+    let (lower, upper) = urdf_joint_limits("base");
+    let swing = 0.5f64.to_radians();
     let scenario = scenario();
     let mut world = world(&scenario, SensorConfig::default());
+    for _ in 0..30 {
+        command(&mut world, Vector3::new(0.0, 0.0, 1e-3)).unwrap();
+    }
     let base_from_task = scenario.workpiece.base_from_workpiece();
     let start_b = base_from_task * world.read().unwrap().tool_centre_t;
     let radius = start_b.coords.xy().norm();
     let mut angle = start_b.y.atan2(start_b.x);
     let mut previous_b = start_b;
     let error = loop {
-        angle -= 2f64.to_radians();
+        angle -= swing;
         assert!(angle > -std::f64::consts::PI, "no joint limit met");
         let target_b = Point3::new(radius * angle.cos(), radius * angle.sin(), start_b.z);
         let displacement_t = base_from_task.inverse_transform_vector(&(target_b - previous_b));
@@ -316,20 +333,79 @@ fn a_target_beyond_a_joint_limit_is_an_error_naming_the_joint() {
             break error;
         }
     };
-    match &error {
-        WorldError::Unreachable {
-            error: IkError::JointLimit { joint, .. },
-            ..
-        } => assert_eq!(*joint, "base", "{error}"),
-        other => panic!("expected a joint limit, got {other}"),
+    let WorldError::Unreachable {
+        error:
+            IkError::JointLimit {
+                joint,
+                value_rad,
+                lower: named_lower,
+                upper: named_upper,
+            },
+        ..
+    } = &error
+    else {
+        panic!("expected a joint limit, got {error}");
+    };
+    assert_eq!(*joint, "base", "{error}");
+    assert_eq!((*named_lower, *named_upper), (lower, upper), "{error}");
+    // The swing before the failing one ended within the limits; the failing one, from
+    // there to `angle`, was refused just past the lower limit (its end reached, to rounding,
+    // at the most).
+    let last_accepted = angle + swing;
+    assert!(
+        lower <= last_accepted && last_accepted <= upper,
+        "the last swing ended at {last_accepted} rad, limits [{lower}, {upper}] rad"
+    );
+    assert!(
+        angle - 1e-9 <= *value_rad && *value_rad < lower,
+        "refused at {value_rad} rad, the failing swing runs from {last_accepted} to {angle} rad \
+         across the lower limit {lower} rad"
+    );
+    // The arm really swung to the limit, and stopped within the failing swing.
+    let waist = world.joint_angles()[0];
+    assert!(
+        angle <= waist && waist <= last_accepted,
+        "waist at {waist} rad, the failing swing runs from {last_accepted} to {angle} rad"
+    );
+}
+
+/// Everything the world shows of its state, bit for bit: the joints as encoders, motors and
+/// links read them, every link's pose, the probe's true centre and contact force, the raw
+/// sensor, the physics steps taken, and the next reading.
+fn state_bits(world: &mut World) -> Vec<u64> {
+    let mut numbers: Vec<f64> = [
+        world.joint_angles(),
+        world.motor_angles(),
+        world.link_angles(),
+    ]
+    .concat();
+    for (_, pose) in world.link_poses_b() {
+        numbers.extend(pose.translation.vector.iter());
+        numbers.extend(pose.rotation.coords.iter());
     }
-    assert!(angle < -125f64.to_radians() + 2f64.to_radians(), "{angle}");
+    numbers.extend(world.probe_centre_t().coords.iter());
+    numbers.extend(world.contact_force_t().iter());
+    let raw = world.raw_wrench_s();
+    numbers.extend(raw.force.iter().chain(raw.torque.iter()));
+    let reading = world.read().unwrap();
+    numbers.push(reading.time_s);
+    numbers.extend(reading.tool_centre_t.coords.iter());
+    numbers.extend(reading.pose_t_s.translation.vector.iter());
+    numbers.extend(reading.pose_t_s.rotation.coords.iter());
+    numbers.extend(reading.wrench_s.force.iter());
+    numbers.extend(reading.wrench_s.torque.iter());
+    let mut bits: Vec<u64> = numbers.iter().map(|v| v.to_bits()).collect();
+    bits.push(world.physics_steps());
+    bits
 }
 
 #[test]
 fn a_non_finite_command_is_an_error_not_a_panic() {
     let scenario = scenario();
     let mut world = world(&scenario, SensorConfig::default());
+    // A period of motion first, so the state is not the settled start's.
+    command(&mut world, Vector3::new(1e-4, 0.0, 0.0)).unwrap();
+    let before = state_bits(&mut world);
     let error = command(&mut world, Vector3::new(f64::NAN, 0.0, 0.0)).unwrap_err();
     assert!(
         matches!(
@@ -341,13 +417,15 @@ fn a_non_finite_command_is_an_error_not_a_panic() {
         ),
         "{error}"
     );
-    // The world still answers: the failed command moved nothing.
-    let measurement = world.read().unwrap();
-    assert!(
-        measurement
-            .tool_centre_t
-            .coords
-            .iter()
-            .all(|v| v.is_finite())
-    );
+    // The refused command moved nothing: the world is as it was, bit for bit.
+    assert_eq!(state_bits(&mut world), before);
+    // Nor did it leave anything behind: the next command runs as it does in a twin world that
+    // never got the refused one.
+    let mut twin = self::world(&scenario, SensorConfig::default());
+    command(&mut twin, Vector3::new(1e-4, 0.0, 0.0)).unwrap();
+    assert_eq!(state_bits(&mut twin), before);
+    let next = Vector3::new(0.0, 1e-4, 0.0);
+    command(&mut world, next).unwrap();
+    command(&mut twin, next).unwrap();
+    assert_eq!(state_bits(&mut world), state_bits(&mut twin));
 }
