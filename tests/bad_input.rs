@@ -500,3 +500,85 @@ fn the_docs_document_every_range() {
         );
     }
 }
+
+/// A `[drive]` that cannot be: joint drives on a plant without them, the preset there too,
+/// backlash with no stiffness to close on, give on a motor without inertia, a damping ratio
+/// with no bandwidth to tune, a fraction of an encoder count, an unknown preset, an array not
+/// of one value per joint, a following error in the first settling; each one line naming
+/// the key (the line, for a value of the wrong shape), exit 2, nothing written.
+#[test]
+fn a_drive_that_cannot_be_is_named() {
+    let ideal = format!("{MINIMAL}[plant]\nkind = \"ideal\"\n");
+    let multibody = format!("{MINIMAL}[plant]\narm = \"multibody\"\n");
+    for (case, text, key, words) in [
+        (
+            "drive_ideal_joints",
+            format!("{ideal}[drive]\nencoder_counts = [4096.0, 4096.0, 4096.0, 4096.0, 4096.0]\n"),
+            "drive.encoder_counts",
+            "the ideal plant has no joint drives",
+        ),
+        (
+            "drive_ideal_preset",
+            format!("{ideal}[drive]\npreset = \"scorbot_er7_pc\"\n"),
+            "drive.preset",
+            "only the latency keys",
+        ),
+        (
+            "drive_multibody_dac",
+            format!("{multibody}[drive]\ndac_bits = 12\n"),
+            "drive.dac_bits",
+            "multibody reference",
+        ),
+        (
+            "drive_backlash_rigid",
+            format!(
+                "{MINIMAL}[drive]\nbacklash_deg = [0.0, 0.1, 0.0, 0.0, 0.0]\nmotor_inertia_kg_m2 = [0.1, 0.1, 0.1, 0.1, 0.1]\n"
+            ),
+            "drive.backlash_deg[1]",
+            "joint_stiffness_n_m_per_rad",
+        ),
+        (
+            "drive_give_without_motor",
+            format!("{MINIMAL}[drive]\njoint_stiffness_n_m_per_rad = [1e4, 1e4, 1e4, 1e4, 1e4]\n"),
+            "drive.motor_inertia_kg_m2[0]",
+            "must be > 0",
+        ),
+        (
+            "drive_damping_alone",
+            format!("{MINIMAL}[drive]\nservo_damping_ratio = [0.7, 0.7, 0.7, 0.7, 0.7]\n"),
+            "drive.servo_damping_ratio",
+            "needs drive.servo_bandwidth_hz",
+        ),
+        (
+            "drive_fractional_count",
+            format!(
+                "{MINIMAL}[drive]\nencoder_counts = [4096.0, 4096.5, 4096.0, 4096.0, 4096.0]\n"
+            ),
+            "drive.encoder_counts[1]",
+            "whole number",
+        ),
+        (
+            "drive_unknown_preset",
+            format!("{MINIMAL}[drive]\npreset = \"puma_560\"\n"),
+            "preset",
+            "scorbot_er7_pc",
+        ),
+        (
+            // A parse error names the line, as every wrong type does.
+            "drive_four_joints",
+            format!("{MINIMAL}[drive]\nbacklash_deg = [0.0, 0.0, 0.0, 0.0]\n"),
+            "scenario.toml:6:",
+            "expected an array of length 5",
+        ),
+    ] {
+        let err = assert_rejected(case, &text, key);
+        assert!(err.contains(words), "{case}: {err}");
+    }
+    // A trip the arm's own settling passes: the drives stop it before the run starts, and
+    // the one line names the drive.
+    let text = format!(
+        "{MINIMAL}[drive]\nfollowing_error_trip_deg = [0.001, 0.001, 0.001, 0.001, 0.001]\nservo_bandwidth_hz = [1.0, 1.0, 1.0, 1.0, 1.0]\n"
+    );
+    let err = assert_rejected("drive_trip_at_settling", &text, "drive");
+    assert!(err.contains("following error"), "{err}");
+}

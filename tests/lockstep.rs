@@ -3,8 +3,9 @@
 //! contour), with and without friction, a part placed off, a run cut short by its time limit
 //! (its slot refilled mid-way), a controller whose period splits into physics steps of
 //! another length (dropped from the batch and made alone), a world that steps otherwise (a
-//! second batch), and the reference and the ideal plant (alone); and the first twelve
-//! variants of `sweeps/fig08_robustness.toml`, three to a world as `sweep run` steps them.
+//! second batch), the reference and the ideal plant (alone), the real arm's drives; and the
+//! first twelve variants of `sweeps/fig08_robustness.toml`, three to a world as `sweep run`
+//! steps them.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -105,12 +106,15 @@ fn every_run_in_a_shared_world_is_the_run_alone_bit_for_bit() {
         ),
         // The ideal plant: alone.
         short("fig08_path", 60.0, vec![("plant.kind", text("ideal"))]),
+        // The real arm: jittered latency, tuned servos on counted encoders, D/A steps,
+        // backlash and give, all in the rig a shared world steps.
+        short("fig08_real_arm", 8.0, Vec::new()),
     ];
     let alone: Vec<String> = scenarios
         .iter()
         .map(|s| fingerprint(&run_first(s, &BuiltIn).unwrap()))
         .collect();
-    // Three slots for ten runs: slots are freed and taken again as runs end.
+    // Three slots for eleven runs: slots are freed and taken again as runs end.
     let mut shared = BTreeMap::new();
     lockstep::replay_first(&scenarios, &BuiltIn, 3, |index, run| {
         assert!(

@@ -481,3 +481,36 @@ fn a_static_load_moves_the_tool_by_the_joints_compliance_unseen_by_the_encoders(
         (encoder_centre - commanded).norm() * 1e6
     );
 }
+
+/// Every shipped scenario runs on the paper's arm as it is (`drive.preset`): each of its laws
+/// completes its run, with no safety stop, no following-error trip and no contact loss, and
+/// the arm it ran on is stated in its metrics. (How well each law holds the force there is
+/// what `bench-laws --delays` measures.)
+#[test]
+fn the_preset_arm_runs_every_shipped_scenario() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
+        .map(|path| path.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert!(names.len() >= 11, "{names:?}");
+    let shared = replay::SharedReplays::default();
+    for name in names {
+        let s = scenario(&name, &[("drive.preset", text("scorbot_er7_pc"))]);
+        let runs = shared.replay(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
+        for run in runs.iter() {
+            let m = &run.metrics;
+            assert!(m.completed, "{name}, {}: {:?}", run.law, m.stop_reason);
+            assert_eq!(m.contact_loss.count, 0, "{name}, {}", run.law);
+            let arm = m.arm.expect("the metrics state the arm");
+            assert_eq!(arm.preset, Some("scorbot_er7_pc"));
+            assert!(
+                arm.joint_drives && arm.command_delay_ms == 10.0,
+                "{name}: {arm:?}"
+            );
+        }
+    }
+}
