@@ -7,6 +7,8 @@
 //! first twelve variants of `sweeps/fig08_robustness.toml`, three to a world as `sweep run`
 //! steps them.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -15,17 +17,7 @@ use scorbot_sim::replay::{BuiltIn, LawRun, run_first};
 use scorbot_sim::scenario::Scenario;
 
 fn scenario(name: &str, changes: &[(&str, toml::Value)]) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"));
-    let changes: Vec<(String, toml::Value)> = changes
-        .iter()
-        .map(|(key, value)| ((*key).to_owned(), value.clone()))
-        .collect();
-    Scenario::load(&path)
-        .unwrap()
-        .with_changes(&changes)
-        .unwrap()
+    common::shipped_scenario(name, changes)
 }
 
 fn float(value: f64) -> toml::Value {

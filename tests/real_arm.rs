@@ -12,8 +12,9 @@
 //! | joint give | a static load F moves the tool by J·K⁻¹·Jᵀ·F, unseen by the encoders | `a_static_load_moves_the_tool_by_the_joints_compliance_unseen_by_the_encoders` |
 //! | off | a scenario without `[drive]` steps as before | the baselines (`scorbot-sim check`) and `tests/lockstep.rs` |
 
+mod common;
+
 use std::f64::consts::{FRAC_1_SQRT_2, PI, TAU};
-use std::path::Path;
 
 use nalgebra::{Matrix5, Vector3};
 use scorbot_sim::controller::{CartesianCommand, HardwareInterface, PhaseKind};
@@ -25,17 +26,7 @@ use scorbot_sim::world::{
 };
 
 fn scenario(name: &str, changes: &[(&str, toml::Value)]) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"));
-    let changes: Vec<(String, toml::Value)> = changes
-        .iter()
-        .map(|(key, value)| ((*key).to_owned(), value.clone()))
-        .collect();
-    Scenario::load(&path)
-        .unwrap()
-        .with_changes(&changes)
-        .unwrap_or_else(|e| panic!("{e}"))
+    common::shipped_scenario(name, changes)
 }
 
 fn float(value: f64) -> toml::Value {
@@ -488,14 +479,10 @@ fn a_static_load_moves_the_tool_by_the_joints_compliance_unseen_by_the_encoders(
 /// what `bench-laws --delays` measures.)
 #[test]
 fn the_preset_arm_runs_every_shipped_scenario() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let mut names: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
+    let names: Vec<String> = common::toml_files("scenarios")
+        .iter()
         .map(|path| path.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
-    names.sort();
     assert!(names.len() >= 11, "{names:?}");
     let shared = replay::SharedReplays::default();
     for name in names {

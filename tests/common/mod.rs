@@ -43,6 +43,25 @@ pub fn run_without_recording(scenario: impl AsRef<Path>, out: impl AsRef<Path>) 
     ])
 }
 
+/// The shipped scenario `scenarios/<name>.toml` with each dotted key set to its value, as a
+/// sweep or the Python package changes it (validated as a file is).
+pub fn shipped_scenario(
+    name: &str,
+    changes: &[(&str, toml::Value)],
+) -> scorbot_sim::scenario::Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(format!("{name}.toml"));
+    let changes: Vec<(String, toml::Value)> = changes
+        .iter()
+        .map(|(key, value)| ((*key).to_owned(), value.clone()))
+        .collect();
+    scorbot_sim::scenario::Scenario::load(&path)
+        .unwrap()
+        .with_changes(&changes)
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
 /// An empty scratch folder for one test, under this test crate's own folder.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
