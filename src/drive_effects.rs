@@ -168,16 +168,13 @@ pub fn effects(scenario: &Scenario, preset: DrivePreset, workers: usize) -> Vec<
 
 /// The rows as a Markdown table.
 pub fn table(rows: &[EffectRow]) -> String {
-    use crate::report::table_number;
+    use crate::report::{table_end, table_number};
     let mut out = "| arm | end | force RMS N | max abs error N | path RMS mm | path away max mm | loop time s | contact losses |\n|---|---|---|---|---|---|---|---|\n".to_owned();
     for row in rows {
         out.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
             row.arm,
-            row.stop_reason
-                .as_deref()
-                .unwrap_or("completed")
-                .replace('|', "/"),
+            table_end(row.stop_reason.as_deref()),
             table_number(row.force_rms_error_n, 4),
             table_number(row.force_max_abs_error_n, 3),
             table_number(row.path_rms_mm, 4),

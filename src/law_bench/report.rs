@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use super::{BenchReport, Cell, DelayReport, FEEDS_MM_S, worst_of};
 use crate::output;
 use crate::report::figures::{self, Panel, PanelKind, Threshold};
-use crate::report::{ReportFilesError, table_number};
+use crate::report::{ReportFilesError, table_end, table_number};
 
 /// Writes `report.json`, `report.md`, `force_vs_feed.png` and `loop_time_vs_feed.png` into
 /// `dir` (created), each whole; returns the files written.
@@ -138,10 +138,7 @@ pub fn table(report: &BenchReport) -> String {
         "\n| law | feed mm/s | scenario | end | force RMS N | max abs error N | true normal RMS N | path away RMS mm | path away max mm | loop time s | contact losses | meets |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for cell in &report.cells {
-        let end = match &cell.stop_reason {
-            None => "completed".to_owned(),
-            Some(reason) => reason.replace('|', "/"),
-        };
+        let end = table_end(cell.stop_reason.as_deref());
         out.push_str(&format!(
             "| {} | {} | {} | {end} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             cell.law,
@@ -191,10 +188,7 @@ fn delay_table(delay: &DelayReport) -> String {
             "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
             cell.law,
             cell.scenario,
-            cell.stop_reason
-                .as_deref()
-                .unwrap_or("completed")
-                .replace('|', "/"),
+            table_end(cell.stop_reason.as_deref()),
             table_number(cell.force_rms_error_n, 4),
             table_number(cell.force_max_abs_error_n, 3),
             table_number(cell.path_away_max_mm, 4),

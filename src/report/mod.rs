@@ -17,6 +17,12 @@ pub use metrics::{
 pub use path::{JudgedPath, PathSample, judge};
 pub use run_report::{LawEntry, RunReport};
 
+/// How a run ended, for a Markdown table's cell: `completed`, or its stop reason with any
+/// `|` (a column's edge) turned into `/`.
+pub fn table_end(stop_reason: Option<&str>) -> String {
+    stop_reason.map_or_else(|| "completed".to_owned(), |reason| reason.replace('|', "/"))
+}
+
 /// A number for a Markdown table, to `decimals` places; `-` when there is none (not finite:
 /// a run that could not be made, a figure without ground truth).
 pub fn table_number(value: f64, decimals: usize) -> String {
