@@ -7,7 +7,7 @@
 //! | sensor delay | a read hands over the reading of its age, to the physics step | `a_delayed_sensor_hands_over_the_reading_of_its_age` |
 //! | servo bandwidth | each joint's sine response falls to 1/√2 at its bandwidth (±10 %) | `each_joint_servo_has_its_bandwidth` |
 //! | following-error trip | a joint pushed faster than its motor trips at its angle | `a_joint_lagging_past_its_trip_angle_stops_the_arm` |
-//! | encoders | the measured tool centre is the motors' within J·½ count per joint | `the_measured_tool_centre_is_the_motors_within_half_a_count_per_joint` |
+//! | encoders | the measured tool centre is the motors' within J·½ count per joint, for any counts (a property test), and comes near it | `the_measured_tool_centre_is_the_motors_within_half_a_count_per_joint`, `the_encoders_half_count_bound_is_reached` |
 //! | backlash | after a reversal the link stays until the motor has crossed the dead band | `after_a_reversal_the_link_waits_for_the_motor_to_cross_the_dead_band` |
 //! | joint give | a static load F moves the tool by J·K⁻¹·Jᵀ·F, unseen by the encoders | `a_static_load_moves_the_tool_by_the_joints_compliance_unseen_by_the_encoders` |
 //! | off | a scenario without `[drive]` steps as before | the baselines (`scorbot-sim check`) and `tests/lockstep.rs` |
@@ -263,28 +263,24 @@ fn a_joint_lagging_past_its_trip_angle_stops_the_arm() {
     }
 }
 
-/// With encoders of `counts` a joint revolution, the tool centre a read reports is the
-/// forward kinematics of whole counts; its distance from the motors' own tool centre is at
-/// most Σⱼ |Jⱼ|·π/countsⱼ (half a count on every joint through the tool-centre Jacobian),
-/// and on the coarsest encoders more than a tenth of it somewhere along a pressed run.
-#[test]
-fn the_measured_tool_centre_is_the_motors_within_half_a_count_per_joint() {
-    for counts in [
-        [46080.0, 46080.0, 46080.0, 19200.0, 9600.0],
-        [4096.0, 3000.0, 5000.0, 2048.0, 1024.0],
-    ] {
-        let s = scenario(
-            "fig08_path",
-            &[(
-                "drive.encoder_counts",
-                toml::Value::try_from(counts).unwrap(),
-            )],
-        );
-        let model = s.urdf.model().unwrap();
-        let mut world = replay::world(&s).unwrap();
-        let task_from_base = world.base_from_task().inverse();
-        let mut largest_share: f64 = 0.0;
-        for k in 0..300 {
+/// The distance of every read's tool centre from the motors' own over `periods` periods of
+/// fig08 with encoders of `counts` a joint revolution, each as a share of its bound: the
+/// forward kinematics of whole counts is at most Σⱼ |Jⱼ|·π/countsⱼ from the motors' (half a
+/// count on every joint through the tool-centre Jacobian). Panics if a read is out of its
+/// bound or an encoder reads no whole count.
+fn encoder_error_shares(counts: [f64; JOINT_COUNT], wobble: f64, periods: usize) -> Vec<f64> {
+    let s = scenario(
+        "fig08_path",
+        &[(
+            "drive.encoder_counts",
+            toml::Value::try_from(counts).unwrap(),
+        )],
+    );
+    let model = s.urdf.model().unwrap();
+    let mut world = replay::world(&s).unwrap();
+    let task_from_base = world.base_from_task().inverse();
+    (0..periods)
+        .map(|k| {
             let measured = world.read().unwrap();
             let motors = world.motor_angles();
             let encoders = world.joint_angles();
@@ -304,18 +300,47 @@ fn the_measured_tool_centre_is_the_motors_within_half_a_count_per_joint() {
                 distance <= bound * (1.0 + 1e-6) + 1e-12,
                 "counts {counts:?}, period {k}: {distance} m off, bound {bound} m"
             );
-            largest_share = largest_share.max(distance / bound);
-            let dy = 0.05e-3 * ((k as f64) * 0.07).sin();
+            let dy = wobble * 1e-3 * ((k as f64) * 0.07).sin();
             world
                 .write(&CartesianCommand {
                     displacement_t: Vector3::new(0.03e-3, dy, 0.0),
                     duration_s: 0.01,
                 })
                 .unwrap();
-        }
+            distance / bound
+        })
+        .collect()
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 12, ..Default::default() })]
+
+    /// Any encoders of 1 024 to 200 000 counts a joint revolution, under any small wobble
+    /// of the commands: every read's tool centre is the forward kinematics of whole counts,
+    /// within half a count a joint of the motors' own.
+    #[test]
+    fn the_measured_tool_centre_is_the_motors_within_half_a_count_per_joint(
+        counts in proptest::array::uniform5(1024u32..200_000),
+        wobble in 0.0..0.1f64,
+    ) {
+        encoder_error_shares(counts.map(f64::from), wobble, 60);
+    }
+}
+
+/// The bound is tight: on the paper's encoders and on coarse ones, a run comes within a
+/// tenth of it somewhere (the quantisation is really in the reads).
+#[test]
+fn the_encoders_half_count_bound_is_reached() {
+    for counts in [
+        [46080.0, 46080.0, 46080.0, 19200.0, 9600.0],
+        [4096.0, 3000.0, 5000.0, 2048.0, 1024.0],
+    ] {
+        let largest = encoder_error_shares(counts, 0.05, 300)
+            .into_iter()
+            .fold(0.0, f64::max);
         assert!(
-            largest_share > 0.1,
-            "{counts:?}: never more than {largest_share} of the bound"
+            largest > 0.1,
+            "{counts:?}: never more than {largest} of the bound"
         );
     }
 }
