@@ -60,7 +60,8 @@ pub struct DriveState {
     tripped: Option<FollowingError>,
 }
 
-/// The servo's equation at the end of a step, τ = a − b·ω⁺ (ω⁺ the motor's rate).
+/// A torque at the end of a step, linear in the rates there: the servo's τ = a − b·ω⁺ (ω⁺
+/// its motor's rate), the transmission's τ = a + b·(ω⁺ − q̇⁺) (q̇⁺ its link's).
 #[derive(Debug, Clone, Copy)]
 struct Linear {
     a: f64,
