@@ -13,7 +13,7 @@ use nalgebra::{Isometry3, Point2, Point3, Vector2, Vector3};
 use crate::clock::SimClock;
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 use crate::workpiece::{Contour, Workpiece};
-use crate::world::{CommandDelay, DriveConfig, SensorDelay};
+use crate::world::{CommandDelay, DriveConfig, SensorDelay, ToolPosition};
 
 /// An exact wall in the task plane, as seen by a spherical tool.
 pub trait Wall {
@@ -49,6 +49,8 @@ pub struct SpringWallPlant<W> {
     command_delay: Option<CommandDelay>,
     /// The forces kept for a delayed read.
     sensor_delay: Option<SensorDelay>,
+    /// What a read reports as the tool centre: the commanded mount, or the probe.
+    tool_position: ToolPosition,
 }
 
 impl<W: Wall> SpringWallPlant<W> {
@@ -65,6 +67,16 @@ impl<W: Wall> SpringWallPlant<W> {
             last_displacement_t: Vector2::zeros(),
             command_delay: None,
             sensor_delay: None,
+            tool_position: ToolPosition::Encoders,
+        }
+    }
+
+    /// The same plant reporting `tool_position` as its reads' tool centre: the commanded
+    /// mount (its encoders, the default) or the probe's own centre.
+    pub fn with_tool_position(self, tool_position: ToolPosition) -> Self {
+        Self {
+            tool_position,
+            ..self
         }
     }
 
@@ -171,9 +183,13 @@ impl<W: Wall> HardwareInterface for SpringWallPlant<W> {
             Some(delay) => delay.reading_at(now_s),
             None => self.force_reading(),
         };
+        let tool_centre_t = match self.tool_position {
+            ToolPosition::Encoders => self.tool_centre_t,
+            ToolPosition::Probe => self.probe_centre_t(),
+        };
         Ok(Measurement {
             time_s: now_s,
-            tool_centre_t: Point3::new(self.tool_centre_t.x, self.tool_centre_t.y, 0.0),
+            tool_centre_t: Point3::new(tool_centre_t.x, tool_centre_t.y, 0.0),
             pose_t_s: Isometry3::identity(),
             wrench_s,
         })

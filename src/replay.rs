@@ -80,7 +80,7 @@ pub fn rig_setting(scenario: &Scenario) -> RigSetting {
         mu: scenario.spec.plant.friction,
         compensation: scenario.controller.config().friction.compensation,
         stiffness_n_per_m: scenario.stiffness_n_per_m,
-        believed_stiffness_n_per_m: 1.0 / scenario.compensation.compliance_m_per_n,
+        believed_stiffness_n_per_m: scenario.believed_stiffness_n_per_m,
         stiffness_source: scenario.compensation.stiffness,
         arm: arm_setting(scenario),
     }
@@ -242,6 +242,7 @@ pub fn ideal_plant(scenario: &Scenario) -> SpringWallPlant<ToolPathWall> {
     )
     .with_friction(scenario.spec.plant.friction)
     .with_latency(&scenario.drive, scenario.spec.seed)
+    .with_tool_position(scenario.spec.plant.tool_position)
 }
 
 /// The rapier world of `scenario`, settled and tared at its start.

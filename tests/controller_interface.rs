@@ -569,3 +569,83 @@ fn a_sweep_counts_a_panicking_controller_as_could_not_run_and_carries_on() {
         assert_eq!(result["pass"], false);
     }
 }
+
+/// `scenarios/fig08_path.toml` with `[plant] tool_position = "probe"`, written into `dir`.
+fn fig08_measuring_the_probe(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("scenarios/fig08_path.toml")).unwrap();
+    let text = text.replace("[plant]\n", "[plant]\ntool_position = \"probe\"\n");
+    let path = dir.join("fig08_probe.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A trace whose positions are the probe's own (another simulator's, a cell that tracks the
+/// probe): fig08's run with its tool columns replaced by the true probe centre. Scored on a
+/// scenario that says so, radius compensation takes no compliance out and the wall is
+/// rebuilt as well as from the run itself (path RMS within 0.01 mm); scored as if they were
+/// the encoders', the flexure's F/k is taken out once too many: the wall comes out F_set/k
+/// = 1.079 mm off.
+#[test]
+fn a_trace_of_the_probes_own_positions_is_scored_with_no_compliance_to_take_out() {
+    let dir = scratch("probe_positions");
+    let scenario = root().join("scenarios/fig08_path.toml");
+    let ran = dir.join("run");
+    run_completed(&scenario, &ran);
+    let full = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
+    let columns = [
+        "time_s",
+        "phase",
+        "probe_x_m",
+        "probe_y_m",
+        "force_x_n",
+        "force_y_n",
+        "end",
+    ];
+    let probe_trace =
+        project(&full, &columns).replacen("probe_x_m,probe_y_m", "tool_x_m,tool_y_m", 1);
+    let trace = dir.join("probe.csv");
+    std::fs::write(&trace, probe_trace).unwrap();
+    let path_rms_mm = |scenario: &Path, out: &str| {
+        let output = score(&trace, scenario, &dir.join(out));
+        assert_eq!(output.status.code(), Some(0), "{}", text(&output));
+        metrics(&dir.join(out))["path"]["rms_error_mm"]
+            .as_f64()
+            .unwrap()
+    };
+    let as_probe = path_rms_mm(&fig08_measuring_the_probe(&dir), "as_probe");
+    assert!(as_probe < 0.01, "path RMS {as_probe} mm");
+    let as_encoders = path_rms_mm(&scenario, "as_encoders");
+    let setpoint_over_k_mm = 0.55 * 9.806_65 / 5.0;
+    assert!(
+        (as_encoders - setpoint_over_k_mm).abs() < 0.05,
+        "path RMS {as_encoders} mm, F_set/k {setpoint_over_k_mm} mm"
+    );
+}
+
+/// On the rapier world, `tool_position = "probe"` makes every read's tool centre the
+/// probe's true centre (the trace's ground-truth columns, to the bit), and the loop still
+/// closes.
+#[test]
+fn the_rig_reports_the_probes_own_position_when_told_to() {
+    let dir = scratch("probe_rig");
+    let ran = dir.join("run");
+    run_completed(&fig08_measuring_the_probe(&dir), &ran);
+    let trace = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(trace.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (tool_x, tool_y, probe_x, probe_y) = (
+        column("tool_x_m"),
+        column("tool_y_m"),
+        column("probe_x_m"),
+        column("probe_y_m"),
+    );
+    let mut rows = 0;
+    for record in reader.records() {
+        let record = record.unwrap();
+        assert_eq!(record[tool_x], record[probe_x]);
+        assert_eq!(record[tool_y], record[probe_y]);
+        rows += 1;
+    }
+    assert!(rows > 3000, "{rows} rows");
+}

@@ -136,7 +136,7 @@ impl Scenario {
         settings.set_item("believed_tool_radius_m", compensation.tool_radius_m)?;
         settings.set_item(
             "believed_stiffness_n_per_m",
-            1.0 / compensation.compliance_m_per_n,
+            self.inner.believed_stiffness_n_per_m,
         )?;
         Ok(settings)
     }

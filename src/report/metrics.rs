@@ -114,7 +114,8 @@ pub struct StiffnessStats {
     pub time_to_sure_s: Option<f64>,
     /// The stiffness the path was rebuilt with, N/mm: with `estimated` once sure, k̂ (or k̂
     /// and a qualified belief weighted by their variances); the believed one otherwise (the
-    /// stated fallback when k̂ never became sure).
+    /// stated fallback when k̂ never became sure); infinite (`null` in JSON) when the
+    /// positions are the probe's own and no compliance was taken out.
     pub used_n_per_mm: f64,
 }
 

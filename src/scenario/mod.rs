@@ -27,11 +27,11 @@ use crate::controller::{
 use crate::robot::UrdfSource;
 use crate::sensor::SensorConfig;
 use crate::workpiece::{Workpiece, WorkpieceSpec};
-use crate::world::{ArmPlant, DriveConfig, WorldConfig};
+use crate::world::{ArmPlant, DriveConfig, ToolPosition, WorldConfig};
 
 pub use controller_spec::{
     AdmittanceSpec, ControllerSpec, ControllerSpecError, DirectionSpec, FeedSpec,
-    FrictionCompensationSpec, FuzzySetsSpec, LawKind, LoopClosureSpec, PiSpec,
+    FrictionCompensationSpec, FuzzySetsSpec, LawKind, LoopClosureSpec, PiSpec, StiffnessSourceSpec,
 };
 pub use drive_spec::{DrivePreset, DriveSpec};
 pub use error::ScenarioError;
@@ -208,6 +208,16 @@ pub struct PlantSpec {
     /// The rapier world's arm: `chain` (its dynamics in fixed-size code, the contact in
     /// rapier) or `multibody` (the reference: the whole rig in rapier). Default `chain`.
     pub arm: ArmPlant,
+    /// What the measured tool-centre position is: `encoders` (the arm's, the flexure's F/k
+    /// from the probe) or `probe` (the probe's own centre: the plant reports it, and radius
+    /// compensation takes no compliance out; `score` reads a trace of another simulator or
+    /// of a cell that tracks the probe so). Default `encoders`.
+    #[serde(skip_serializing_if = "is_default")]
+    pub tool_position: ToolPosition,
+}
+
+fn is_default<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
 }
 
 impl Default for PlantSpec {
@@ -224,6 +234,7 @@ impl Default for PlantSpec {
             solver_iterations: None,
             sensor: SensorKind::Realistic,
             arm: ArmPlant::Chain,
+            tool_position: ToolPosition::Encoders,
         }
     }
 }
@@ -284,8 +295,13 @@ pub struct Scenario {
     pub filter: RejectionFilter,
     /// Radius compensation of the recorded path: the calibrated probe radius and compliance
     /// 1/k (`tool.calibrated_radius_mm`, `plant.calibrated_stiffness_n_per_mm`; by default the
-    /// true ones).
+    /// true ones; no compliance when the measured positions are the probe's own,
+    /// `plant.tool_position = "probe"`).
     pub compensation: RadiusCompensation,
+    /// The contact stiffness the rig believes, N/m (`plant.calibrated_stiffness_n_per_mm` or
+    /// a qualification's; by default the true one): what the controller's sets are scaled to
+    /// and, with the encoders' positions, the compliance the compensation takes out.
+    pub believed_stiffness_n_per_m: f64,
 }
 
 impl Scenario {
@@ -470,6 +486,19 @@ impl Scenario {
             },
         };
         let stiffness = spec.controller.stiffness.into();
+        // Between the probe's own position and the contact there is no compliance.
+        let compliance_m_per_n = match spec.plant.tool_position {
+            ToolPosition::Encoders => 1.0 / calibrated_stiffness_n_per_m,
+            ToolPosition::Probe => 0.0,
+        };
+        if spec.plant.tool_position == ToolPosition::Probe
+            && spec.controller.stiffness == StiffnessSourceSpec::Estimated
+        {
+            return Err(invalid(
+                "controller.stiffness",
+                "\"estimated\" reads the stiffness off the measured position's give under the force; with plant.tool_position = \"probe\" the position has none".to_owned(),
+            ));
+        }
         let path_smoothing = PathSmoothing::new(spec.controller.path_smoothing_s)
             .map_err(|e| invalid("controller.path_smoothing_s", e.to_string()))?;
         let urdf = match &spec.plant.urdf {
@@ -494,12 +523,13 @@ impl Scenario {
             filter,
             compensation: RadiusCompensation {
                 tool_radius_m: calibrated_radius_m,
-                compliance_m_per_n: 1.0 / calibrated_stiffness_n_per_m,
+                compliance_m_per_n,
                 normal,
                 stiffness,
                 stiffness_std_error_n_per_m: calibrated_stiffness_std_error,
                 path_smoothing,
             },
+            believed_stiffness_n_per_m: calibrated_stiffness_n_per_m,
         })
     }
 
@@ -558,6 +588,7 @@ impl Scenario {
             },
             seed: self.spec.seed,
             settle_s: 1.0,
+            tool_position: plant.tool_position,
             drive: if arm == self.spec.plant.arm {
                 self.drive
             } else {

@@ -90,6 +90,31 @@ impl ArmPlant {
     }
 }
 
+/// What the measured tool-centre position is: where the arm's encoders put it, or the probe's
+/// own centre.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ToolPosition {
+    /// The tool centre the arm's encoders give (forward kinematics of the joint angles; the
+    /// ideal plant's commanded mount): the flexure's deflection F/k lies between it and the
+    /// probe, and radius compensation takes it out.
+    #[default]
+    Encoders,
+    /// The probe's centre itself, measured directly (a tracker on the tool, a simulator that
+    /// reports the probe's pose): no compliance lies between it and the contact.
+    Probe,
+}
+
+impl ToolPosition {
+    /// The value of `plant.tool_position` that selects it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Encoders => "encoders",
+            Self::Probe => "probe",
+        }
+    }
+}
+
 /// A simulated arm carrying the tool on its flexure against the wall: what a [`Rig`] steps.
 /// Its bodies live in a rapier world it is given, with the probe and the wall, so what
 /// concerns only them is provided here.
@@ -201,6 +226,8 @@ pub struct WorldConfig {
     pub settle_s: f64,
     /// The interface's latency and the joint drives. Default [`DriveConfig::IDEAL`].
     pub drive: DriveConfig,
+    /// What a read reports as the tool centre. Default [`ToolPosition::Encoders`].
+    pub tool_position: ToolPosition,
 }
 
 impl WorldConfig {

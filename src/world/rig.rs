@@ -14,7 +14,9 @@ use rapier3d::prelude::{ColliderHandle, RigidBodyHandle};
 
 use super::contact::CollisionSlot;
 use super::delay::{CommandDelay, SensorDelay};
-use super::{ArmPlant, Physics, SimulatedArm, WorldConfig, WorldError, physics_steps};
+use super::{
+    ArmPlant, Physics, SimulatedArm, ToolPosition, WorldConfig, WorldError, physics_steps,
+};
 use crate::clock::SimClock;
 use crate::controller::{CartesianCommand, HardwareInterface, Measurement, Wrench};
 use crate::robot::{ArmModel, Elbow};
@@ -468,7 +470,8 @@ impl GroundTruth for Rig {
 impl HardwareInterface for Rig {
     type Error = WorldError;
 
-    /// The encoder-based tool pose and the sensor reading, task frame; the error that ended
+    /// The encoder-based tool pose (or, with [`ToolPosition::Probe`], the probe's centre as
+    /// the motion left it) and the sensor reading, task frame; the error that ended
     /// the last motion, if one did. Reading with a motion still under way is an error: the
     /// world has not stepped it yet.
     fn read(&mut self) -> Result<Measurement, WorldError> {
@@ -484,7 +487,12 @@ impl HardwareInterface for Rig {
         let task_from_base = self.base_from_task.inverse();
         Ok(Measurement {
             time_s: self.clock.now_s(),
-            tool_centre_t: task_from_base * Point3::from(pose.tool_centre.translation.vector),
+            tool_centre_t: match self.config.tool_position {
+                ToolPosition::Encoders => {
+                    task_from_base * Point3::from(pose.tool_centre.translation.vector)
+                }
+                ToolPosition::Probe => self.truth.probe_centre_t,
+            },
             pose_t_s: task_from_base * pose.sensor,
             wrench_s: match &mut self.sensor_delay {
                 Some(delay) => delay.reading_at(self.clock.now_s()),
