@@ -582,3 +582,17 @@ fn a_drive_that_cannot_be_is_named() {
     let err = assert_rejected("drive_trip_at_settling", &text, "drive");
     assert!(err.contains("following error"), "{err}");
 }
+
+/// The probe's own positions carry no give for the online stiffness to read, and a position
+/// that is neither the encoders' nor the probe's is no position: each one line, exit 2.
+#[test]
+fn a_tool_position_that_cannot_be() {
+    let text = format!(
+        "{MINIMAL}[plant]\ntool_position = \"probe\"\n[controller]\nstiffness = \"estimated\"\n"
+    );
+    let err = assert_rejected("probe_estimated", &text, "controller.stiffness");
+    assert!(err.contains("tool_position"), "{err}");
+    let text = format!("{MINIMAL}[plant]\ntool_position = \"laser\"\n");
+    let err = assert_rejected("tool_position_unknown", &text, "scenario.toml:");
+    assert!(err.contains("encoders") && err.contains("probe"), "{err}");
+}
