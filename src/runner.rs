@@ -72,6 +72,9 @@ pub struct TraceRow {
     pub true_force_t: Vector3<f64>,
     /// Ground truth: the probe's centre, task frame, m.
     pub probe_centre_t: Point3<f64>,
+    /// The tool displacement commanded over the period that starts at this row's time, task
+    /// frame, m: what was asked of the arm (`None` on a row of a trace that recorded none).
+    pub command_t: Option<Vector3<f64>>,
 }
 
 impl TraceRow {
@@ -368,6 +371,7 @@ where
             stiffness: step.stiffness,
             true_force_t: reading.true_force_t,
             probe_centre_t: reading.probe_centre_t,
+            command_t: Some(step.command.displacement_t),
         });
         match step.phase {
             Phase::Finished(reason) => self.end = Some(RunEnd::Finished(reason)),

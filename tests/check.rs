@@ -106,6 +106,7 @@ fn row(time_s: f64, force_n: f64) -> TraceRow {
         stiffness: Default::default(),
         true_force_t: Vector3::new(0.0, force_n, 0.0),
         probe_centre_t: Point3::origin(),
+        command_t: None,
     }
 }
 

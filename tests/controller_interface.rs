@@ -261,7 +261,8 @@ fn a_bad_trace_is_one_line_naming_the_line_and_the_column() {
     );
 
     let (output, out) = score_edited("ragged", |t| t + "1,2,3\n");
-    assert_refused(&output, &out, &["fields where the header has 37"]);
+    let fields = format!("fields where the header has {}", COLUMNS.len());
+    assert_refused(&output, &out, &[fields.as_str()]);
 
     let (output, out) = score_edited("empty", |_| String::new());
     assert_refused(&output, &out, &["empty"]);
@@ -648,4 +649,60 @@ fn the_rig_reports_the_probes_own_position_when_told_to() {
         rows += 1;
     }
     assert!(rows > 3000, "{rows} rows");
+}
+
+/// The trace states what was asked of the arm: on the ideal plant, whose mount moves exactly
+/// as commanded, every row's `command_*` is the next row's tool centre less its own (to
+/// rounding); a trace that gives one command cell of a row but not the others is refused,
+/// naming the line and the missing column.
+#[test]
+fn the_trace_states_each_periods_command() {
+    let dir = scratch("commands");
+    let text = std::fs::read_to_string(root().join("scenarios/fig08_path.toml")).unwrap();
+    let scenario = dir.join("fig08_ideal.toml");
+    std::fs::write(
+        &scenario,
+        text.replace("kind = \"rapier\"", "kind = \"ideal\""),
+    )
+    .unwrap();
+    let ran = dir.join("run");
+    run_completed(&scenario, &ran);
+    let trace = std::fs::read_to_string(ran.join("trace.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(trace.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<[f64; 4]> = reader
+        .records()
+        .map(|record| {
+            let record = record.unwrap();
+            ["tool_x_m", "tool_y_m", "command_x_m", "command_y_m"]
+                .map(|name| record[column(name)].parse().unwrap())
+        })
+        .collect();
+    assert!(rows.len() > 3000);
+    for pair in rows.windows(2) {
+        let ([x, y, dx, dy], [next_x, next_y, _, _]) = (pair[0], pair[1]);
+        assert!((next_x - x - dx).abs() < 1e-15 && (next_y - y - dy).abs() < 1e-15);
+    }
+    let moved = rows.iter().filter(|r| r[2] != 0.0 || r[3] != 0.0).count();
+    assert!(moved > 3000, "{moved} rows command a motion");
+    // One command cell left empty on one row.
+    let (output, out) = score_edited("half_a_command", |trace| {
+        let mut lines: Vec<String> = trace.lines().map(str::to_owned).collect();
+        let header: Vec<&str> = lines[0].split(',').collect();
+        let y = header.iter().position(|h| *h == "command_y_m").unwrap();
+        let mut cells: Vec<String> = lines[5].split(',').map(str::to_owned).collect();
+        cells[y].clear();
+        lines[5] = cells.join(",");
+        lines.join("\n") + "\n"
+    });
+    assert_refused(
+        &output,
+        &out,
+        &[
+            "line 6",
+            "command_y_m",
+            "is empty while command_x_m is given",
+        ],
+    );
 }

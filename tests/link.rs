@@ -272,7 +272,10 @@ fn killing_the_controller_stops_the_robot_side_within_its_watchdog() {
         "{session}"
     );
     let motion = |r: &std::collections::HashMap<String, String>| {
-        f64::hypot(r["dx_m"].parse().unwrap(), r["dy_m"].parse().unwrap())
+        f64::hypot(
+            r["command_x_m"].parse().unwrap(),
+            r["command_y_m"].parse().unwrap(),
+        )
     };
     let mut previous = motion(&rows[last_applied]);
     let mut travel = 0.0;
@@ -524,7 +527,7 @@ fn bad_datagrams_at_serve_are_counted_and_never_applied() {
     let applied: Vec<f64> = rows
         .iter()
         .filter(|r| r["applied"] == "true")
-        .map(|r| r["dx_m"].parse::<f64>().unwrap())
+        .map(|r| r["command_x_m"].parse::<f64>().unwrap())
         .collect();
     assert_eq!(applied.len(), sent_valid.len(), "{rows:?}");
     for (a, v) in applied.iter().zip(&sent_valid) {
@@ -1267,7 +1270,11 @@ fn a_controller_side_written_from_the_docs_in_python_runs_a_session() {
             .iter()
             .find(|row| row["answered"] == answers)
             .unwrap_or_else(|| panic!("no applied row answers state {answers}"));
-        for (column, key) in [("dx_m", "dx_m"), ("dy_m", "dy_m")] {
+        for (column, key) in [
+            ("command_x_m", "dx_m"),
+            ("command_y_m", "dy_m"),
+            ("command_z_m", "dz_m"),
+        ] {
             let robot: f64 = row[column].parse().unwrap();
             assert_eq!(
                 robot.to_bits(),

@@ -65,6 +65,19 @@ def test_measurements_and_truth_are_in_the_task_frame(fig08_ideal):
     assert math.isclose(m.time_s, steps * fig08_ideal.period_s)
 
 
+def test_the_trace_states_every_command_written(fig08_ideal):
+    # What was asked of the arm each period, as written: what fitting the rig to a real cell
+    # replays.
+    rig = scorbot_sim.Rig(fig08_ideal)
+    written = [np.array([1e-5 * i, -2e-5, 3e-6 * (i % 3)]) for i in range(12)]
+    for displacement in written:
+        rig.read()
+        rig.write(scorbot_sim.Command(displacement, "approach"))
+    trace = rig.score().trace
+    commands = np.column_stack([trace["command_x_m"], trace["command_y_m"], trace["command_z_m"]])
+    assert np.array_equal(commands, np.array(written))
+
+
 def test_a_score_mid_run_says_not_finished(fig08_ideal):
     rig = scorbot_sim.Rig(fig08_ideal)
     for _ in range(10):

@@ -41,9 +41,10 @@ pub struct ServeReport<'a> {
 
 /// The columns of `robot_trace.csv`: the link's own ([`crate::trace::csv::LINK_COLUMNS`]:
 /// what the robot side did), then the trace columns ([`crate::trace::csv::COLUMNS`]) of what
-/// it measured and knows, so that `score` scores the robot side's view of a run as `run`
-/// scores its own.
-pub const ROBOT_TRACE_COLUMNS: [&str; 24] = [
+/// it measured, knows and applied, so that `score` scores the robot side's view of a run as
+/// `run` scores its own. Its `command_*` is the displacement the robot side applied to the
+/// arm: the controller's command, or while it held the decaying rest of the last one.
+pub const ROBOT_TRACE_COLUMNS: [&str; 25] = [
     "run",
     "period",
     "applied",
@@ -66,8 +67,9 @@ pub const ROBOT_TRACE_COLUMNS: [&str; 24] = [
     "probe_x_m",
     "probe_y_m",
     "probe_z_m",
-    "dx_m",
-    "dy_m",
+    "command_x_m",
+    "command_y_m",
+    "command_z_m",
 ];
 
 /// Writes `serve.json` and `robot_trace.csv` into `dir`.
@@ -138,6 +140,7 @@ fn write_robot_trace(
                 pz.to_string(),
                 row.displacement_t.x.to_string(),
                 row.displacement_t.y.to_string(),
+                row.displacement_t.z.to_string(),
             ])?;
         }
     }

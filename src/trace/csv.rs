@@ -88,7 +88,7 @@ const fn count(name: &'static str, role: Role, meaning: &'static str) -> Column 
 
 /// The columns, in the order `run` writes them. A trace made elsewhere may hold them in any
 /// order, and leave out every one that is not [`Role::Required`].
-pub const COLUMNS: [Column; 37] = [
+pub const COLUMNS: [Column; 40] = [
     text(
         "scenario",
         Role::Optional,
@@ -178,6 +178,21 @@ pub const COLUMNS: [Column; 37] = [
         "feed_m_s",
         Role::Optional,
         "the tangential feed of the period, m/s (default 0)",
+    ),
+    column(
+        "command_x_m",
+        Role::Optional,
+        "the tool displacement commanded over the period that starts at this row, x, m, T: what was asked of the arm (give all three or none; default empty: not recorded)",
+    ),
+    column(
+        "command_y_m",
+        Role::Optional,
+        "the commanded displacement, y, m, T (as command_x_m)",
+    ),
+    column(
+        "command_z_m",
+        Role::Optional,
+        "the commanded displacement, z, m, T (as command_x_m)",
     ),
     column(
         "mu_estimate",
@@ -278,8 +293,9 @@ pub const COLUMNS: [Column; 37] = [
 
 /// The columns the robot side of the link (`serve`) writes into `robot_trace.csv` besides
 /// the trace's own (scenario, law, time, end, the measured tool centre and force, the ground
-/// truth): what it did each period. `score` reads a robot trace and ignores these.
-pub const LINK_COLUMNS: [Column; 8] = [
+/// truth, the command it applied): what it did each period. `score` reads a robot trace and
+/// ignores these.
+pub const LINK_COLUMNS: [Column; 6] = [
     count(
         "run",
         Role::Derived,
@@ -309,16 +325,6 @@ pub const LINK_COLUMNS: [Column; 8] = [
         "slipped",
         Role::Derived,
         "whether the paced schedule slipped this period because the robot side ran late",
-    ),
-    column(
-        "dx_m",
-        Role::Derived,
-        "the displacement applied over the period, x, m, T",
-    ),
-    column(
-        "dy_m",
-        Role::Derived,
-        "the displacement applied over the period, y, m, T",
     ),
 ];
 
@@ -431,6 +437,9 @@ pub fn rows(scenario: &Scenario, runs: &[LawRun]) -> Vec<[Cell; COLUMNS.len()]> 
                 number(row.error_n),
                 number(row.normal_step_m),
                 number(row.feed_m_s),
+                optional(row.command_t.map(|c| c.x)),
+                optional(row.command_t.map(|c| c.y)),
+                optional(row.command_t.map(|c| c.z)),
                 number(row.friction.mu),
                 optional(row.friction.std_error),
                 Cell::Count(row.friction.samples as u64),

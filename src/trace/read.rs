@@ -368,6 +368,7 @@ impl<'a> Reader<'a> {
         } else {
             (Vector3::zeros(), Point3::origin())
         };
+        let command_t = cells.command()?;
         let row = TraceRow {
             time_s,
             phase,
@@ -392,6 +393,7 @@ impl<'a> Reader<'a> {
             },
             true_force_t,
             probe_centre_t,
+            command_t,
         };
         run.rows.push(row);
         if let Some(end) = cells.text("end") {
@@ -491,6 +493,32 @@ impl Line<'_> {
             Ok(value) if value.is_finite() => Ok(Some(value)),
             Ok(_) => Err(self.error(column, format!("`{text}` is not a finite number"))),
             Err(_) => Err(self.error(column, format!("`{text}` is not a number"))),
+        }
+    }
+
+    /// The commanded displacement of the row: all three of its cells, or none.
+    fn command(&self) -> Result<Option<Vector3<f64>>, TraceError> {
+        const AXES: [&str; 3] = ["command_x_m", "command_y_m", "command_z_m"];
+        let cells = [
+            self.optional_number(AXES[0])?,
+            self.optional_number(AXES[1])?,
+            self.optional_number(AXES[2])?,
+        ];
+        match cells {
+            [Some(x), Some(y), Some(z)] => Ok(Some(Vector3::new(x, y, z))),
+            [None, None, None] => Ok(None),
+            _ => {
+                let (given, missing): (Vec<_>, Vec<_>) =
+                    AXES.iter().zip(cells).partition(|(_, cell)| cell.is_some());
+                Err(self.error(
+                    missing[0].0,
+                    format!(
+                        "is empty while {} is given: a command needs all of {}",
+                        given[0].0,
+                        AXES.join(", ")
+                    ),
+                ))
+            }
         }
     }
 
