@@ -1,16 +1,16 @@
 """The Gymnasium environment: it passes Gymnasium's own checker, seeds reproduce episodes,
-and a law driven through it tracks the contour to the end of the loop."""
+and a law driven through it tracks the contour to the end of the loop. Gymnasium is a test
+requirement (scripts/install-test-tools installs it): without it these tests fail loudly
+instead of skipping, as the Rust tests do when a tool is missing."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
-gymnasium = pytest.importorskip("gymnasium")
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-from scorbot_sim.env import ContourTrackingEnv  # noqa: E402
-from scorbot_sim.pi_law import PiLaw  # noqa: E402
+from scorbot_sim.env import ContourTrackingEnv
+from scorbot_sim.pi_law import PiLaw
 
 
 def test_gymnasiums_checker_passes(fig08_ideal):
