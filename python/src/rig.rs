@@ -2,7 +2,7 @@
 //! sees, with the rig's rules kept (the run loop's `Session`): read a measurement, write a
 //! command, read the simulation-only ground truth apart, score what has been recorded.
 
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard, TryLockError};
 use std::time::Instant;
 
 use numpy::PyArray1;
@@ -27,16 +27,21 @@ use crate::scenario::Scenario;
 /// `close()` it.
 ///
 /// The world steps with the interpreter released, so rigs in several threads run side by
-/// side.
-#[pyclass(module = "scorbot_sim")]
+/// side. One rig serves one thread at a time: a call while another thread's call is under
+/// way raises `RigError`.
+#[pyclass(module = "scorbot_sim", frozen)]
 pub struct Rig {
     scenario: Py<Scenario>,
-    /// `None` once closed. In a mutex only so the class may be shared between threads: every
-    /// method that touches it takes the rig mutably (PyO3 refuses a second borrow), so
-    /// `get_mut` reaches it without locking.
-    session: Mutex<Option<Session<ScenarioPlant>>>,
     law: String,
     setpoint_n: f64,
+    /// What the calls change, behind a lock that a second thread's call finds taken.
+    state: Mutex<RigState>,
+}
+
+/// What a rig's calls change.
+struct RigState {
+    /// `None` once closed.
+    session: Option<Session<ScenarioPlant>>,
     since: RecoveringSince,
     /// Wall-clock time spent reading and writing the plant, s: the run's cost as `run`
     /// reports it, without the caller's own time between calls.
@@ -44,10 +49,21 @@ pub struct Rig {
 }
 
 impl Rig {
+    /// The rig's state, or `RigError` while another thread's call holds it.
+    fn state(&self) -> PyResult<MutexGuard<'_, RigState>> {
+        match self.state.try_lock() {
+            Ok(state) => Ok(state),
+            Err(TryLockError::Poisoned(poisoned)) => Ok(poisoned.into_inner()),
+            Err(TryLockError::WouldBlock) => Err(RigError::new_err(
+                "the rig is in use by another thread's call: one Rig serves one thread at a time (open a Rig for each thread)",
+            )),
+        }
+    }
+}
+
+impl RigState {
     fn session(&mut self) -> PyResult<&mut Session<ScenarioPlant>> {
         self.session
-            .get_mut()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
             .as_mut()
             .ok_or_else(|| RigError::new_err("the rig is closed"))
     }
@@ -86,19 +102,21 @@ impl Rig {
             }
             Ok(Self {
                 scenario,
-                session: Mutex::new(Some(session)),
                 law,
                 setpoint_n,
-                since: RecoveringSince::default(),
-                busy_s: 0.0,
+                state: Mutex::new(RigState {
+                    session: Some(session),
+                    since: RecoveringSince::default(),
+                    busy_s: 0.0,
+                }),
             })
         })
     }
 
     /// The control period, s: every command spans exactly one.
     #[getter]
-    fn period_s(&mut self) -> PyResult<f64> {
-        Ok(self.session()?.period_s())
+    fn period_s(&self) -> PyResult<f64> {
+        Ok(self.state()?.session()?.period_s())
     }
 
     /// The force set point the run is scored against, N.
@@ -110,8 +128,8 @@ impl Rig {
     /// How the run ended (`"loop closed"`, a stop reason, the time limit), or `None` while it
     /// goes on.
     #[getter]
-    fn ended(&mut self) -> PyResult<Option<String>> {
-        Ok(self.session()?.end().map(|end| {
+    fn ended(&self) -> PyResult<Option<String>> {
+        Ok(self.state()?.session()?.end().map(|end| {
             end.stop_reason()
                 .unwrap_or_else(|| end.finish_name().unwrap_or("completed").to_owned())
         }))
@@ -119,27 +137,31 @@ impl Rig {
 
     /// Whether the run ended meeting its goal (a finish).
     #[getter]
-    fn completed(&mut self) -> PyResult<bool> {
-        Ok(self.session()?.end().is_some_and(RunEnd::completed))
+    fn completed(&self) -> PyResult<bool> {
+        Ok(self
+            .state()?
+            .session()?
+            .end()
+            .is_some_and(RunEnd::completed))
     }
 
     /// The periods recorded so far.
     #[getter]
-    fn periods(&mut self) -> PyResult<usize> {
-        Ok(self.session()?.rows().len())
+    fn periods(&self) -> PyResult<usize> {
+        Ok(self.state()?.session()?.rows().len())
     }
 
     /// Reads the measurement that starts the next period (the same one again until a command
     /// answers it). Raises `RigError` once the run has ended, or when the rig is closed.
-    fn read(&mut self) -> PyResult<measurement::Measurement> {
+    fn read(&self) -> PyResult<measurement::Measurement> {
         guarded(|| {
             let started = Instant::now();
-            let session = self.session()?;
-            let read = match session.read() {
+            let mut state = self.state()?;
+            let read = match state.session()?.read() {
                 Ok(inner) => Ok(measurement::Measurement { inner }),
                 Err(end) => Err(ended(end)),
             };
-            self.busy_s += started.elapsed().as_secs_f64();
+            state.busy_s += started.elapsed().as_secs_f64();
             read
         })
     }
@@ -150,12 +172,13 @@ impl Rig {
     /// the arm raises `CommandError` and ends the run unapplied; a malformed command raises
     /// `TypeError` or `ValueError` and ends nothing. A `"loop_closed"`, `"travel_done"` or
     /// `"stopped"` phase ends the run after this period.
-    fn write(&mut self, py: Python<'_>, command: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn write(&self, py: Python<'_>, command: &Bound<'_, PyAny>) -> PyResult<()> {
         guarded(|| {
             let started = Instant::now();
             let setpoint_n = self.setpoint_n;
-            let mut since = self.since;
-            let session = self.session()?;
+            let mut state = self.state()?;
+            let mut since = state.since;
+            let session = state.session()?;
             let measurement: Measurement = session.read().map_err(ended)?;
             let context = Context {
                 measurement: &measurement,
@@ -164,8 +187,8 @@ impl Rig {
             };
             let step = read_step(command, &context, &mut since)?;
             let applied = py.detach(|| session.apply(&step).map(|_| ()).map_err(|end| end.clone()));
-            self.since = since;
-            self.busy_s += started.elapsed().as_secs_f64();
+            state.since = since;
+            state.busy_s += started.elapsed().as_secs_f64();
             match applied {
                 Ok(()) => Ok(()),
                 Err(RunEnd::Controller(reason)) => Err(CommandError::new_err(reason)),
@@ -182,9 +205,10 @@ impl Rig {
     /// the contour, m), `wall_gap_m` (the probe surface's distance from the wall, m: 0 on the
     /// exact tool path, negative into the wall) and `wall_normal_t` (the wall's unit normal
     /// there, into the pocket, shape (2,)).
-    fn truth<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let scenario = self.scenario.get().inner.clone();
-        let session = self.session()?;
+        let mut state = self.state()?;
+        let session = state.session()?;
         let plant = session.hardware();
         let force = plant.true_contact_force_t();
         let centre = plant.true_probe_centre_t();
@@ -216,12 +240,13 @@ impl Rig {
 
     /// The periods recorded so far judged and scored as `run` does a whole run (a run still
     /// going reads `not finished` in `stop_reason`).
-    fn score(&mut self, py: Python<'_>) -> PyResult<RunResult> {
+    fn score(&self, py: Python<'_>) -> PyResult<RunResult> {
         guarded(|| {
             let scenario = self.scenario.get().inner.clone();
             let law = self.law.clone();
-            let wall_time_s = self.busy_s;
-            let session = self.session()?;
+            let mut state = self.state()?;
+            let wall_time_s = state.busy_s;
+            let session = state.session()?;
             let cost = RunCost {
                 physics_steps: session.hardware().physics_steps(),
                 wall_time_s,
@@ -238,11 +263,9 @@ impl Rig {
     }
 
     /// Closes the rig; every call after raises `RigError`.
-    fn close(&mut self) {
-        *self
-            .session
-            .get_mut()
-            .unwrap_or_else(|poisoned| poisoned.into_inner()) = None;
+    fn close(&self) -> PyResult<()> {
+        self.state()?.session = None;
+        Ok(())
     }
 
     fn __enter__(slf: Py<Self>) -> Py<Self> {
@@ -250,12 +273,12 @@ impl Rig {
     }
 
     fn __exit__(
-        &mut self,
+        &self,
         _kind: Option<Bound<'_, PyAny>>,
         _value: Option<Bound<'_, PyAny>>,
         _traceback: Option<Bound<'_, PyAny>>,
-    ) -> bool {
-        self.close();
-        false
+    ) -> PyResult<bool> {
+        self.close()?;
+        Ok(false)
     }
 }

@@ -138,3 +138,34 @@ def test_rigs_in_threads_step_side_by_side(fig08):
         together = list(pool.map(one, (3, 4)))
     for a, b in zip(alone, together):
         assert np.array_equal(a, b)
+
+
+def test_one_rig_in_two_threads_is_a_rig_error(fig08):
+    """A call on a rig while another thread's call on it is under way (the world stepping
+    with the interpreter released) raises RigError saying so, and the rig goes on."""
+    import threading
+
+    scenario = fig08.with_changes({"run.max_duration_s": 3.0})
+    rig = scorbot_sim.Rig(scenario)
+    law = PiLaw(scenario)
+    done = threading.Event()
+    refused = []
+
+    def poll():
+        while not done.is_set():
+            try:
+                rig.periods
+            except scorbot_sim.RigError as error:
+                refused.append(str(error))
+
+    poller = threading.Thread(target=poll)
+    poller.start()
+    try:
+        for _ in range(100):
+            rig.write(law.update(rig.read()))
+    finally:
+        done.set()
+        poller.join()
+    assert refused, "the poller never met the stepping thread"
+    assert all("in use by another thread" in message for message in refused)
+    assert rig.periods == 100
