@@ -193,6 +193,25 @@ impl Scenario {
         toml::to_string(&self.inner.spec).unwrap_or_default()
     }
 
+    /// Pickles as its file's path and its whole text ([`Self::to_toml`]); unpickling
+    /// validates that text again as from that path (relative paths in it resolve as before),
+    /// so a scenario crosses to another process (a process pool, an `AsyncVectorEnv` with
+    /// `spawn` or `forkserver`) as itself.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (PathBuf, String))> {
+        let from_toml = py.get_type::<Self>().getattr("_from_toml")?;
+        Ok((from_toml, (self.inner.path.clone(), self.to_toml())))
+    }
+
+    /// The scenario `text` validated as the file at `path` would be: what unpickling calls.
+    #[staticmethod]
+    fn _from_toml(path: PathBuf, text: &str) -> PyResult<Self> {
+        guarded(|| {
+            scorbot_sim::scenario::Scenario::from_toml(&path, text)
+                .map(Self::new)
+                .map_err(|e| ScenarioError::new_err(e.to_string()))
+        })
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scenario(name={:?}, path={:?}, plant={:?})",

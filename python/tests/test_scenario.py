@@ -117,3 +117,18 @@ def test_a_change_that_leaves_the_range_is_refused_and_a_scenario_error_is_a_val
     assert issubclass(scorbot_sim.ScenarioError, ValueError)
     with pytest.raises(ValueError):
         fig08.with_changes({"plant.friction": float("nan")})
+
+
+def test_a_scenario_pickles_as_itself(fig08):
+    # A scenario crosses to another process as itself: every key, its path (relative paths
+    # in it resolve as before) and the run it makes.
+    import pickle
+
+    changed = fig08.with_changes({"plant.kind": "ideal", "drive.command_delay_ms": 12.5})
+    again = pickle.loads(pickle.dumps(changed))
+    assert again.keys() == changed.keys() and again.to_toml() == changed.to_toml()
+    assert again.path == changed.path
+    from test_run import without_wall_clock
+
+    ran, ran_again = (scorbot_sim.run(s, recording=False) for s in (changed, again))
+    assert without_wall_clock(ran.metrics) == without_wall_clock(ran_again.metrics)
