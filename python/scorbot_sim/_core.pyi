@@ -100,8 +100,10 @@ class RunResult:
     completed: bool
     stop_reason: Optional[str]
 
+_ScenarioLike = Union[Scenario, _Path]
+
 class BuiltinController:
-    def __init__(self, scenario: Scenario) -> None: ...
+    def __init__(self, scenario: _ScenarioLike) -> None: ...
     @property
     def name(self) -> str: ...
     @property
@@ -112,7 +114,7 @@ class BuiltinController:
 
 class Rig:
     def __init__(
-        self, scenario: Scenario, *, law: str = "python", setpoint_n: Optional[float] = None
+        self, scenario: _ScenarioLike, *, law: str = "python", setpoint_n: Optional[float] = None
     ) -> None: ...
     @property
     def period_s(self) -> float: ...
@@ -133,7 +135,7 @@ class Rig:
     def __exit__(self, *exc: object) -> bool: ...
 
 def run(
-    scenario: Scenario,
+    scenario: _ScenarioLike,
     controller: Optional[Controller] = None,
     *,
     out: Optional[_Path] = None,
@@ -149,3 +151,4 @@ def sweep_run_batch(
     batch: int = 3,
 ) -> list[tuple[int, bool, bool]]: ...
 def sweep_status(directory: _Path) -> dict[str, Any]: ...
+def _as_scenario(value: _ScenarioLike, argument: str = "scenario") -> Scenario: ...

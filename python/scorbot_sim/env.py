@@ -42,13 +42,14 @@ episode's seed from the environment's generator.
 
 from __future__ import annotations
 
+import os
 from typing import Any, Optional
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from . import Command, Rig, RigError, Scenario
+from . import Command, Rig, RigError, Scenario, _core
 
 #: The largest seed a scenario holds (TOML integers are signed 64-bit).
 _SEED_LIMIT = 2**63 - 1
@@ -61,7 +62,7 @@ class ContourTrackingEnv(gymnasium.Env):
 
     def __init__(
         self,
-        scenario: Scenario,
+        scenario: Scenario | str | os.PathLike,
         *,
         max_step_m: float = 0.5e-3,
         path_scale_m: float = 1e-3,
@@ -71,6 +72,7 @@ class ContourTrackingEnv(gymnasium.Env):
             raise ValueError(f"max_step_m must be a finite number > 0, not {max_step_m}")
         if not (np.isfinite(path_scale_m) and path_scale_m > 0):
             raise ValueError(f"path_scale_m must be a finite number > 0, not {path_scale_m}")
+        scenario = _core._as_scenario(scenario)
         self.scenario = scenario
         self.max_step_m = float(max_step_m)
         self.path_scale_m = float(path_scale_m)

@@ -24,7 +24,7 @@ from typing import Optional
 
 import numpy as np
 
-from . import Command
+from . import Command, _core
 
 #: The tool's approach speed before the first contact, m/s.
 APPROACH_M_S = 0.005
@@ -50,7 +50,8 @@ class PiLaw:
     name = "pi_python"
 
     def __init__(self, scenario) -> None:
-        settings = scenario.controller_settings()
+        """``scenario``: a :class:`Scenario`, or the path of a scenario file."""
+        settings = _core._as_scenario(scenario).controller_settings()
         self.period_s: float = settings["period_s"]
         self.setpoint_n: float = settings["setpoint_n"]
         self.contact_n: float = settings["contact_threshold_n"]

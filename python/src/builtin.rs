@@ -10,7 +10,7 @@ use scorbot_sim::controller::BoxedController;
 use crate::boundary::{RigError, guarded};
 use crate::command::Command;
 use crate::measurement::Measurement;
-use crate::scenario::Scenario;
+use crate::scenario::scenario_argument;
 
 /// The scenario's own controller (its `[controller] law`), before its first update: a
 /// controller object like yours (`name`, `period_s`, `setpoint_n`, `update(measurement)`
@@ -33,8 +33,10 @@ impl BuiltinController {
 #[pymethods]
 impl BuiltinController {
     #[new]
-    fn new(scenario: &Scenario) -> PyResult<Self> {
+    fn new(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let scenario = scenario_argument(scenario, "scenario")?;
         let inner = scenario
+            .get()
             .inner
             .controllers()
             .into_iter()

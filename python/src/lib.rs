@@ -41,6 +41,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<rig::Rig>()?;
     m.add_class::<builtin::BuiltinController>()?;
     m.add_function(wrap_pyfunction!(running::run, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::as_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sweeping::sweep_run_one, m)?)?;
     m.add_function(wrap_pyfunction!(sweeping::sweep_run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(sweeping::sweep_status, m)?)?;

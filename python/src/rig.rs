@@ -17,7 +17,7 @@ use crate::boundary::{CommandError, RigError, guarded};
 use crate::command::{Context, RecoveringSince, read_step};
 use crate::measurement;
 use crate::running::RunResult;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, scenario_argument};
 
 /// The plant of `scenario` (the rapier world, or the ideal spring wall), at its start, driven
 /// one control period at a time: `read()` a measurement, `write(command)` the answer, again,
@@ -79,17 +79,19 @@ fn ended(end: &RunEnd) -> PyErr {
 
 #[pymethods]
 impl Rig {
-    /// Opens the plant of `scenario` at its start (the rapier world settled and tared).
+    /// Opens the plant of `scenario` (a `Scenario`, or the path of a scenario file) at its
+    /// start (the rapier world settled and tared).
     /// `law` names the run in the trace and the metrics; `setpoint_n` is the force the run
     /// is scored against (default: the scenario's).
     #[new]
     #[pyo3(signature = (scenario, *, law = "python".to_owned(), setpoint_n = None))]
     fn new(
         py: Python<'_>,
-        scenario: Py<Scenario>,
+        scenario: &Bound<'_, PyAny>,
         law: String,
         setpoint_n: Option<f64>,
     ) -> PyResult<Self> {
+        let scenario = scenario_argument(scenario, "scenario")?;
         guarded(|| {
             let inner = scenario.get().inner.clone();
             let plant = py

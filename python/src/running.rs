@@ -16,7 +16,7 @@ use scorbot_sim::trace::csv::{COLUMNS, Cell, CellKind, rows};
 
 use crate::boundary::{ControllerError, InternalError, RigError, guarded};
 use crate::controller::{Failure, PyController, describe};
-use crate::scenario::Scenario;
+use crate::scenario::scenario_argument;
 
 /// What a run produced, in the numbers `scorbot-sim run` writes.
 ///
@@ -127,7 +127,7 @@ fn trace_columns<'py>(
     Ok(columns)
 }
 
-/// Replays `scenario` with its own controllers (with `report.compare_laws`, both laws), or
+/// Replays `scenario` (a `Scenario`, or the path of a scenario file) with its own controllers (with `report.compare_laws`, both laws), or
 /// with `controller`, a Python object with an `update(measurement)` method returning a
 /// `Command` (see `Command` and the package's README). With `out`, writes the outputs `run`
 /// writes into that folder (`trace.csv`, `metrics.json`, the figures and, with `recording`,
@@ -141,13 +141,14 @@ fn trace_columns<'py>(
 #[pyo3(signature = (scenario, controller = None, *, out = None, recording = true))]
 pub fn run(
     py: Python<'_>,
-    scenario: &Scenario,
+    scenario: &Bound<'_, PyAny>,
     controller: Option<Py<PyAny>>,
     out: Option<PathBuf>,
     recording: bool,
 ) -> PyResult<RunResult> {
+    let scenario = scenario_argument(scenario, "scenario")?;
     guarded(|| {
-        let scenario = &*scenario.inner;
+        let scenario = &*scenario.get().inner;
         let failure = Failure::default();
         let python_controller = controller.is_some();
         let controllers: Vec<BoxedController> = match controller {

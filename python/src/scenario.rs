@@ -222,6 +222,35 @@ impl Scenario {
     }
 }
 
+/// The scenario an argument named `argument` gives: a `Scenario` as it is, or the path of a
+/// scenario file (`str` or `os.PathLike`) loaded as `Scenario.load` loads it; anything else
+/// is a `TypeError` naming the argument.
+pub fn scenario_argument(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Py<Scenario>> {
+    if let Ok(scenario) = value.cast::<Scenario>() {
+        return Ok(scenario.clone().unbind());
+    }
+    let py = value.py();
+    let is_path = value.is_instance_of::<PyString>() || value.hasattr("__fspath__")?;
+    if !is_path {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{argument}: expected a Scenario or the path of a scenario file (str or os.PathLike), not {}",
+            value.get_type().name()?
+        )));
+    }
+    let path: PathBuf = py
+        .import("os")?
+        .call_method1("fspath", (value,))?
+        .extract()?;
+    Py::new(py, Scenario::load(path)?)
+}
+
+/// [`scenario_argument`] for the package's own Python classes (the environment, the laws).
+#[pyfunction]
+#[pyo3(name = "_as_scenario", signature = (value, argument = "scenario"))]
+pub fn as_scenario(value: &Bound<'_, PyAny>, argument: &str) -> PyResult<Py<Scenario>> {
+    scenario_argument(value, argument)
+}
+
 /// A TOML value as the Python value it reads as.
 pub fn to_python<'py>(py: Python<'py>, value: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
     Ok(match value {

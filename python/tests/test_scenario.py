@@ -132,3 +132,26 @@ def test_a_scenario_pickles_as_itself(fig08):
 
     ran, ran_again = (scorbot_sim.run(s, recording=False) for s in (changed, again))
     assert without_wall_clock(ran.metrics) == without_wall_clock(ran_again.metrics)
+
+
+def test_a_scenario_path_stands_wherever_a_scenario_does(fig08):
+    # str or os.PathLike, loaded as Scenario.load loads it; anything else a TypeError that
+    # names the argument.
+    from scorbot_sim.pi_law import PiLaw
+
+    path = fig08.path
+    for given in (path, str(path)):
+        assert scorbot_sim.BuiltinController(given).name == "fuzzy"
+        with scorbot_sim.Rig(given) as rig:
+            assert rig.period_s == fig08.period_s
+        assert PiLaw(given).setpoint_n == fig08.setpoint_n
+    for call in (
+        lambda: scorbot_sim.run(42),
+        lambda: scorbot_sim.Rig(42),
+        lambda: scorbot_sim.BuiltinController(42),
+        lambda: PiLaw(42),
+    ):
+        with pytest.raises(TypeError, match="scenario: expected a Scenario or the path"):
+            call()
+    with pytest.raises(scorbot_sim.ScenarioError, match="no_such.toml"):
+        scorbot_sim.Rig("no_such.toml")
