@@ -487,3 +487,74 @@ fn set_and_qualify_change_every_variant_and_compare_puts_them_side_by_side() {
     assert!(believing_row.contains("| 4 of 4 | 0 | 0.0 %"), "{table}");
     assert!(qualified_row.contains("| 4 of 4 | 4 | 100.0 %"), "{table}");
 }
+
+/// A variant whose run could not be made (here: a following-error trip as the arm settles)
+/// is kept as such and skipped as done, until asked to run again: `run-one --retry-failed`,
+/// the environment's `SCORBOT_SIM_RETRY_FAILED=1` (a job array's resubmission), or
+/// `sweep run --retry-failed`; `status` says each way.
+#[test]
+fn a_variant_that_could_not_run_runs_again_when_asked() {
+    let dir = scratch("sweep_retry");
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig08_path.toml");
+    let sweep = dir.join("tripping.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "name = \"tripping\"\nbase = {base:?}\ncount = 2\nseed = 1\n[set]\n\
+             \"drive.servo_bandwidth_hz\" = [1.0, 1.0, 1.0, 1.0, 1.0]\n\
+             \"drive.following_error_trip_deg\" = [0.001, 0.001, 0.001, 0.001, 0.001]\n"
+        ),
+    )
+    .unwrap();
+    let planned = dir.join("planned");
+    plan(&sweep, &planned);
+    let folder = planned.to_str().unwrap();
+    let run_one = |extra: &[&str], retry_variable: bool| {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_scorbot-sim"));
+        command
+            .args(["sweep", "run-one", folder, "--index", "0"])
+            .args(extra)
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env_remove("SCORBOT_SIM_RETRY_FAILED");
+        if retry_variable {
+            command.env("SCORBOT_SIM_RETRY_FAILED", "1");
+        }
+        let output = command.output().unwrap();
+        assert_eq!(output.status.code(), Some(1), "{}", text(&output));
+        text(&output)
+    };
+    assert!(run_one(&[], false).contains("variant 0: could not run\n"));
+    assert!(run_one(&[], false).contains("could not run (already done)"));
+    assert!(run_one(&["--retry-failed"], false).contains("variant 0: could not run\n"));
+    assert!(run_one(&[], true).contains("variant 0: could not run\n"));
+    let status = text(&scorbot(&["sweep", "status", folder]));
+    assert!(status.contains("could not run: 0"), "{status}");
+    assert!(status.contains("resubmit: sbatch --array=1 "), "{status}");
+    assert!(
+        status.contains(&format!("sweep run {folder} --retry-failed"))
+            && status.contains("sbatch --array=0 --export=ALL,SCORBOT_SIM_RETRY_FAILED=1"),
+        "{status}"
+    );
+    let result = |index: usize| {
+        std::fs::read_to_string(planned.join(format!("results/{index}.json"))).unwrap()
+    };
+    let before = result(0);
+    let run = scorbot(&["sweep", "run", folder, "--jobs", "1"]);
+    assert_eq!(run.status.code(), Some(1), "{}", text(&run));
+    assert!(result(1).contains("following error"), "{}", result(1));
+    std::fs::write(
+        planned.join("results/0.json"),
+        before.replace("following", "FOLLOWING"),
+    )
+    .unwrap();
+    scorbot(&["sweep", "run", folder, "--jobs", "1"]);
+    assert!(
+        result(0).contains("FOLLOWING"),
+        "sweep run left a failed variant be"
+    );
+    scorbot(&["sweep", "run", folder, "--jobs", "1", "--retry-failed"]);
+    assert!(
+        result(0).contains("following error"),
+        "--retry-failed ran it again"
+    );
+}

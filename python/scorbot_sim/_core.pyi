@@ -142,13 +142,17 @@ def run(
     recording: bool = True,
 ) -> RunResult: ...
 def sweep_run_one(
-    directory: _Path, index: int, factory: Callable[[Scenario], Controller]
+    directory: _Path,
+    index: int,
+    factory: Callable[[Scenario], Controller],
+    retry_failed: bool = False,
 ) -> tuple[dict[str, Any], bool]: ...
 def sweep_run_batch(
     directory: _Path,
     indices: list[int],
     factory: Callable[[Scenario], Controller],
     batch: int = 3,
+    retry_failed: bool = False,
 ) -> list[tuple[int, bool, bool]]: ...
 def sweep_status(directory: _Path) -> dict[str, Any]: ...
 def _as_scenario(value: _ScenarioLike, argument: str = "scenario") -> Scenario: ...

@@ -33,8 +33,10 @@ def run_sweep(
     factory: Callable,
     workers: Optional[int] = None,
     batch: int = 3,
+    retry_failed: bool = False,
 ) -> dict:
-    """Runs every variant of the sweep planned in ``directory`` that has no result yet, with
+    """Runs every variant of the sweep planned in ``directory`` that has no result yet (with
+    ``retry_failed``, also every variant whose run could not be made before), with
     the controller ``factory(scenario)`` makes for each variant's :class:`Scenario`, on
     ``workers`` processes (default: one per core; 1 runs them in this process), each stepping
     its share ``batch`` (1 to 3) to a rapier world. Returns :func:`sweep_status` afterwards.
@@ -45,7 +47,8 @@ def run_sweep(
     ``failed``); the rest go on.
     """
     directory = os.fspath(directory)
-    missing = _core.sweep_status(directory)["missing"]
+    status = _core.sweep_status(directory)
+    missing = sorted(status["missing"] + (status["failed"] if retry_failed else []))
     if workers is None:
         workers = os.cpu_count() or 1
     if workers < 1:
@@ -55,11 +58,11 @@ def run_sweep(
     shares = [missing[i : i + size] for i in range(0, len(missing), size)]
     if workers == 1:
         for share in shares:
-            _core.sweep_run_batch(directory, share, factory, batch)
+            _core.sweep_run_batch(directory, share, factory, batch, retry_failed)
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = [
-                pool.submit(_core.sweep_run_batch, directory, share, factory, batch)
+                pool.submit(_core.sweep_run_batch, directory, share, factory, batch, retry_failed)
                 for share in shares
             ]
             for future in futures:

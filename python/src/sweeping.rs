@@ -18,20 +18,23 @@ use crate::controller::PyControllerSource;
 /// with the controller `factory(scenario)` makes, unless it has a result already; writes
 /// `results/<index>.json` as `sweep run-one` does. Returns `(result, ran_now)`, `result` the
 /// JSON document as a dict. A controller that raises or fails the rig counts as a variant
-/// whose run could not be made, as in `sweep run`.
+/// whose run could not be made, as in `sweep run`; with `retry_failed` such a variant runs
+/// again.
 #[pyfunction]
+#[pyo3(signature = (directory, index, factory, retry_failed = false))]
 pub fn sweep_run_one(
     py: Python<'_>,
     directory: PathBuf,
     index: usize,
     factory: Py<PyAny>,
+    retry_failed: bool,
 ) -> PyResult<(Py<PyDict>, bool)> {
     guarded(|| {
         let sweep = SweepDir::open_for_one(&directory)
             .map_err(|e| ScenarioError::new_err(e.to_string()))?;
         let source = PyControllerSource { factory };
         let (result, ran) = py
-            .detach(|| sweep.run_one(index, &source))
+            .detach(|| sweep.run_one(index, &source, retry_failed))
             .map_err(|e| RigError::new_err(e.to_string()))?;
         let text = serde_json::to_string(&result).map_err(|e| RigError::new_err(e.to_string()))?;
         let dict = py
@@ -45,17 +48,19 @@ pub fn sweep_run_one(
 /// Runs the variants `indices` of the sweep planned in `directory` with the controllers
 /// `factory(scenario)` makes, as `sweep run` runs a worker's share: up to `batch` (1 to 3) in
 /// one rapier world, each result bit for bit the one `sweep_run_one` gives, written to
-/// `results/<index>.json` as its variant ends; a variant with a result is skipped. Returns
+/// `results/<index>.json` as its variant ends; a variant with a result is skipped (unless
+/// `retry_failed` and its run could not be made). Returns
 /// `(index, passed, ran_now)` for each, in the order they ended. Raises `RigError` for the
 /// first variant whose result could not be kept, after the others are done.
 #[pyfunction]
-#[pyo3(signature = (directory, indices, factory, batch = lockstep::MAX_BATCH))]
+#[pyo3(signature = (directory, indices, factory, batch = lockstep::MAX_BATCH, retry_failed = false))]
 pub fn sweep_run_batch(
     py: Python<'_>,
     directory: PathBuf,
     indices: Vec<usize>,
     factory: Py<PyAny>,
     batch: usize,
+    retry_failed: bool,
 ) -> PyResult<Vec<(usize, bool, bool)>> {
     guarded(|| {
         if !(1..=lockstep::MAX_BATCH).contains(&batch) {
@@ -67,16 +72,19 @@ pub fn sweep_run_batch(
         let sweep = SweepDir::open_for_one(&directory)
             .map_err(|e| ScenarioError::new_err(e.to_string()))?;
         let source = PyControllerSource { factory };
-        let (ended, first_error) = py.detach(|| {
-            let (mut ended, mut first_error) = (Vec::new(), None);
-            sweep.run_batch(&indices, &source, batch, |index, outcome| match outcome {
-                Ok((result, ran)) => ended.push((index, result.pass, ran)),
-                Err(error) => {
-                    first_error.get_or_insert(error.to_string());
-                }
+        let (ended, first_error) =
+            py.detach(|| {
+                let (mut ended, mut first_error) = (Vec::new(), None);
+                sweep.run_batch(&indices, &source, batch, retry_failed, |index, outcome| {
+                    match outcome {
+                        Ok((result, ran)) => ended.push((index, result.pass, ran)),
+                        Err(error) => {
+                            first_error.get_or_insert(error.to_string());
+                        }
+                    }
+                });
+                (ended, first_error)
             });
-            (ended, first_error)
-        });
         match first_error {
             Some(error) => Err(RigError::new_err(error)),
             None => Ok(ended),

@@ -105,3 +105,29 @@ def test_a_batch_out_of_range_is_a_value_error(tmp_path, cli):
     directory = plan(tmp_path, cli, count=1)
     with pytest.raises(ValueError, match="batch must be from 1 to 3, not 4"):
         scorbot_sim.run_sweep(directory, PiLaw, workers=1, batch=4)
+
+
+class Mended:
+    """The law of `Failing`, mended: no variant raises."""
+
+    def __init__(self, scenario):
+        self.law = PiLaw(scenario)
+        self.name = self.law.name
+
+    def update(self, m):
+        return self.law.update(m)
+
+
+def test_a_variant_that_could_not_run_runs_again_when_asked(tmp_path, cli):
+    # A variant whose controller raised is kept as one that could not run: run_sweep and
+    # `sweep run-one` leave it so, `retry_failed` (and the CLI's --retry-failed) run it again,
+    # and `sweep status` says how.
+    directory = plan(tmp_path, cli, count=3)
+    assert scorbot_sim.run_sweep(directory, Failing, workers=1)["failed"] == [1]
+    assert scorbot_sim.run_sweep(directory, Mended, workers=1)["failed"] == [1]
+    advice = run_cli(cli, "sweep", "status", str(directory), check=False).stdout
+    assert "--retry-failed" in advice and "SCORBOT_SIM_RETRY_FAILED=1" in advice, advice
+    status = scorbot_sim.run_sweep(directory, Mended, workers=1, retry_failed=True)
+    assert status == {"count": 3, "done": 3, "passed": 3, "failed": [], "missing": []}
+    result = json.loads((directory / "results" / "1.json").read_text())
+    assert result["error"] is None and result["completed"]

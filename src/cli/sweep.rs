@@ -38,6 +38,10 @@ pub enum SweepCommand {
         /// The variant.
         #[arg(long)]
         index: Option<usize>,
+        /// Run the variant again if its run could not be made before (also when the
+        /// environment sets SCORBOT_SIM_RETRY_FAILED=1, as a job array's resubmission does).
+        #[arg(long)]
+        retry_failed: bool,
     },
     /// Run every variant not done yet on this machine's cores, up to --batch of them at a
     /// time in one rapier world on each (each result as it is alone, bit for bit); stop it
@@ -52,6 +56,9 @@ pub enum SweepCommand {
         /// world of its own, as run-one runs it).
         #[arg(long, default_value_t = lockstep::MAX_BATCH, value_parser = batch_size)]
         batch: usize,
+        /// Also run again every variant whose run could not be made before.
+        #[arg(long)]
+        retry_failed: bool,
     },
     /// Print how many variants are done (passed or not), could not run and are missing, with
     /// the indices that could not run and the missing ones in array syntax for
@@ -84,10 +91,28 @@ pub fn sweep(
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("scorbot-sim"));
     match command {
         SweepCommand::Plan { sweep, out } => plan(&sweep, &out, &exe),
-        SweepCommand::RunOne { dir, index } => run_one(&dir, index, source),
-        SweepCommand::Run { dir, jobs, batch } => {
-            run(&dir, jobs.unwrap_or(jobs_default), batch, source)
-        }
+        SweepCommand::RunOne {
+            dir,
+            index,
+            retry_failed,
+        } => run_one(
+            &dir,
+            index,
+            retry_failed || retry_from_environment(),
+            source,
+        ),
+        SweepCommand::Run {
+            dir,
+            jobs,
+            batch,
+            retry_failed,
+        } => run(
+            &dir,
+            jobs.unwrap_or(jobs_default),
+            batch,
+            retry_failed,
+            source,
+        ),
         SweepCommand::Status { dir } => status(&dir),
         SweepCommand::Report { dir } => report(&dir, &exe),
         SweepCommand::Compare { dirs } => compare(&dirs, &exe),
@@ -120,7 +145,21 @@ fn open(dir: &Path) -> Result<SweepDir, ExitCode> {
     SweepDir::open(dir).map_err(|error| bad_input(&error))
 }
 
-fn run_one(dir: &Path, index: Option<usize>, source: &dyn ControllerSource) -> ExitCode {
+/// The environment variable that asks `run-one` to run a variant that could not run again:
+/// what a job array's resubmission of those variants sets (`sbatch --export=ALL,…=1`).
+const RETRY_VARIABLE: &str = "SCORBOT_SIM_RETRY_FAILED";
+
+/// Whether the environment asks for failed variants to run again ([`RETRY_VARIABLE`] = 1).
+fn retry_from_environment() -> bool {
+    std::env::var(RETRY_VARIABLE).is_ok_and(|value| value.trim() == "1")
+}
+
+fn run_one(
+    dir: &Path,
+    index: Option<usize>,
+    retry_failed: bool,
+    source: &dyn ControllerSource,
+) -> ExitCode {
     let index = match index.map(Ok).or_else(index_from_environment) {
         Some(Ok(index)) => index,
         Some(Err(message)) => return bad_input(&message),
@@ -136,7 +175,7 @@ fn run_one(dir: &Path, index: Option<usize>, source: &dyn ControllerSource) -> E
         Ok(sweep) => sweep,
         Err(error) => return bad_input(&error),
     };
-    match sweep.run_one(index, source) {
+    match sweep.run_one(index, source, retry_failed) {
         Ok((result, ran)) => {
             outln!(
                 "variant {index}: {}{}",
@@ -183,12 +222,23 @@ fn index_from_environment() -> Option<Result<usize, String>> {
     })
 }
 
-fn run(dir: &Path, jobs: usize, batch: usize, source: &dyn ControllerSource) -> ExitCode {
+fn run(
+    dir: &Path,
+    jobs: usize,
+    batch: usize,
+    retry_failed: bool,
+    source: &dyn ControllerSource,
+) -> ExitCode {
     let sweep = match open(dir) {
         Ok(sweep) => sweep,
         Err(code) => return code,
     };
-    let todo = sweep.status().missing;
+    let state = sweep.status();
+    let mut todo = state.missing;
+    if retry_failed {
+        todo.extend(state.failed);
+        todo.sort_unstable();
+    }
     let already = sweep.variants.len() - todo.len();
     let progress = ProgressBar::new(sweep.variants.len() as u64);
     progress.set_style(
@@ -205,7 +255,7 @@ fn run(dir: &Path, jobs: usize, batch: usize, source: &dyn ControllerSource) -> 
     let shares: Vec<&[usize]> = todo.chunks(todo.len().div_ceil(workers).max(1)).collect();
     let errors = parallel::map(&shares, workers, |share| {
         let mut first_error = None;
-        sweep.run_batch(share, source, batch, |_, outcome| {
+        sweep.run_batch(share, source, batch, retry_failed, |_, outcome| {
             match &outcome {
                 Ok((result, _)) if result.pass => {
                     passed.fetch_add(1, Ordering::Relaxed);
@@ -256,12 +306,18 @@ fn status(dir: &Path) -> ExitCode {
     if !status.missing.is_empty() {
         outln!("  missing: {}", array_syntax(&status.missing));
     }
-    let mut again: Vec<usize> = status.failed.clone();
-    again.extend(&status.missing);
-    if !again.is_empty() {
+    if !status.missing.is_empty() {
         outln!(
             "  resubmit: sbatch --array={} {}",
-            array_syntax(&again),
+            array_syntax(&status.missing),
+            dir.join("slurm.sbatch").display()
+        );
+    }
+    if !status.failed.is_empty() {
+        outln!(
+            "  run again what could not run: scorbot-sim sweep run {} --retry-failed, or sbatch --array={} --export=ALL,{RETRY_VARIABLE}=1 {}",
+            dir.display(),
+            array_syntax(&status.failed),
             dir.join("slurm.sbatch").display()
         );
     }

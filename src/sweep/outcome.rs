@@ -255,13 +255,15 @@ impl SweepDir {
     /// Runs variant `index` from its scenario file with the controllers `source` makes, unless
     /// it is done, on a plant of its own; returns its result and whether it ran now. A
     /// controller that cannot be made, or that fails the rig (a panic, a command the rig cannot
-    /// apply), counts as a run that could not be made.
+    /// apply), counts as a run that could not be made; with `retry_failed` such a variant is
+    /// not done, and runs again (its result replaced by the new one).
     pub fn run_one(
         &self,
         index: usize,
         source: &dyn ControllerSource,
+        retry_failed: bool,
     ) -> Result<(VariantResult, bool), OutcomeError> {
-        if let Some(done) = self.done(index)? {
+        if let Some(done) = self.done(index, retry_failed)? {
             return Ok((done, false));
         }
         let run = self
@@ -270,20 +272,22 @@ impl SweepDir {
         Ok((self.keep(index, run)?, true))
     }
 
-    /// Runs the variants `indices` as [`Self::run_one`] does, but up to `batch` of them at a
-    /// time in one rapier world ([`lockstep`]: each result the same as alone, bit for bit),
-    /// handing each result to `done` as it is kept, with whether it ran now.
+    /// Runs the variants `indices` as [`Self::run_one`] does (`retry_failed` as there), but up
+    /// to `batch` of them at a time in one rapier world ([`lockstep`]: each result the same
+    /// as alone, bit for bit), handing each result to `done` as it is kept, with whether it
+    /// ran now.
     pub fn run_batch(
         &self,
         indices: &[usize],
         source: &dyn ControllerSource,
         batch: usize,
+        retry_failed: bool,
         mut done: impl FnMut(usize, Result<(VariantResult, bool), OutcomeError>),
     ) {
         let mut todo = Vec::new();
         let mut scenarios = Vec::new();
         for &index in indices {
-            match self.done(index) {
+            match self.done(index, retry_failed) {
                 Ok(Some(result)) => done(index, Ok((result, false))),
                 Err(error) => done(index, Err(error)),
                 Ok(None) => match self.prepared(index) {
@@ -302,8 +306,13 @@ impl SweepDir {
         });
     }
 
-    /// Variant `index`'s result if it is done; an error if there is no such variant.
-    fn done(&self, index: usize) -> Result<Option<VariantResult>, OutcomeError> {
+    /// Variant `index`'s result if it is done (with `retry_failed`, a run that could not be
+    /// made is not); an error if there is no such variant.
+    fn done(
+        &self,
+        index: usize,
+        retry_failed: bool,
+    ) -> Result<Option<VariantResult>, OutcomeError> {
         if index >= self.sweep.count {
             return Err(OutcomeError::NoSuchIndex {
                 dir: self.dir.clone(),
@@ -311,7 +320,9 @@ impl SweepDir {
                 count: self.sweep.count,
             });
         }
-        Ok(self.result(index))
+        Ok(self
+            .result(index)
+            .filter(|result| !(retry_failed && result.error.is_some())))
     }
 
     /// Variant `index`'s scenario as it runs (qualified first if the sweep says so), or why

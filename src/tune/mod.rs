@@ -194,7 +194,10 @@ fn run_all(
             return Ok(None);
         };
         let errors = crate::parallel::map(&missing, jobs, |&index| {
-            sweep.run_one(index, source).err().map(|e| e.to_string())
+            sweep
+                .run_one(index, source, false)
+                .err()
+                .map(|e| e.to_string())
         });
         if let Some(error) = errors.into_iter().flatten().next() {
             return Err(TuneError::Run(error));
