@@ -9,6 +9,8 @@
 
 mod common;
 
+use common::{float, text};
+
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -18,14 +20,6 @@ use scorbot_sim::scenario::Scenario;
 
 fn scenario(name: &str, changes: &[(&str, toml::Value)]) -> Scenario {
     common::shipped_scenario(name, changes)
-}
-
-fn float(value: f64) -> toml::Value {
-    toml::Value::Float(value)
-}
-
-fn text(value: &str) -> toml::Value {
-    toml::Value::String(value.to_owned())
 }
 
 /// Everything a run recorded, every number in its shortest round-trip form: equal texts are

@@ -14,6 +14,8 @@
 
 mod common;
 
+use common::{float, text};
+
 use std::f64::consts::{FRAC_1_SQRT_2, PI, TAU};
 
 use nalgebra::{Matrix5, Vector3};
@@ -27,14 +29,6 @@ use scorbot_sim::world::{
 
 fn scenario(name: &str, changes: &[(&str, toml::Value)]) -> Scenario {
     common::shipped_scenario(name, changes)
-}
-
-fn float(value: f64) -> toml::Value {
-    toml::Value::Float(value)
-}
-
-fn text(value: &str) -> toml::Value {
-    toml::Value::String(value.to_owned())
 }
 
 /// The largest |force error| over the last `count` periods of tracking, N.

@@ -62,6 +62,16 @@ pub fn shipped_scenario(
         .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
+/// A TOML float, for a scenario change.
+pub fn float(value: f64) -> toml::Value {
+    toml::Value::Float(value)
+}
+
+/// A TOML string, for a scenario change.
+pub fn text(value: &str) -> toml::Value {
+    toml::Value::String(value.to_owned())
+}
+
 /// An empty scratch folder for one test, under this test crate's own folder.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
