@@ -29,6 +29,17 @@ use crate::robot::{
 /// carries it; the chain carries the same. Against the roll servo's 1 N·m·s/rad it is 10 %.
 const JOINT_DAMPING_N_M_S_PER_RAD: f64 = 0.1;
 
+/// What moves the joints.
+enum Servos {
+    /// The ideal arm's stiff servos, on the links' exact angles through rigid joints.
+    Ideal {
+        integrators: ServoIntegrators,
+        targets: ServoTargets,
+    },
+    /// A real arm's joint drives: motors, encoders and transmissions.
+    Drives(Box<DriveState>),
+}
+
 /// The arm as a fixed-size chain, the tool in a small rapier contact world.
 pub struct ChainArm {
     dynamics: ChainDynamics,
@@ -39,11 +50,7 @@ pub struct ChainArm {
     qd: Vector5<f64>,
     /// The chain at `q`: what the next step's dynamics start from.
     pose: ChainPose,
-    integrators: ServoIntegrators,
-    targets: ServoTargets,
-    /// The joint drives of a real arm, or `None` for the ideal arm's stiff servos on exact
-    /// encoders and rigid joints (the fields above).
-    drive: Option<DriveState>,
+    servos: Servos,
     /// Servo torque limits (URDF effort), N·m.
     effort: [f64; JOINT_COUNT],
     /// The sensor frame as a kinematic body that follows the flange.
@@ -99,23 +106,39 @@ impl ChainArm {
             .map_err(|e| rapier_error(format!("cannot fuse `{sensor_mount}`: {e}")))?;
         let dynamics = ChainDynamics::from_urdf(&robot, model.joints()).map_err(rapier_error)?;
         let effort = std::array::from_fn(|i| model.joints()[i].limits.effort);
-        let drive = config.drive.joints.map(|joints| {
-            let rest = dynamics.pose(q0);
-            let gravity = Vector3::new(0.0, 0.0, GRAVITY_Z_M_S2);
-            let hold =
-                dynamics.inverse_dynamics(&rest, &Vector5::zeros(), &Vector5::zeros(), &gravity);
-            DriveState::new(
-                joints,
-                &dynamics.mass_matrix(&rest),
-                effort,
-                q0,
-                &hold.into(),
-                config.physics_step_s,
-            )
-        });
         // With drives the arm starts as it stands after homing: the motors on their
         // encoders' targets, the links hanging on the transmissions.
-        let q_link = drive.as_ref().map_or(*q0, DriveState::link_angles_at_rest);
+        let (servos, q_link) = match config.drive.joints {
+            None => (
+                Servos::Ideal {
+                    integrators: ServoIntegrators::default(),
+                    targets: ServoTargets {
+                        angle: *q0,
+                        rate: [0.0; JOINT_COUNT],
+                    },
+                },
+                *q0,
+            ),
+            Some(joints) => {
+                let rest = dynamics.pose(q0);
+                let gravity = Vector3::new(0.0, 0.0, GRAVITY_Z_M_S2);
+                let hold = dynamics.inverse_dynamics(
+                    &rest,
+                    &Vector5::zeros(),
+                    &Vector5::zeros(),
+                    &gravity,
+                );
+                let (drives, q_link) = DriveState::new(
+                    joints,
+                    &dynamics.mass_matrix(&rest),
+                    effort,
+                    q0,
+                    &hold.into(),
+                    config.physics_step_s,
+                );
+                (Servos::Drives(Box::new(drives)), q_link)
+            }
+        };
 
         let sensor_b = convert::pose(&model.fk(&q_link).sensor);
         let sensor_body = physics.bodies.insert(
@@ -181,12 +204,7 @@ impl ChainArm {
             q: q_link,
             qd: Vector5::zeros(),
             pose,
-            integrators: ServoIntegrators::default(),
-            targets: ServoTargets {
-                angle: *q0,
-                rate: [0.0; JOINT_COUNT],
-            },
-            drive,
+            servos,
             effort,
             sensor_body,
             probe,
@@ -194,52 +212,6 @@ impl ChainArm {
             flexure_damping: damping,
             flexure_force_b: Vector3::zeros(),
         })
-    }
-
-    /// The joint rates q̇⁺ at the end of a step of `dt` (s), with `mass` M(q) (the joints'
-    /// implicit damping on its diagonal) and `momentum` M·q̇ plus the bias and load torques'
-    /// impulse over the step: mass·q̇⁺ = momentum + the servos' impulse. The servos' PD law is
-    /// evaluated at the end of the step, τ = K(q* + dt·q̇* − q − dt·q̇⁺) + D(q̇* − q̇⁺), as
-    /// rapier's force-based motors impose it, and solved exactly in one Cholesky instead of by
-    /// constraint iterations. A servo whose torque would pass its limit holds the limit.
-    fn servoed_rates(&self, mass: &Matrix5<f64>, momentum: &Vector5<f64>, dt: f64) -> Vector5<f64> {
-        let mut saturated: [Option<f64>; JOINT_COUNT] = [None; JOINT_COUNT];
-        loop {
-            let mut lhs = *mass;
-            let mut rhs = *momentum;
-            for i in 0..JOINT_COUNT {
-                match saturated[i] {
-                    Some(torque) => rhs[i] += torque * dt,
-                    None => {
-                        let (k, d) = (SERVO_STIFFNESS[i], SERVO_DAMPING[i]);
-                        lhs[(i, i)] += dt * (dt * k + d);
-                        rhs[i] += dt
-                            * (k * (self.targets.angle[i] - self.q[i])
-                                + (dt * k + d) * self.targets.rate[i]);
-                    }
-                }
-            }
-            let Some(cholesky) = lhs.cholesky() else {
-                return Vector5::repeat(f64::NAN);
-            };
-            let rates = cholesky.solve(&rhs);
-            let mut changed = false;
-            for i in 0..JOINT_COUNT {
-                if saturated[i].is_some() {
-                    continue;
-                }
-                let (k, d) = (SERVO_STIFFNESS[i], SERVO_DAMPING[i]);
-                let torque = k * (self.targets.angle[i] - self.q[i])
-                    + (dt * k + d) * (self.targets.rate[i] - rates[i]);
-                if torque.abs() > self.effort[i] {
-                    saturated[i] = Some(self.effort[i].copysign(torque));
-                    changed = true;
-                }
-            }
-            if !changed {
-                return rates;
-            }
-        }
     }
 
     /// The sensor frame as the contact world `physics` holds it, base frame.
@@ -260,6 +232,58 @@ impl ChainArm {
             .map_or(Vector3::zeros(), |tool| {
                 convert::vector(tool.translation()) - self.sensor_b(physics).translation.vector
             })
+    }
+}
+
+/// The joint rates q̇⁺ at the end of a step of `dt` (s), with `mass` M(q) (the joints'
+/// implicit damping on its diagonal) and `momentum` M·q̇ plus the bias and load torques'
+/// impulse over the step, the ideal servos aiming at `targets` from the links at `q` (rad)
+/// within their `effort` limits (N·m): mass·q̇⁺ = momentum + the servos' impulse. The servos'
+/// PD law is evaluated at the end of the step, τ = K(q* + dt·q̇* − q − dt·q̇⁺) + D(q̇* − q̇⁺),
+/// as rapier's force-based motors impose it, and solved exactly in one Cholesky instead of
+/// by constraint iterations. A servo whose torque would pass its limit holds the limit.
+fn servoed_rates(
+    targets: &ServoTargets,
+    q: &[f64; JOINT_COUNT],
+    effort: &[f64; JOINT_COUNT],
+    mass: &Matrix5<f64>,
+    momentum: &Vector5<f64>,
+    dt: f64,
+) -> Vector5<f64> {
+    let mut saturated: [Option<f64>; JOINT_COUNT] = [None; JOINT_COUNT];
+    loop {
+        let mut lhs = *mass;
+        let mut rhs = *momentum;
+        for i in 0..JOINT_COUNT {
+            match saturated[i] {
+                Some(torque) => rhs[i] += torque * dt,
+                None => {
+                    let (k, d) = (SERVO_STIFFNESS[i], SERVO_DAMPING[i]);
+                    lhs[(i, i)] += dt * (dt * k + d);
+                    rhs[i] += dt * (k * (targets.angle[i] - q[i]) + (dt * k + d) * targets.rate[i]);
+                }
+            }
+        }
+        let Some(cholesky) = lhs.cholesky() else {
+            return Vector5::repeat(f64::NAN);
+        };
+        let rates = cholesky.solve(&rhs);
+        let mut changed = false;
+        for i in 0..JOINT_COUNT {
+            if saturated[i].is_some() {
+                continue;
+            }
+            let (k, d) = (SERVO_STIFFNESS[i], SERVO_DAMPING[i]);
+            let torque =
+                k * (targets.angle[i] - q[i]) + (dt * k + d) * (targets.rate[i] - rates[i]);
+            if torque.abs() > effort[i] {
+                saturated[i] = Some(effort[i].copysign(torque));
+                changed = true;
+            }
+        }
+        if !changed {
+            return rates;
+        }
     }
 }
 
@@ -339,23 +363,26 @@ impl SimulatedArm for ChainArm {
     }
 
     fn joint_angles(&self, _physics: &Physics) -> [f64; 5] {
-        match &self.drive {
-            Some(drive) => drive.encoders(),
-            None => self.q,
+        match &self.servos {
+            Servos::Drives(drives) => drives.encoders(),
+            Servos::Ideal { .. } => self.q,
         }
     }
 
     fn set_targets(&mut self, _physics: &mut Physics, q: &[f64; 5], rate: &[f64; 5], dt: f64) {
-        match &mut self.drive {
-            Some(drive) => drive.set_targets(q, rate, dt),
-            None => self.targets = self.integrators.targets(q, rate, &self.q, dt),
+        match &mut self.servos {
+            Servos::Drives(drives) => drives.set_targets(q, rate, dt),
+            Servos::Ideal {
+                integrators,
+                targets,
+            } => *targets = integrators.targets(q, rate, &self.q, dt),
         }
     }
 
     fn motor_angles(&self, _physics: &Physics) -> [f64; 5] {
-        match &self.drive {
-            Some(drive) => drive.motor_angles(),
-            None => self.q,
+        match &self.servos {
+            Servos::Drives(drives) => drives.motor_angles(),
+            Servos::Ideal { .. } => self.q,
         }
     }
 
@@ -364,7 +391,10 @@ impl SimulatedArm for ChainArm {
     }
 
     fn following_error(&self) -> Option<FollowingError> {
-        self.drive.as_ref().and_then(DriveState::tripped)
+        match &self.servos {
+            Servos::Drives(drives) => drives.tripped(),
+            Servos::Ideal { .. } => None,
+        }
     }
 
     fn before_step(&mut self, physics: &mut Physics, dt: f64) {
@@ -379,9 +409,11 @@ impl SimulatedArm for ChainArm {
         let load = pose
             .torques_of_force_on_last_link(&self.probe.centre_b(physics), &-self.flexure_force_b);
         let momentum = mass * self.qd + (load - bias) * dt;
-        self.qd = match &mut self.drive {
-            Some(drive) => drive.step(&damped, &momentum, &self.q, dt),
-            None => self.servoed_rates(&damped, &momentum, dt),
+        self.qd = match &mut self.servos {
+            Servos::Drives(drives) => drives.step(&damped, &momentum, &self.q, dt),
+            Servos::Ideal { targets, .. } => {
+                servoed_rates(targets, &self.q, &self.effort, &damped, &momentum, dt)
+            }
         };
         for i in 0..JOINT_COUNT {
             self.q[i] += self.qd[i] * dt;

@@ -54,8 +54,6 @@ pub struct DriveState {
     targets: ServoTargets,
     /// Which side of its dead band each transmission bears on (+1, −1), or none.
     engaged: [Option<f64>; JOINT_COUNT],
-    /// How far each transmission was wound at the start, motor minus link, rad.
-    wind: [f64; JOINT_COUNT],
     /// The first following error that tripped the drives.
     tripped: Option<FollowingError>,
 }
@@ -72,8 +70,9 @@ impl DriveState {
     /// The drives of an arm whose motors stand at `q0` (rad), holding it against gravity by
     /// the joint torques `hold` (N·m), its joint-space mass matrix there `mass` (kg·m²), with
     /// the URDF's effort limits `effort` (N·m), for physics steps of `dt` (s): the servos'
-    /// integral action already gives the hold, and each transmission is wound by it (its
-    /// link at [`Self::link_angles_at_rest`]), as an arm stands still after homing.
+    /// integral action already gives the hold, and each transmission is wound by it, as an
+    /// arm stands still after homing. Returns the drives and where the links hang then (rad):
+    /// the motors' angles less each transmission's wind.
     pub fn new(
         config: JointDrives,
         mass: &Matrix5<f64>,
@@ -81,7 +80,7 @@ impl DriveState {
         q0: &[f64; JOINT_COUNT],
         hold: &[f64; JOINT_COUNT],
         dt: f64,
-    ) -> Self {
+    ) -> (Self, [f64; JOINT_COUNT]) {
         let inertia: [f64; JOINT_COUNT] =
             std::array::from_fn(|i| mass[(i, i)] + config.motor_inertia_kg_m2[i]);
         let (stiffness, damping, integral_time_s) = match config.servo {
@@ -114,14 +113,14 @@ impl DriveState {
             Some(times) => ServoIntegrators::with_integral_times(times),
         };
         integrators.preload(std::array::from_fn(|i| hold[i] / stiffness[i]));
-        let wind = std::array::from_fn(|i| match engaged[i] {
+        let wind: [f64; JOINT_COUNT] = std::array::from_fn(|i| match engaged[i] {
             Some(side) => {
                 hold[i] / config.joint_stiffness_n_m_per_rad[i]
                     + side * config.backlash_rad[i] / 2.0
             }
             None => 0.0,
         });
-        Self {
+        let drives = Self {
             config,
             stiffness,
             damping,
@@ -131,20 +130,14 @@ impl DriveState {
             motor_qd: [0.0; JOINT_COUNT],
             reference: *q0,
             integrators,
-            wind,
             targets: ServoTargets {
                 angle: *q0,
                 rate: [0.0; JOINT_COUNT],
             },
             engaged,
             tripped: None,
-        }
-    }
-
-    /// Where the links hang at the start: the motors' angles less each transmission's wind
-    /// under the hold, rad.
-    pub fn link_angles_at_rest(&self) -> [f64; JOINT_COUNT] {
-        std::array::from_fn(|i| self.motor_q[i] - self.wind[i])
+        };
+        (drives, std::array::from_fn(|i| q0[i] - wind[i]))
     }
 
     /// The motors' angles as simulated, rad: what exact encoders would read.
@@ -194,9 +187,10 @@ impl DriveState {
             .targets(&self.reference, &slewed_rate, &encoders, dt);
     }
 
-    /// The links' rates at the end of a step of `dt` (s) for links at `q` (rad), with `mass` M(q) (the joints' own damping on its diagonal) and
-    /// `momentum` M·q̇ plus the bias and load torques' impulse over the step; the motors
-    /// are stepped with them. Not finite when the step cannot be solved.
+    /// The links' rates at the end of a step of `dt` (s) for links at `q` (rad), with `mass`
+    /// M(q) (the joints' own damping on its diagonal) and `momentum` M·q̇ plus the bias and
+    /// load torques' impulse over the step; the motors are stepped with them. Not finite
+    /// when the step cannot be solved.
     pub fn step(
         &mut self,
         mass: &Matrix5<f64>,
@@ -286,14 +280,16 @@ impl DriveState {
     ) -> Option<DriveStep> {
         let mut lhs = *mass;
         let mut rhs = *momentum;
+        let servos: [Linear; JOINT_COUNT] =
+            std::array::from_fn(|i| self.servo(i, encoders[i], fixed_torque[i], dt));
+        let springs: [Linear; JOINT_COUNT] = std::array::from_fn(|i| self.transmission(i, q, dt));
         // Each motor's rate is ω⁺ = α + β·q̇⁺ of its own link's.
         let mut alpha = [0.0; JOINT_COUNT];
         let mut beta = [0.0; JOINT_COUNT];
         for i in 0..JOINT_COUNT {
-            let servo = self.servo(i, encoders[i], fixed_torque[i], dt);
+            let (servo, spring) = (servos[i], springs[i]);
             let motor_inertia = self.config.motor_inertia_kg_m2[i];
             if self.config.is_compliant(i) {
-                let spring = self.transmission(i, q, dt);
                 let den = motor_inertia + dt * (servo.b + spring.b);
                 alpha[i] = (motor_inertia * self.motor_qd[i] + dt * (servo.a - spring.a)) / den;
                 beta[i] = dt * spring.b / den;
@@ -308,14 +304,9 @@ impl DriveState {
         let link_rate = lhs.cholesky()?.solve(&rhs);
         let motor_rate: [f64; JOINT_COUNT] =
             std::array::from_fn(|i| alpha[i] + beta[i] * link_rate[i]);
-        let servo_torque = std::array::from_fn(|i| {
-            let servo = self.servo(i, encoders[i], fixed_torque[i], dt);
-            servo.a - servo.b * motor_rate[i]
-        });
-        let transmission_torque = std::array::from_fn(|i| {
-            let spring = self.transmission(i, q, dt);
-            spring.a + spring.b * (motor_rate[i] - link_rate[i])
-        });
+        let servo_torque = std::array::from_fn(|i| servos[i].a - servos[i].b * motor_rate[i]);
+        let transmission_torque =
+            std::array::from_fn(|i| springs[i].a + springs[i].b * (motor_rate[i] - link_rate[i]));
         Some(DriveStep {
             link_rate,
             motor_rate,
@@ -377,7 +368,7 @@ struct DriveStep {
 /// stiffness J·ωₙ² (N·m/rad), damping 2ζ·J·ωₙ (N·m·s/rad) and integral time
 /// [`INTEGRAL_TIME_PER_NATURAL_PERIOD`]/ωₙ (s), with ωₙ chosen so that the closed loop's
 /// −3 dB bandwidth is the tuning's.
-pub fn servo_gains(tuning: &ServoTuning, inertia: f64, dt: f64) -> (f64, f64, f64) {
+fn servo_gains(tuning: &ServoTuning, inertia: f64, dt: f64) -> (f64, f64, f64) {
     let omega_n = natural_frequency(tuning, dt);
     (
         inertia * omega_n * omega_n,
@@ -391,7 +382,7 @@ pub fn servo_gains(tuning: &ServoTuning, inertia: f64, dt: f64) -> (f64, f64, f6
 /// plus the implicit step's dt·K, Tᵢ = 10/ωₙ, commanded with its rate fed forward, has the
 /// closed loop H(s) = C(s) / (s² + C(s)), C(s) = K + D′s + K/(Tᵢs); |H(jω_b)| = 1/√2 is
 /// solved for ωₙ by bisection (|H(jω_b)| grows with ωₙ).
-pub fn natural_frequency(tuning: &ServoTuning, dt: f64) -> f64 {
+fn natural_frequency(tuning: &ServoTuning, dt: f64) -> f64 {
     let omega_b = std::f64::consts::TAU * tuning.bandwidth_hz;
     let gain_at_bandwidth = |omega_n: f64| {
         let k = omega_n * omega_n;

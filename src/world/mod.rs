@@ -48,7 +48,7 @@ use contact::Probe;
 pub use delay::{CommandDelay, SensorDelay};
 pub use drive::{DriveConfig, JointDrives, ServoTuning};
 pub use fuse::fuse_fixed_child;
-pub use joint_drive::{FollowingError, natural_frequency, servo_gains};
+pub use joint_drive::FollowingError;
 pub use joint_response::{JointResponse, joint_response};
 pub use physics::{Physics, UrdfMultibody, flexure_joint, flexure_springs, rig_parameters};
 pub use rig::Rig;
