@@ -127,21 +127,6 @@ pub struct DriveSpec {
     pub joint_damping_ratio: Option<f64>,
 }
 
-/// The keys that set the joint drives (all but the latency and the preset).
-const JOINT_KEYS: [&str; 11] = [
-    "servo_bandwidth_hz",
-    "servo_damping_ratio",
-    "motor_inertia_kg_m2",
-    "max_torque_n_m",
-    "max_rate_deg_s",
-    "following_error_trip_deg",
-    "encoder_counts",
-    "dac_bits",
-    "backlash_deg",
-    "joint_stiffness_n_m_per_rad",
-    "joint_damping_ratio",
-];
-
 impl DriveSpec {
     /// Whether nothing is given: the ideal arm.
     pub fn is_ideal(&self) -> bool {
@@ -178,25 +163,30 @@ impl DriveSpec {
         }
     }
 
-    /// The first joint-drive key the resolved values set, if any.
+    /// The first joint-drive key (all but the latency and the preset) the values set, if
+    /// any.
     fn first_joint_key(&self) -> Option<&'static str> {
-        let set = [
-            self.servo_bandwidth_hz.is_some(),
-            self.servo_damping_ratio.is_some(),
-            self.motor_inertia_kg_m2.is_some(),
-            self.max_torque_n_m.is_some(),
-            self.max_rate_deg_s.is_some(),
-            self.following_error_trip_deg.is_some(),
-            self.encoder_counts.is_some(),
-            self.dac_bits.is_some(),
-            self.backlash_deg.is_some(),
-            self.joint_stiffness_n_m_per_rad.is_some(),
-            self.joint_damping_ratio.is_some(),
-        ];
-        JOINT_KEYS
-            .iter()
-            .zip(set)
-            .find_map(|(key, set)| set.then_some(*key))
+        [
+            ("servo_bandwidth_hz", self.servo_bandwidth_hz.is_some()),
+            ("servo_damping_ratio", self.servo_damping_ratio.is_some()),
+            ("motor_inertia_kg_m2", self.motor_inertia_kg_m2.is_some()),
+            ("max_torque_n_m", self.max_torque_n_m.is_some()),
+            ("max_rate_deg_s", self.max_rate_deg_s.is_some()),
+            (
+                "following_error_trip_deg",
+                self.following_error_trip_deg.is_some(),
+            ),
+            ("encoder_counts", self.encoder_counts.is_some()),
+            ("dac_bits", self.dac_bits.is_some()),
+            ("backlash_deg", self.backlash_deg.is_some()),
+            (
+                "joint_stiffness_n_m_per_rad",
+                self.joint_stiffness_n_m_per_rad.is_some(),
+            ),
+            ("joint_damping_ratio", self.joint_damping_ratio.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(key, set)| set.then_some(key))
     }
 
     /// The drive in SI units, checked (the ranges are checked before): `has_joints` says
