@@ -254,6 +254,23 @@ struct Planned {
     variant: Result<Scenario, String>,
 }
 
+impl Planned {
+    /// `entrant` at `feed_mm_s` on each of `bases`, with `arm`'s keys set too.
+    fn cells<'a>(
+        entrant: &'a Entrant,
+        bases: &'a [Scenario],
+        feed_mm_s: f64,
+        arm: &'a [(String, toml::Value)],
+    ) -> impl Iterator<Item = Self> + 'a {
+        bases.iter().map(move |base| Self {
+            label: entrant.label.clone(),
+            scenario: base.name().to_owned(),
+            feed_mm_s,
+            variant: variant_with(base, entrant, feed_mm_s, arm),
+        })
+    }
+}
+
 /// `base` with `entrant`'s law and parameters at `feed_mm_s`, its comparison run left out,
 /// validated as a scenario.
 pub fn variant(base: &Scenario, entrant: &Entrant, feed_mm_s: f64) -> Result<Scenario, String> {
@@ -293,14 +310,9 @@ pub fn bench(
     let planned: Vec<Planned> = entrants
         .iter()
         .flat_map(|entrant| {
-            FEEDS_MM_S.iter().flat_map(move |&feed_mm_s| {
-                bases.iter().map(move |base| Planned {
-                    label: entrant.label.clone(),
-                    scenario: base.name().to_owned(),
-                    feed_mm_s,
-                    variant: variant(base, entrant, feed_mm_s),
-                })
-            })
+            FEEDS_MM_S
+                .iter()
+                .flat_map(move |&feed_mm_s| Planned::cells(entrant, bases, feed_mm_s, &[]))
         })
         .collect();
     let cells = crate::parallel::map(&planned, workers, |p| run_cell(p, &constraints));
@@ -341,14 +353,7 @@ pub fn delay_axis(
     let arm_cells = |indices: &[usize], arm: &[(String, toml::Value)]| {
         let planned: Vec<Planned> = indices
             .iter()
-            .flat_map(|&e| {
-                bases.iter().map(move |base| Planned {
-                    label: entrants[e].label.clone(),
-                    scenario: base.name().to_owned(),
-                    feed_mm_s: DELAY_FEED_MM_S,
-                    variant: variant_with(base, &entrants[e], DELAY_FEED_MM_S, arm),
-                })
-            })
+            .flat_map(|&e| Planned::cells(&entrants[e], bases, DELAY_FEED_MM_S, arm))
             .collect();
         crate::parallel::map(&planned, workers, |p| run_cell(p, &constraints))
     };
