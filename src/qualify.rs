@@ -207,6 +207,8 @@ fn gauge_scenario(
         }]),
         origin_mm: spec.gauge_origin_mm,
         rotation_deg: 0.0,
+        placement_error_mm: [0.0; 2],
+        placement_error_deg: 0.0,
         ..scenario.spec.workpiece.clone()
     };
     gauge.run.start_mm = [0.0, 0.0];

@@ -79,6 +79,37 @@ feature_window_mm = 8.0
     assert!(WorkpieceSpec::default().build(TOOL).is_ok());
 }
 
+/// A placement error moves the part's walls rigidly in the workpiece frame and leaves the
+/// task frame (`base_from_workpiece`) where the cell believes it: every point keeps its
+/// signed distance to the walls once moved with them, by (0.3, −0.2) mm and 0.5° about the
+/// workpiece origin.
+#[test]
+fn a_placement_error_moves_the_walls_not_the_task_frame() {
+    let drawn = "[workpiece]\nbuiltin = \"paper_fig8\"\norigin_mm = [420.0, -60.0]\n";
+    let moved = format!("{drawn}placement_error_mm = [0.3, -0.2]\nplacement_error_deg = 0.5\n");
+    let (drawn, moved) = (build(drawn).expect("valid"), build(&moved).expect("valid"));
+    assert_eq!(drawn.base_from_workpiece(), moved.base_from_workpiece());
+    let turn = nalgebra::Rotation2::new(0.5f64.to_radians());
+    let shift = nalgebra::Vector2::new(0.3e-3, -0.2e-3);
+    for k in 0..200 {
+        let s = k as f64 / 200.0 * drawn.contour().perimeter();
+        let on_wall = drawn.contour().point_at(s).position;
+        for inward in [-0.004, 0.0, 0.003] {
+            let p = on_wall + Point2::new(inward, 0.7 * inward).coords;
+            let q = turn * p + shift;
+            let (before, after) = (
+                drawn.contour().signed_distance(p),
+                moved.contour().signed_distance(q),
+            );
+            assert!(
+                (before - after).abs() < 1e-12,
+                "s = {s}: {before} against {after}"
+            );
+        }
+    }
+    assert!((drawn.contour().perimeter() - moved.contour().perimeter()).abs() < 1e-12);
+}
+
 #[test]
 fn user_contour_equals_the_same_segments_in_si() {
     let text = r#"

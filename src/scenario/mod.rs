@@ -39,7 +39,7 @@ pub(crate) use error::read_toml;
 pub use qualification_spec::{
     OTHER_TOOL_MM, QUALIFICATION_FORMAT, QualificationRecord, QualificationSpec, QualificationTruth,
 };
-pub use ranges::{KeyRange, RANGES};
+pub use ranges::{KeyRange, RANGES, range_of};
 pub use report_spec::{FigureKind, ReportSpec};
 pub use sensor_spec::SensorSpec;
 
@@ -588,6 +588,7 @@ impl Scenario {
             },
             seed: self.spec.seed,
             settle_s: 1.0,
+            tare: self.spec.sensor.tare,
             tool_position: plant.tool_position,
             drive: if arm == self.spec.plant.arm {
                 self.drive

@@ -72,6 +72,12 @@ pub const RANGES: &[KeyRange] = &[
     range!("workpiece.feature_window_mm", 0.0, 100.0, |s| one(s
         .workpiece
         .feature_window_mm)),
+    range!("workpiece.placement_error_mm[]", -50.0, 50.0, |s| many(
+        &s.workpiece.placement_error_mm
+    )),
+    range!("workpiece.placement_error_deg", -10.0, 10.0, |s| one(s
+        .workpiece
+        .placement_error_deg)),
     range!("workpiece.start_mm[]", -1000.0, 1000.0, |s| {
         many(&s.workpiece.start_mm.unwrap_or_default())
     }),
@@ -387,6 +393,22 @@ fn fuzzy(spec: &ScenarioSpec, field: fn(&FuzzySetsSpec) -> Vec<f64>) -> Vec<Opti
         .as_ref()
         .map(|sets| field(sets).into_iter().map(Some).collect())
         .unwrap_or_default()
+}
+
+/// The range of the dotted key `key` (`plant.friction`, `sensor.force_bias_n[1]`), if it has
+/// one: an index in the key matches the `[]` of its range.
+pub fn range_of(key: &str) -> Option<&'static KeyRange> {
+    let mut general = String::with_capacity(key.len());
+    let mut rest = key;
+    while let Some(open) = rest.find('[') {
+        general.push_str(&rest[..=open]);
+        match rest[open..].find(']') {
+            Some(close) => rest = &rest[open + close..],
+            None => return None,
+        }
+    }
+    general.push_str(rest);
+    RANGES.iter().find(|range| range.key == general)
 }
 
 /// The first value of `spec` outside its key's range: the key (indices filled in) and the

@@ -36,6 +36,10 @@ pub struct SensorSpec {
     pub low_pass_ms: f64,
     /// ADC sample rate, Hz. Default 1000.
     pub sample_rate_hz: f64,
+    /// Whether the sensor is tared once the arm has settled at the start, as an operator
+    /// zeroes it: the tare takes out the bias and the tool's weight. Default true; false
+    /// leaves both in every reading (a cell that logs the raw sensor).
+    pub tare: bool,
 }
 
 impl Default for SensorSpec {
@@ -54,6 +58,7 @@ impl Default for SensorSpec {
             torque_range_n_m: c.torque.range,
             low_pass_ms: c.low_pass_time_constant_s * 1e3,
             sample_rate_hz: c.sample_rate_hz,
+            tare: true,
         }
     }
 }

@@ -1,7 +1,9 @@
 //! The scenario file's `[workpiece]` table (paper units in key names) and the validated
 //! [`Workpiece`] it builds.
 
-use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Point2, Point3, Rotation2, Translation3, UnitQuaternion, Vector2, Vector3,
+};
 use serde::{Deserialize, Serialize};
 
 use parry3d::shape::SharedShape;
@@ -62,6 +64,15 @@ pub struct WorkpieceSpec {
     /// default 10.
     #[serde(default = "default_feature_window_mm")]
     pub feature_window_mm: f64,
+    /// Where the part really sits against where the cell believes it (`origin_mm`,
+    /// `rotation_deg`, which place the task frame): its walls moved by this, `[x, y]`, mm,
+    /// workpiece frame. Default 0: the part sits where it is believed.
+    #[serde(default)]
+    pub placement_error_mm: [f64; 2],
+    /// The part's rotation against its believed placement, about the workpiece origin,
+    /// degrees (counter-clockwise). Default 0.
+    #[serde(default)]
+    pub placement_error_deg: f64,
 }
 
 /// Default wall height, mm.
@@ -88,6 +99,8 @@ impl Default for WorkpieceSpec {
             wall_height_mm: default_wall_height_mm(),
             floor_z_mm: 0.0,
             feature_window_mm: default_feature_window_mm(),
+            placement_error_mm: [0.0; 2],
+            placement_error_deg: 0.0,
         }
     }
 }
@@ -297,6 +310,21 @@ impl WorkpieceSpec {
             ("origin_mm[1]", "origin y", self.origin_mm[1]),
             ("rotation_deg", "rotation", self.rotation_deg),
             ("floor_z_mm", "floor z", self.floor_z_mm),
+            (
+                "placement_error_mm[0]",
+                "placement error x",
+                self.placement_error_mm[0],
+            ),
+            (
+                "placement_error_mm[1]",
+                "placement error y",
+                self.placement_error_mm[1],
+            ),
+            (
+                "placement_error_deg",
+                "placement error rotation",
+                self.placement_error_deg,
+            ),
         ] {
             if !value.is_finite() {
                 return Err(WorkpieceError::NotFinite {
@@ -349,9 +377,22 @@ impl WorkpieceSpec {
         }
     }
 
-    /// The validated contour alone (built-in or user segments), without tool or placement
-    /// checks.
+    /// The validated contour alone (built-in or user segments) where the part really sits
+    /// (moved by the placement error), without tool or placement checks.
     pub fn contour(&self) -> Result<Contour, WorkpieceError> {
+        let drawn = self.drawn_contour()?;
+        let [dx, dy] = self.placement_error_mm;
+        if dx == 0.0 && dy == 0.0 && self.placement_error_deg == 0.0 {
+            return Ok(drawn);
+        }
+        let turn = self.placement_error_deg.to_radians();
+        let moved =
+            Rotation2::new(turn) * drawn.start() + Vector2::new(dx * M_PER_MM, dy * M_PER_MM);
+        Contour::new(moved, drawn.heading() + turn, drawn.segments().to_vec())
+    }
+
+    /// The contour as its table draws it, in the workpiece frame.
+    fn drawn_contour(&self) -> Result<Contour, WorkpieceError> {
         let user = self.start_mm.is_some() || self.heading_deg.is_some() || self.segments.is_some();
         match (&self.builtin, user) {
             (Some(_), true) => Err(WorkpieceError::ContourSource {

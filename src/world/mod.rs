@@ -224,6 +224,9 @@ pub struct WorldConfig {
     pub seed: u64,
     /// Time the arm holds still at the start before the tare, s. Default 0.3 s.
     pub settle_s: f64,
+    /// Whether the sensor is tared once the settling ends (otherwise its readings keep the
+    /// bias and the tool's weight).
+    pub tare: bool,
     /// The interface's latency and the joint drives. Default [`DriveConfig::IDEAL`].
     pub drive: DriveConfig,
     /// What a read reports as the tool centre. Default [`ToolPosition::Encoders`].

@@ -302,12 +302,13 @@ impl Rig {
                 } else if let Some(error) = self.arm.following_error() {
                     self.end_motion(Err(WorldError::FollowingError { time_s: 0.0, error }));
                 } else if steps.done == steps.count {
-                    let n = *averaged as f64;
-                    let tare = Wrench {
-                        force: sum.force / n,
-                        torque: sum.torque / n,
-                    };
-                    self.sensor.tare(&tare);
+                    if self.config.tare {
+                        let n = *averaged as f64;
+                        self.sensor.tare(&Wrench {
+                            force: sum.force / n,
+                            torque: sum.torque / n,
+                        });
+                    }
                     if let Some(delay) = &mut self.sensor_delay {
                         delay.record(0.0, self.sensor.reading());
                     }
