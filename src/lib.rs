@@ -11,6 +11,7 @@ pub mod cli;
 pub mod clock;
 pub mod drive_effects;
 pub mod equivalence;
+pub mod identify;
 pub mod law_bench;
 pub mod link;
 pub mod lockstep;

@@ -28,6 +28,7 @@
 //! | a relative URDF is the scenario folder's; the default is the built-in arm | `a_scenario_written_anywhere_finds_its_urdf` (tests/cli.rs) |
 //! | fuzzy sets that overshoot against the scenario's contact | `fuzzy_sets_that_overshoot_the_contact` |
 //! | a probe the URDF does not model as one sphere | `a_urdf_whose_probe_is_not_a_sphere` |
+//! | an identification: a trace of another scenario, without commands or too short; a key that does not exist, has no range, is not the cell's; bounds outside the key's range | `every_bad_identification_is_one_line_naming_the_field` (tests/identify.rs) |
 //! | `serve`/`control` flags: a bad address, a fault fraction of 1.5 or NaN, a negative or infinite delay, `--pace 0`, `--watchdog-periods 0`, an unreachable robot side | `bad_link_flags_name_the_flag` (tests/link.rs) |
 
 use std::path::Path;

@@ -124,6 +124,7 @@ fn every_documented_file_exists() {
             "scenarios/",
             "sweeps/",
             "tunings/",
+            "identifications/",
             "examples/",
             "scripts/",
             "benches/",

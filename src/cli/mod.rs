@@ -5,6 +5,7 @@ mod check;
 mod curve;
 mod drive_effects;
 mod equivalence;
+mod identify;
 mod link;
 pub mod outputs;
 mod qualify;
@@ -148,6 +149,11 @@ enum Command {
     /// scenarios; judge the best against the hand defaults on held-out scenarios too:
     /// best.toml, report.md, report.json, convergence.png.
     Tune(tune::TuneArgs),
+    /// Fit a cell's unknown scenario keys (stiffness, friction, probe radius, the part's
+    /// placement, the sensor's bias and noise, the latency, the servos) to traces recorded
+    /// on it, replaying their commands open loop: fitted.toml, report.md, report.json,
+    /// fit.png.
+    Identify(identify::IdentifyArgs),
     /// Robustness sweeps: plan, run (one variant, or all here), status, report.
     Sweep {
         #[command(subcommand)]
@@ -318,6 +324,7 @@ pub fn main_with(source: &dyn ControllerSource) -> ExitCode {
         Command::Control(args) => link::control(&args, source),
         Command::Sweep { command } => sweep::sweep(command, available_cores(), source),
         Command::Tune(args) => tune::tune(&args, available_cores(), source),
+        Command::Identify(args) => identify::identify(&args, available_cores()),
         Command::BenchLaws(args) => match bench_laws::bench_laws(&args, available_cores()) {
             Ok(()) => ExitCode::SUCCESS,
             Err(error) => bad_input(&error),

@@ -39,6 +39,25 @@ impl Dimension {
         }
     }
 
+    /// The map of `[low, high]` in a linear scale.
+    pub fn linear(low: f64, high: f64) -> Self {
+        Self {
+            low,
+            high,
+            scale: Scale::Linear,
+        }
+    }
+
+    /// The lower bound.
+    pub fn low(&self) -> f64 {
+        self.low
+    }
+
+    /// The upper bound.
+    pub fn high(&self) -> f64 {
+        self.high
+    }
+
     /// The value at coordinate `u`, clamped to the bounds (each bound exactly at and beyond
     /// its end of the interval).
     pub fn value(&self, u: f64) -> f64 {
@@ -54,6 +73,14 @@ impl Dimension {
         };
         // Rounding in exp/ln must not step outside the bounds the ranges check.
         value.clamp(self.low, self.high)
+    }
+
+    /// How fast the value moves with the coordinate at `u`, value per unit coordinate.
+    pub fn slope(&self, u: f64) -> f64 {
+        match self.scale {
+            Scale::Linear => self.high - self.low,
+            Scale::Log => self.value(u) * (self.high.ln() - self.low.ln()),
+        }
     }
 
     /// The coordinate of `value`.

@@ -303,6 +303,11 @@ pub struct RejectionFilter {
 }
 
 impl RejectionFilter {
+    /// The filter's parameters.
+    pub fn config(&self) -> &RejectionFilterConfig {
+        &self.config
+    }
+
     /// Builds the filter, rejecting invalid parameters.
     pub fn new(config: RejectionFilterConfig) -> Result<Self, ConfigError> {
         let positive = |v: f64| v > 0.0;

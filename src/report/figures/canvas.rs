@@ -244,20 +244,36 @@ pub fn drawable(range: Range<f64>) -> Range<f64> {
 /// `0.30000000000000004`).
 pub(super) fn axes(chart: &mut Chart, x_desc: &str, y_desc: &str) -> Result<(), Plot> {
     let (width, height) = chart.plotting_area().dim_in_pixel();
+    let (x_span, y_span) = (span(&chart.x_range()), span(&chart.y_range()));
     chart
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
         .x_labels((width / TICK_SPACING_PX).clamp(2, 12) as usize)
         .y_labels((height / TICK_SPACING_Y_PX).clamp(2, 12) as usize)
-        .x_label_formatter(&|v| tick_label(*v))
-        .y_label_formatter(&|v| tick_label(*v))
+        .x_label_formatter(&|v| tick_label(on_axis(*v, x_span)))
+        .y_label_formatter(&|v| tick_label(on_axis(*v, y_span)))
         .axis_desc_style(font(AXIS_DESC_PX))
         .label_style(font(TICK_PX))
         .bold_line_style(RGBColor(200, 200, 200))
         .light_line_style(RGBColor(238, 238, 238))
         .draw()?;
     Ok(())
+}
+
+/// The width of an axis's range.
+fn span(range: &Range<f64>) -> f64 {
+    (range.end - range.start).abs()
+}
+
+/// A tick's value as the axis means it: the rounding left in a tick computed by steps from
+/// the axis's start (−1.4e-17 for the tick at 0 of an axis −0.15..0.15) is zero.
+fn on_axis(value: f64, span: f64) -> f64 {
+    if value.abs() < 1e-9 * span {
+        0.0
+    } else {
+        value
+    }
 }
 
 /// A tick value to six significant digits, in its shortest form.
@@ -358,4 +374,19 @@ pub(super) fn mm(p: Point2<f64>) -> (f64, f64) {
 /// A length in m as mm, rounded to the micrometre (so 0.013 m prints as 13).
 pub(super) fn round_mm(metres: f64) -> f64 {
     (metres * 1e6).round() / 1e3
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tick_a_rounding_away_from_zero_reads_zero() {
+        // −0.15 + 3 × 0.05 in floating point.
+        let tick = -0.15 + 3.0 * 0.05;
+        assert_ne!(tick, 0.0);
+        assert_eq!(tick_label(on_axis(tick, 0.3)), "0");
+        assert_eq!(tick_label(on_axis(0.05, 0.3)), "0.05");
+        assert_eq!(tick_label(on_axis(2e-12, 1e-9)), "0.000000000002");
+    }
 }
