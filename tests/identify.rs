@@ -134,6 +134,71 @@ fn assert_recovered(report: &IdentifyReport, key: &str, truth: f64, tolerance: f
     );
 }
 
+/// The shipped identification `identifications/<name>.toml` fitted in the scratch folder
+/// `dir` on traces of its stand-ins recorded there: `training` and `held_out` name the
+/// stand-ins (`identifications/<name>/<stand-in>.toml`) whose loops stand in for the traces
+/// the file names. Returns the report, the fit's folder and the first stand-in.
+fn shipped_fit(
+    name: &str,
+    training: &[&str],
+    held_out: &[&str],
+) -> (IdentifyReport, PathBuf, Scenario) {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("identifications");
+    let dir = scratch(name);
+    let record = |stand_ins: &[&str]| -> toml::Value {
+        toml::Value::Array(
+            stand_ins
+                .iter()
+                .map(|stand_in| {
+                    let cell =
+                        Scenario::load(&shipped.join(format!("{name}/{stand_in}.toml"))).unwrap();
+                    let runs = scorbot_sim::replay::replay(&cell, &mut ()).unwrap();
+                    let metrics = &runs[0].metrics;
+                    assert!(metrics.completed, "{stand_in}: {:?}", metrics.stop_reason);
+                    let trace = dir.join(format!("{stand_in}.csv"));
+                    scorbot_sim::trace::csv::write(&trace, &cell, &runs).unwrap();
+                    common::text(trace.to_str().unwrap())
+                })
+                .collect(),
+        )
+    };
+    let mut file: toml::Value =
+        toml::from_str(&std::fs::read_to_string(shipped.join(format!("{name}.toml"))).unwrap())
+            .unwrap();
+    let belief = shipped.join(format!("{name}/cell.toml"));
+    let table = file.as_table_mut().unwrap();
+    table.insert(
+        "scenario".to_owned(),
+        common::text(belief.to_str().unwrap()),
+    );
+    table.insert("training".to_owned(), record(training));
+    table.insert("held_out".to_owned(), record(held_out));
+    let identification = dir.join(format!("{name}.toml"));
+    std::fs::write(&identification, toml::to_string(&file).unwrap()).unwrap();
+    let out = dir.join("out");
+    let report = fit_into(&identification, &out);
+    let stand_in = Scenario::load(&shipped.join(format!("{name}/{}.toml", training[0]))).unwrap();
+    (report, out, stand_in)
+}
+
+/// Asserts every key of `report` recovered within its tolerance of `stand_in`'s value, and
+/// that the tolerances cover every key fitted.
+fn assert_all_recovered(report: &IdentifyReport, stand_in: &Scenario, tolerances: &[(&str, f64)]) {
+    assert_eq!(
+        report.parameters.len(),
+        tolerances.len(),
+        "every fitted key is checked"
+    );
+    for (key, tolerance) in tolerances {
+        assert_recovered(report, key, true_value(stand_in, key), *tolerance);
+    }
+}
+
+/// `key`'s value in `scenario`.
+fn true_value(scenario: &Scenario, key: &str) -> f64 {
+    scorbot_sim::scenario::keys::get_number(&scenario.document(), key).unwrap()
+}
+
 /// The shipped identification `identifications/fig08_cell.toml`: Fig. 8 on the rapier world
 /// with the realistic sensor, logged raw (not tared), its traces made on the stand-ins of
 /// `identifications/fig08_cell/`. Every fitted key comes back within the targets of
@@ -143,36 +208,11 @@ fn assert_recovered(report: &IdentifyReport, key: &str, truth: f64, tolerance: f
 /// trace is no further from its fitted replay than 1.2 × its distance from the stand-in's.
 #[test]
 fn the_shipped_cell_is_recovered_from_its_fig08_traces() {
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("identifications");
-    let dir = scratch("recovered");
-    for (stand_in, trace) in [("stand_in_a", "train"), ("stand_in_b", "held")] {
-        let cell = Scenario::load(&shipped.join(format!("fig08_cell/{stand_in}.toml"))).unwrap();
-        let runs = scorbot_sim::replay::replay(&cell, &mut ()).unwrap();
-        assert!(
-            runs[0].metrics.completed,
-            "{stand_in}: {:?}",
-            runs[0].metrics.stop_reason
-        );
-        scorbot_sim::trace::csv::write(&dir.join(format!("{trace}.csv")), &cell, &runs).unwrap();
-    }
-    let mut file: toml::Value =
-        toml::from_str(&std::fs::read_to_string(shipped.join("fig08_cell.toml")).unwrap()).unwrap();
-    let belief_path = shipped.join("fig08_cell/cell.toml");
-    file["scenario"] = common::text(belief_path.to_str().unwrap());
-    file["training"] = toml::Value::Array(vec![common::text("train.csv")]);
-    file["held_out"] = toml::Value::Array(vec![common::text("held.csv")]);
-    let identification = dir.join("fig08_cell.toml");
-    std::fs::write(&identification, toml::to_string(&file).unwrap()).unwrap();
-    let out = dir.join("out");
-    let report = fit_into(&identification, &out);
-
-    let stand_in = Scenario::load(&shipped.join("fig08_cell/stand_in_a.toml")).unwrap();
-    let true_value =
-        |key: &str| scorbot_sim::scenario::keys::get_number(&stand_in.document(), key).unwrap();
+    let (report, out, stand_in) = shipped_fit("fig08_cell", &["stand_in_a"], &["stand_in_b"]);
     let tolerances = [
         (
             "plant.stiffness_n_per_mm",
-            0.02 * true_value("plant.stiffness_n_per_mm"),
+            0.02 * true_value(&stand_in, "plant.stiffness_n_per_mm"),
         ),
         ("plant.friction", 0.02),
         ("tool.radius_mm", 0.005),
@@ -187,30 +227,20 @@ fn the_shipped_cell_is_recovered_from_its_fig08_traces() {
         ("sensor.force_bias_n[1]", 0.01),
         (
             "sensor.force_noise_n",
-            0.1 * true_value("sensor.force_noise_n"),
+            0.1 * true_value(&stand_in, "sensor.force_noise_n"),
         ),
     ];
-    assert_eq!(
-        report.parameters.len(),
-        tolerances.len(),
-        "every fitted key is checked"
-    );
-    for (key, tolerance) in tolerances {
-        assert_recovered(&report, key, true_value(key), tolerance);
-    }
+    assert_all_recovered(&report, &stand_in, &tolerances);
 
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("identifications");
+    let belief_path = shipped.join("fig08_cell/cell.toml");
     let belief = Scenario::load(&belief_path).unwrap();
     let truth: Vec<(String, toml::Value)> = tolerances
         .iter()
-        .map(|(key, _)| ((*key).to_owned(), float(true_value(key))))
+        .map(|(key, _)| ((*key).to_owned(), float(true_value(&stand_in, key))))
         .collect();
-    let held_runs = recording::load(
-        Path::new("truth"),
-        "held_out",
-        &dir.join("held.csv"),
-        &belief,
-    )
-    .unwrap();
+    let held_trace = out.with_file_name("stand_in_b.csv");
+    let held_runs = recording::load(Path::new("truth"), "held_out", &held_trace, &belief).unwrap();
     let weights = discrepancy::Weights::of(&belief);
     let floor =
         discrepancy::summarise(&fit::residuals(&belief, &truth, &held_runs, &weights).unwrap())
@@ -246,29 +276,8 @@ fn the_shipped_cell_is_recovered_from_its_fig08_traces() {
 /// stiffness within 2 %, the waist's and shoulder's servo bandwidths within 5 %.
 #[test]
 fn the_shipped_real_arm_is_recovered_from_its_trace() {
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("identifications");
-    let dir = scratch("real_arm");
-    let stand_in = Scenario::load(&shipped.join("fig08_real_cell/stand_in.toml")).unwrap();
-    let runs = scorbot_sim::replay::replay(&stand_in, &mut ()).unwrap();
-    assert!(
-        runs[0].metrics.completed,
-        "{:?}",
-        runs[0].metrics.stop_reason
-    );
-    scorbot_sim::trace::csv::write(&dir.join("train.csv"), &stand_in, &runs).unwrap();
-    let mut file: toml::Value =
-        toml::from_str(&std::fs::read_to_string(shipped.join("fig08_real_cell.toml")).unwrap())
-            .unwrap();
-    let belief = shipped.join("fig08_real_cell/cell.toml");
-    file["scenario"] = common::text(belief.to_str().unwrap());
-    file["training"] = toml::Value::Array(vec![common::text("train.csv")]);
-    let identification = dir.join("fig08_real_cell.toml");
-    std::fs::write(&identification, toml::to_string(&file).unwrap()).unwrap();
-    let report = fit_into(&identification, &dir.join("out"));
-
-    let true_value =
-        |key: &str| scorbot_sim::scenario::keys::get_number(&stand_in.document(), key).unwrap();
-    let relative = |key: &'static str, fraction: f64| (key, fraction * true_value(key));
+    let (report, _, stand_in) = shipped_fit("fig08_real_cell", &["stand_in"], &[]);
+    let relative = |key: &'static str, fraction: f64| (key, fraction * true_value(&stand_in, key));
     let tolerances = [
         (
             "drive.command_delay_ms",
@@ -279,14 +288,7 @@ fn the_shipped_real_arm_is_recovered_from_its_trace() {
         relative("drive.joint_stiffness_n_m_per_rad[1]", 0.02),
         relative("plant.stiffness_n_per_mm", 0.02),
     ];
-    assert_eq!(
-        report.parameters.len(),
-        tolerances.len(),
-        "every fitted key is checked"
-    );
-    for (key, tolerance) in tolerances {
-        assert_recovered(&report, key, true_value(key), tolerance);
-    }
+    assert_all_recovered(&report, &stand_in, &tolerances);
 }
 
 /// A tared trace carries no bias (the tare took it out, in the cell and in the replay

@@ -363,17 +363,16 @@ fn estimates(found: &Found) -> Vec<Estimate> {
 /// `fitted.toml`: the identified keys as the fitted scenario holds them (whole arrays), and
 /// a comment for each key flagged.
 fn fragment(found: &Found, report: &IdentifyReport, fitted: &Scenario) -> String {
-    let document = fitted.document();
-    let mut doc = toml::Value::Table(Default::default());
+    let doc = keys::excerpt(
+        &fitted.document(),
+        report
+            .parameters
+            .iter()
+            .filter(|e| e.identified())
+            .map(|e| e.key.as_str()),
+    );
     let mut notes = String::new();
     for estimate in &report.parameters {
-        if estimate.identified() {
-            let whole = estimate.key.split('[').next().unwrap_or(&estimate.key);
-            if let Some(value) = keys::get(&document, whole) {
-                // A fresh table takes any key without an index.
-                keys::set(&mut doc, whole, value.clone()).unwrap_or_default();
-            }
-        }
         if estimate.flags.contains(&Flag::NotIdentifiable) {
             notes.push_str(&format!(
                 "# {}: not identified by these traces; the scenario's belief is kept.\n",

@@ -9,7 +9,7 @@
 //! training = ["traces/run1.csv"]          # relative to this file's folder
 //! held_out = ["traces/run2.csv"]
 //! seed = 1
-//! generations = 30                        # CMA-ES generations at most
+//! generations = 0                         # CMA-ES generations first (default 0: none)
 //! # population = 10                      # default 4 + ⌊3 ln n⌋ for n searched keys
 //! # step = 0.25                           # first step, a fraction of each bound's width
 //! # refinements = 8                       # Levenberg–Marquardt iterations after CMA-ES
@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::scenario::{Scenario, ScenarioError, keys, range_of};
-use crate::tune::spec::{MAX_GENERATIONS, MAX_POPULATION, Parameter, Scale};
+use crate::tune::spec::{Parameter, check_parameters, check_search};
 
 /// The scenario key of the command latency.
 pub const COMMAND_DELAY_KEY: &str = "drive.command_delay_ms";
@@ -73,8 +73,9 @@ pub struct IdentificationSpec {
     /// Seed of the optimiser's draws: the same file, traces and seed give the same fit.
     #[serde(default)]
     pub seed: u64,
-    /// CMA-ES generations at most, 0 (no global search: Levenberg–Marquardt from the
-    /// start) to [`MAX_GENERATIONS`]. Default 30.
+    /// CMA-ES generations at most before Levenberg–Marquardt, 0 to
+    /// [`MAX_GENERATIONS`](crate::tune::spec::MAX_GENERATIONS). Default 0: Levenberg–Marquardt
+    /// from the start alone, which on the shipped cell fits as well in half the time.
     #[serde(default = "default_generations")]
     pub generations: usize,
     /// Candidates a generation, 2 to [`MAX_POPULATION`]; default 4 + ⌊3 ln n⌋.
@@ -94,7 +95,7 @@ pub struct IdentificationSpec {
 }
 
 fn default_generations() -> usize {
-    30
+    0
 }
 
 fn default_step() -> f64 {
@@ -159,26 +160,8 @@ impl IdentificationSpec {
             message,
         };
         crate::scenario::check_name(&self.name).map_err(|message| invalid("name", message))?;
-        if self.generations > MAX_GENERATIONS {
-            return Err(invalid(
-                "generations",
-                format!(
-                    "{} must be between 0 and {MAX_GENERATIONS}",
-                    self.generations
-                ),
-            ));
-        }
-        if let Some(population) = self.population
-            && !(2..=MAX_POPULATION).contains(&population)
-        {
-            return Err(invalid(
-                "population",
-                format!("{population} must be between 2 and {MAX_POPULATION}"),
-            ));
-        }
-        if !(self.step.is_finite() && self.step > 0.0 && self.step <= 1.0) {
-            return Err(invalid("step", format!("{} must be in (0, 1]", self.step)));
-        }
+        check_search(0, self.generations, self.population, self.step)
+            .map_err(|(key, message)| invalid(key, message))?;
         if self.refinements > MAX_REFINEMENTS {
             return Err(invalid(
                 "refinements",
@@ -202,40 +185,7 @@ impl IdentificationSpec {
                 ));
             }
         }
-        if self.parameters.is_empty() {
-            return Err(invalid(
-                "parameter",
-                "give at least one [[parameter]] to fit".to_owned(),
-            ));
-        }
-        for (i, p) in self.parameters.iter().enumerate() {
-            let at = |field: &str| format!("parameter[{i}].{field}");
-            if self.parameters[..i].iter().any(|q| q.key == p.key) {
-                return Err(invalid(&at("key"), format!("`{}` is fitted twice", p.key)));
-            }
-            let [low, high] = p.bounds;
-            if !(low.is_finite() && high.is_finite() && low < high) {
-                return Err(invalid(
-                    &at("bounds"),
-                    format!("{:?} must be two finite numbers, low < high", p.bounds),
-                ));
-            }
-            if p.scale == Scale::Log && low <= 0.0 {
-                return Err(invalid(
-                    &at("bounds"),
-                    format!("{:?}: a log scale needs bounds > 0", p.bounds),
-                ));
-            }
-            if let Some(start) = p.start
-                && !(low..=high).contains(&start)
-            {
-                return Err(invalid(
-                    &at("start"),
-                    format!("{start} must lie within the bounds {:?}", p.bounds),
-                ));
-            }
-        }
-        Ok(())
+        check_parameters(&self.parameters).map_err(|(key, message)| invalid(&key, message))
     }
 }
 

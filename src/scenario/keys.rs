@@ -70,6 +70,21 @@ pub fn set_number(doc: &mut toml::Value, key: &str, value: f64) -> Result<(), St
     set(doc, key, leaf)
 }
 
+/// A fresh document holding, for each of `keys`, its whole value in `doc` (an array key's
+/// whole array: `sensor.force_bias_n[0]` takes `sensor.force_bias_n`): the fragment of a
+/// scenario that sets those keys as `doc` does. Keys `doc` lacks are left out.
+pub fn excerpt<'k>(doc: &toml::Value, keys: impl IntoIterator<Item = &'k str>) -> toml::Value {
+    let mut out = toml::Value::Table(Default::default());
+    for key in keys {
+        let whole = key.split('[').next().unwrap_or(key);
+        if let Some(value) = get(doc, whole) {
+            // A fresh table takes any key without an index.
+            set(&mut out, whole, value.clone()).unwrap_or_default();
+        }
+    }
+    out
+}
+
 /// Every leaf of `doc` under its dotted key, in document order: tables are walked into,
 /// arrays of tables indexed (`segments[0].line_mm`), and other arrays kept whole as leaves.
 pub fn flatten(doc: &toml::Value) -> Vec<(String, toml::Value)> {

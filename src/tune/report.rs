@@ -297,17 +297,10 @@ pub fn write(out: &Path, report: &TuneReport) -> Result<Vec<PathBuf>, ReportFile
 /// (a key into an array, a fuzzy set's breakpoint say, brings its whole array), to paste
 /// into a scenario.
 fn fragment(spec: &TuningSpec, path: &Path, best: &Best, tuned: &toml::Value) -> String {
-    let mut doc = toml::Value::Table(Default::default());
     let keys_written = std::iter::once("controller.law")
         .chain(spec.set.keys().map(String::as_str))
         .chain(best.values.keys().map(String::as_str));
-    for key in keys_written {
-        let whole = key.split('[').next().unwrap_or(key);
-        if let Some(value) = keys::get(tuned, whole) {
-            // A fresh table takes any key without an index.
-            keys::set(&mut doc, whole, value.clone()).unwrap_or_default();
-        }
-    }
+    let doc = keys::excerpt(tuned, keys_written);
     let feasible = if best.score.feasible {
         "kept every constraint on every training scenario"
     } else {

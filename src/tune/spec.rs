@@ -217,26 +217,8 @@ impl TuningSpec {
             message,
         };
         crate::scenario::check_name(&self.name).map_err(|message| invalid("name", message))?;
-        if !(1..=MAX_GENERATIONS).contains(&self.generations) {
-            return Err(invalid(
-                "generations",
-                format!(
-                    "{} must be between 1 and {MAX_GENERATIONS}",
-                    self.generations
-                ),
-            ));
-        }
-        if let Some(population) = self.population
-            && !(2..=MAX_POPULATION).contains(&population)
-        {
-            return Err(invalid(
-                "population",
-                format!("{population} must be between 2 and {MAX_POPULATION}"),
-            ));
-        }
-        if !(self.step.is_finite() && self.step > 0.0 && self.step <= 1.0) {
-            return Err(invalid("step", format!("{} must be in (0, 1]", self.step)));
-        }
+        check_search(1, self.generations, self.population, self.step)
+            .map_err(|(key, message)| invalid(key, message))?;
         if self.training.is_empty() {
             return Err(invalid(
                 "training",
@@ -265,42 +247,7 @@ impl TuningSpec {
                 ));
             }
         }
-        if self.parameters.is_empty() {
-            return Err(invalid(
-                "parameter",
-                "give at least one [[parameter]] to search".to_owned(),
-            ));
-        }
-        for (i, p) in self.parameters.iter().enumerate() {
-            let at = |field: &str| format!("parameter[{i}].{field}");
-            if self.parameters[..i].iter().any(|q| q.key == p.key) {
-                return Err(invalid(
-                    &at("key"),
-                    format!("`{}` is searched twice", p.key),
-                ));
-            }
-            let [low, high] = p.bounds;
-            if !(low.is_finite() && high.is_finite() && low < high) {
-                return Err(invalid(
-                    &at("bounds"),
-                    format!("{:?} must be two finite numbers, low < high", p.bounds),
-                ));
-            }
-            if p.scale == Scale::Log && low <= 0.0 {
-                return Err(invalid(
-                    &at("bounds"),
-                    format!("{:?}: a log scale needs bounds > 0", p.bounds),
-                ));
-            }
-            if let Some(start) = p.start
-                && !(low..=high).contains(&start)
-            {
-                return Err(invalid(
-                    &at("start"),
-                    format!("{start} must lie within the bounds {:?}", p.bounds),
-                ));
-            }
-        }
+        check_parameters(&self.parameters).map_err(|(key, message)| invalid(&key, message))?;
         let figures = VariantMetrics::figure_names();
         if !figures.contains(&self.objective.minimise.as_str()) {
             return Err(invalid(
@@ -316,4 +263,73 @@ impl TuningSpec {
             .validate()
             .map_err(|(key, message)| invalid(&format!("constraints.{key}"), message))
     }
+}
+
+/// Checks a CMA-ES budget: `generations` from `fewest` to [`MAX_GENERATIONS`], a
+/// `population` from 2 to [`MAX_POPULATION`], a first `step` in (0, 1]. An error is the key
+/// to blame and why.
+pub fn check_search(
+    fewest: usize,
+    generations: usize,
+    population: Option<usize>,
+    step: f64,
+) -> Result<(), (&'static str, String)> {
+    if !(fewest..=MAX_GENERATIONS).contains(&generations) {
+        return Err((
+            "generations",
+            format!("{generations} must be between {fewest} and {MAX_GENERATIONS}"),
+        ));
+    }
+    if let Some(population) = population
+        && !(2..=MAX_POPULATION).contains(&population)
+    {
+        return Err((
+            "population",
+            format!("{population} must be between 2 and {MAX_POPULATION}"),
+        ));
+    }
+    if !(step.is_finite() && step > 0.0 && step <= 1.0) {
+        return Err(("step", format!("{step} must be in (0, 1]")));
+    }
+    Ok(())
+}
+
+/// Checks a file's `[[parameter]]` list: at least one, no key twice, bounds two finite
+/// numbers low < high (> 0 on a log scale), a start within them. An error is the field to
+/// blame (`parameter[1].bounds`) and why.
+pub fn check_parameters(parameters: &[Parameter]) -> Result<(), (String, String)> {
+    if parameters.is_empty() {
+        return Err((
+            "parameter".to_owned(),
+            "give at least one [[parameter]]".to_owned(),
+        ));
+    }
+    for (i, p) in parameters.iter().enumerate() {
+        let at = |field: &str| format!("parameter[{i}].{field}");
+        if parameters[..i].iter().any(|q| q.key == p.key) {
+            return Err((at("key"), format!("`{}` is given twice", p.key)));
+        }
+        let [low, high] = p.bounds;
+        if !(low.is_finite() && high.is_finite() && low < high) {
+            return Err((
+                at("bounds"),
+                format!("{:?} must be two finite numbers, low < high", p.bounds),
+            ));
+        }
+        if p.scale == Scale::Log && low <= 0.0 {
+            return Err((
+                at("bounds"),
+                format!("{:?}: a log scale needs bounds > 0", p.bounds),
+            ));
+        }
+        if let Some(start) = p.start
+            && !(low..=high).contains(&start)
+        {
+            return Err((
+                at("start"),
+                format!("{start} must lie within the bounds {:?}", p.bounds),
+            ));
+        }
+    }
+    Ok(())
 }
