@@ -139,67 +139,11 @@ pub fn identify(
     let held_out = load_all(path, "held_out", &spec.held_out, &scenario)?;
     let mut state = claim(path, out, &spec)?;
     let weights = Weights::of(&scenario);
-    let believed = fit::residuals(&scenario, &[], &training, &weights).map_err(|message| {
-        IdentifyError::Replay {
-            spec: path.to_owned(),
-            message,
-        }
-    })?;
+    let believed =
+        fit::residuals(&scenario, &[], &training, &weights).map_err(replay_error(path))?;
 
-    let mut keys = Vec::new();
-    let mut start = Vec::new();
-    let mut delay = None;
-    for (parameter, role) in spec.parameters.iter().zip(&roles) {
-        let bounds = Dimension::of(parameter);
-        let (window, from) = match role {
-            Role::Noise => continue,
-            Role::Searched => {
-                let from = parameter
-                    .start
-                    .or_else(|| fit::belief(&scenario, &parameter.key))
-                    .map_or(0.5, |v| {
-                        bounds.coordinate(v.clamp(bounds.low(), bounds.high()))
-                    });
-                (bounds, from)
-            }
-            Role::Delay => {
-                let recorded: Vec<_> = training[0].rows().iter().map(|r| r.tool_centre_t).collect();
-                let found = delay::lag_s(
-                    &recorded,
-                    &reference_positions(&scenario, &parameter.key, bounds.low(), &training[0])
-                        .map_err(|message| IdentifyError::Replay {
-                            spec: path.to_owned(),
-                            message,
-                        })?,
-                    scenario.period_s(),
-                    (bounds.high() - bounds.low()) * 1e-3,
-                );
-                let period_ms = scenario.period_s() * 1e3;
-                let centre_ms = bounds.low() + found.unwrap_or(0.0) * 1e3;
-                let window = Dimension::linear(
-                    (centre_ms - period_ms).max(bounds.low()),
-                    (centre_ms + period_ms).min(bounds.high()),
-                );
-                progress(&Progress::Delay {
-                    lag_s: centre_ms * 1e-3,
-                    window_ms: [window.low(), window.high()],
-                });
-                delay = Some(report::DelayFound {
-                    lag_ms: centre_ms,
-                    window_ms: [window.low(), window.high()],
-                    correlated: found.is_some(),
-                });
-                (window, window.coordinate(centre_ms))
-            }
-        };
-        keys.push(SearchedKey {
-            key: parameter.key.clone(),
-            bounds,
-            window,
-        });
-        start.push(from);
-    }
-
+    let Searched { keys, start, delay } =
+        searched_keys(&spec, &roles, &scenario, &training[0], path, progress)?;
     let problem = Problem {
         base: &scenario,
         keys,
@@ -258,22 +202,15 @@ pub fn identify(
         .iter()
         .position(|r| *r == Role::Noise)
         .map(|i| {
-            let simulated =
-                problem
-                    .replay(&point, &training)
-                    .map_err(|message| IdentifyError::Replay {
-                        spec: path.to_owned(),
-                        message,
-                    })?;
+            let simulated = problem
+                .replay(&point, &training)
+                .map_err(replay_error(path))?;
             let (recorded_s, expected_s) = sensor_axes(&training, &simulated);
+            let resolution_n = scenario.spec.sensor.force_resolution_kgf * STANDARD_GRAVITY;
+            let bounds = spec.parameters[i].bounds;
             Ok::<_, IdentifyError>((
                 i,
-                noise::estimate(
-                    &recorded_s,
-                    &expected_s,
-                    scenario.spec.sensor.force_resolution_kgf * STANDARD_GRAVITY,
-                    spec.parameters[i].bounds,
-                ),
+                noise::estimate(&recorded_s, &expected_s, resolution_n, bounds),
             ))
         })
         .transpose()?;
@@ -298,6 +235,107 @@ pub fn identify(
     Ok((report, files))
 }
 
+/// The keys the search moves and where it starts.
+struct Searched {
+    /// Every parameter but the noise, each with its window.
+    keys: Vec<SearchedKey>,
+    /// Each key's start, coordinates in its window.
+    start: Vec<f64>,
+    /// The latency the cross-correlation found, if the latency is fitted.
+    delay: Option<report::DelayFound>,
+}
+
+/// The searched keys, their starts, and the latency the cross-correlation found on `first`
+/// (the first training run) if the latency is fitted.
+fn searched_keys(
+    spec: &IdentificationSpec,
+    roles: &[Role],
+    scenario: &Scenario,
+    first: &Recording,
+    path: &Path,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Searched, IdentifyError> {
+    let mut keys = Vec::new();
+    let mut start = Vec::new();
+    let mut delay = None;
+    for (parameter, role) in spec.parameters.iter().zip(roles) {
+        let bounds = Dimension::of(parameter);
+        let (window, from) = match role {
+            Role::Noise => continue,
+            Role::Searched => {
+                let from = parameter
+                    .start
+                    .or_else(|| fit::belief(scenario, &parameter.key))
+                    .map_or(0.5, |v| {
+                        bounds.coordinate(v.clamp(bounds.low(), bounds.high()))
+                    });
+                (bounds, from)
+            }
+            Role::Delay => {
+                let found = latency(scenario, &parameter.key, bounds, first, path)?;
+                progress(&Progress::Delay {
+                    lag_s: found.lag_ms * 1e-3,
+                    window_ms: found.window_ms,
+                });
+                delay = Some(found);
+                let window = Dimension::linear(found.window_ms[0], found.window_ms[1]);
+                (window, window.coordinate(found.lag_ms))
+            }
+        };
+        keys.push(SearchedKey {
+            key: parameter.key.clone(),
+            bounds,
+            window,
+        });
+        start.push(from);
+    }
+    Ok(Searched { keys, start, delay })
+}
+
+/// The latency `key` (ms, within `bounds`) by cross-correlating `run`'s recorded motion
+/// with its replay at the lower bound, and the window the search then moves it in: one
+/// control period either side.
+fn latency(
+    scenario: &Scenario,
+    key: &str,
+    bounds: Dimension,
+    run: &Recording,
+    path: &Path,
+) -> Result<report::DelayFound, IdentifyError> {
+    let recorded: Vec<_> = run.rows().iter().map(|r| r.tool_centre_t).collect();
+    let changes = [(key.to_owned(), toml::Value::Float(bounds.low()))];
+    let reference: Vec<_> = fit::replay(scenario, &changes, std::slice::from_ref(run))
+        .map_err(replay_error(path))?
+        .remove(0)
+        .into_iter()
+        .map(|row| row.tool_centre_t)
+        .collect();
+    let found = delay::lag_s(
+        &recorded,
+        &reference,
+        scenario.period_s(),
+        (bounds.high() - bounds.low()) * 1e-3,
+    );
+    let period_ms = scenario.period_s() * 1e3;
+    let lag_ms = bounds.low() + found.unwrap_or(0.0) * 1e3;
+    Ok(report::DelayFound {
+        lag_ms,
+        window_ms: [
+            (lag_ms - period_ms).max(bounds.low()),
+            (lag_ms + period_ms).min(bounds.high()),
+        ],
+        correlated: found.is_some(),
+    })
+}
+
+/// The error of a cell that cannot replay the traces, for the identification `path`.
+fn replay_error(path: &Path) -> impl Fn(String) -> IdentifyError + '_ {
+    move |message| IdentifyError::Replay {
+        spec: path.to_owned(),
+        message,
+    }
+}
+
 /// `scenario` with its `[drive]` preset written out key by key, so that each of the
 /// preset's values (a servo's bandwidth, a joint's stiffness) is a key the fit can move.
 fn with_drive_resolved(scenario: Scenario) -> Result<Scenario, ScenarioError> {
@@ -307,22 +345,6 @@ fn with_drive_resolved(scenario: Scenario) -> Result<Scenario, ScenarioError> {
     let mut spec = scenario.spec.clone();
     spec.drive = spec.drive.resolved();
     Scenario::from_spec(&scenario.path, spec)
-}
-
-/// The tool-centre positions of `run`'s replay on the cell as believed with the latency
-/// `key` at `low_ms`: the reference the recorded motion's lag is measured from.
-fn reference_positions(
-    scenario: &Scenario,
-    key: &str,
-    low_ms: f64,
-    run: &Recording,
-) -> Result<Vec<nalgebra::Point3<f64>>, String> {
-    let changes = [(key.to_owned(), toml::Value::Float(low_ms))];
-    Ok(fit::replay(scenario, &changes, std::slice::from_ref(run))?
-        .remove(0)
-        .into_iter()
-        .map(|row| row.tool_centre_t)
-        .collect())
 }
 
 /// Every training period's recorded and expected force in the sensor's axes (the replay's

@@ -163,7 +163,7 @@ pub struct Course {
     pub converged: Option<String>,
     /// Candidates CMA-ES scored.
     pub evaluations: usize,
-    /// Its best training discrepancy.
+    /// Its best training discrepancy (without CMA-ES, the start's).
     pub search_discrepancy: f64,
     /// Levenberg–Marquardt iterations that lowered it.
     pub refinements: usize,
@@ -219,16 +219,13 @@ const LIKELIHOOD: &str = "the noise likelihood's curvature at its peak";
 /// loop.
 pub fn build(found: &Found) -> Result<IdentifyReport, IdentifyError> {
     let parameters = estimates(found);
-    let replay_error = |message: String| IdentifyError::Replay {
-        spec: found.path.to_owned(),
-        message,
-    };
+    let replay_error = super::replay_error(found.path);
     let training_discrepancy = BeforeAfter {
         before: discrepancy::summarise(found.believed),
         after: found
             .problem
             .discrepancy(found.point, found.training)
-            .map_err(replay_error)?,
+            .map_err(&replay_error)?,
     };
     let held_out_discrepancy = if found.held_out.is_empty() {
         None
@@ -237,11 +234,11 @@ pub fn build(found: &Found) -> Result<IdentifyReport, IdentifyError> {
         Some(BeforeAfter {
             before: fit::residuals(found.scenario, &[], found.held_out, weights)
                 .map(|r| discrepancy::summarise(&r))
-                .map_err(replay_error)?,
+                .map_err(&replay_error)?,
             after: found
                 .problem
                 .discrepancy(found.point, found.held_out)
-                .map_err(replay_error)?,
+                .map_err(&replay_error)?,
         })
     };
     let changes: Vec<(String, toml::Value)> = parameters
@@ -425,10 +422,7 @@ pub fn write(
     files.push(markdown);
     let plot = out.join("fit.png");
     figure(&plot, found).map_err(|error| match error {
-        FigureFailure::Replay(message) => IdentifyError::Replay {
-            spec: found.path.to_owned(),
-            message,
-        },
+        FigureFailure::Replay(message) => super::replay_error(found.path)(message),
         FigureFailure::Draw(error) => IdentifyError::Report(error),
     })?;
     files.push(plot);
@@ -601,17 +595,26 @@ pub fn table(report: &IdentifyReport) -> String {
         ));
     }
     if let Some(course) = &report.course {
+        let search = if course.evaluations == 0 {
+            format!(
+                "no CMA-ES (generations = 0): discrepancy {:.6} at the start",
+                course.search_discrepancy
+            )
+        } else {
+            format!(
+                "CMA-ES: {} generations, {} candidates{}, best discrepancy {:.6}",
+                course.generations,
+                course.evaluations,
+                course
+                    .converged
+                    .as_ref()
+                    .map_or_else(String::new, |r| format!(" (converged: {r})")),
+                course.search_discrepancy
+            )
+        };
         out.push_str(&format!(
-            "CMA-ES: {} generations, {} candidates{}, best discrepancy {:.6}; Levenberg–Marquardt: {} steps, {:.6}\n\n",
-            course.generations,
-            course.evaluations,
-            course
-                .converged
-                .as_ref()
-                .map_or_else(String::new, |r| format!(" (converged: {r})")),
-            course.search_discrepancy,
-            course.refinements,
-            course.refined_discrepancy
+            "{search}; Levenberg–Marquardt: {} steps, {:.6}\n\n",
+            course.refinements, course.refined_discrepancy
         ));
     }
     out.push_str(
