@@ -41,14 +41,17 @@ impl Cell {
         let mut changes = changes(truth);
         changes.push(("seed".to_owned(), toml::Value::Integer(seed)));
         let cell = self.belief.with_changes(&changes).unwrap();
-        let runs = scorbot_sim::replay::replay(&cell, &mut ()).unwrap();
-        assert!(
-            runs[0].metrics.completed,
-            "{name}: {:?}",
-            runs[0].metrics.stop_reason
-        );
         let path = self.dir.join(format!("{name}.csv"));
-        scorbot_sim::trace::csv::write(&path, &cell, &runs).unwrap();
+        let metrics = record(&cell, &path);
+        assert!(metrics.completed, "{name}: {:?}", metrics.stop_reason);
+        path
+    }
+
+    /// [`Cell::trace`] of a run that may end at its time limit (a part of the loop), with
+    /// the beliefs' seed.
+    fn trace_allowing_time_limit(&self, name: &str, truth: &[(&str, f64)]) -> PathBuf {
+        let path = self.dir.join(format!("{name}.csv"));
+        record(&self.belief.with_changes(&changes(truth)).unwrap(), &path);
         path
     }
 
@@ -97,6 +100,13 @@ impl Cell {
         std::fs::write(&file, text).unwrap();
         file
     }
+}
+
+/// `scenario`'s own law closed on it, its trace written to `path`; the run's metrics.
+fn record(scenario: &Scenario, path: &Path) -> scorbot_sim::report::Metrics {
+    let runs = scorbot_sim::replay::replay(scenario, &mut ()).unwrap();
+    scorbot_sim::trace::csv::write(path, scenario, &runs).unwrap();
+    runs[0].metrics.clone()
 }
 
 fn changes(values: &[(&str, f64)]) -> Vec<(String, toml::Value)> {
@@ -152,11 +162,9 @@ fn shipped_fit(
                 .map(|stand_in| {
                     let cell =
                         Scenario::load(&shipped.join(format!("{name}/{stand_in}.toml"))).unwrap();
-                    let runs = scorbot_sim::replay::replay(&cell, &mut ()).unwrap();
-                    let metrics = &runs[0].metrics;
-                    assert!(metrics.completed, "{stand_in}: {:?}", metrics.stop_reason);
                     let trace = dir.join(format!("{stand_in}.csv"));
-                    scorbot_sim::trace::csv::write(&trace, &cell, &runs).unwrap();
+                    let metrics = record(&cell, &trace);
+                    assert!(metrics.completed, "{stand_in}: {:?}", metrics.stop_reason);
                     common::text(trace.to_str().unwrap())
                 })
                 .collect(),
@@ -242,9 +250,10 @@ fn the_shipped_cell_is_recovered_from_its_fig08_traces() {
     let held_trace = out.with_file_name("stand_in_b.csv");
     let held_runs = recording::load(Path::new("truth"), "held_out", &held_trace, &belief).unwrap();
     let weights = discrepancy::Weights::of(&belief);
-    let floor =
-        discrepancy::summarise(&fit::residuals(&belief, &truth, &held_runs, &weights).unwrap())
-            .total;
+    let floor = fit::replayed(&belief, &truth, &held_runs, &weights)
+        .unwrap()
+        .discrepancy()
+        .total;
     let held = report.held_out_discrepancy.expect("a held-out run");
     assert!(
         held.after.total <= 1.2 * floor,
@@ -323,17 +332,6 @@ fn after_a_tare_the_bias_is_flagged_not_identified() {
     );
     let fragment: toml::Value = toml::from_str(&fitted).unwrap();
     assert!(fragment.get("sensor").is_none(), "{fitted}");
-}
-
-impl Cell {
-    /// [`Cell::trace`] of a run that may end at its time limit (a part of the loop).
-    fn trace_allowing_time_limit(&self, name: &str, truth: &[(&str, f64)]) -> PathBuf {
-        let cell = self.belief.with_changes(&changes(truth)).unwrap();
-        let runs = scorbot_sim::replay::replay(&cell, &mut ()).unwrap();
-        let path = self.dir.join(format!("{name}.csv"));
-        scorbot_sim::trace::csv::write(&path, &cell, &runs).unwrap();
-        path
-    }
 }
 
 /// The ideal plant's Fig. 8, its law run for `duration_s`.
@@ -545,8 +543,7 @@ fn every_bad_identification_is_one_line_naming_the_field() {
         .belief
         .with_changes(&[("name".to_owned(), common::text("another_part"))])
         .unwrap();
-    let runs = scorbot_sim::replay::replay(&other, &mut ()).unwrap();
-    scorbot_sim::trace::csv::write(&cell.dir.join("other.csv"), &other, &runs).unwrap();
+    record(&other, &cell.dir.join("other.csv"));
     let good = std::fs::read_to_string(cell.dir.join("good.csv")).unwrap();
     let without_commands: String = good
         .lines()

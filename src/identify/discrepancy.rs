@@ -14,7 +14,7 @@ use serde::Serialize;
 use super::open_loop::SimulatedRow;
 use crate::runner::TraceRow;
 use crate::scenario::Scenario;
-use crate::units::STANDARD_GRAVITY;
+use crate::sensor::SensorConfig;
 
 /// The σ a tool-centre coordinate is weighted by with exact encoders, m: 1 µm, so that a
 /// latency or a servo lag the positions show weighs against the force it moves. With
@@ -43,15 +43,14 @@ pub struct Weights {
 impl Weights {
     /// The weights `scenario`'s beliefs give.
     pub fn of(scenario: &Scenario) -> Self {
-        let sensor = &scenario.spec.sensor;
-        let resolution_n = sensor.force_resolution_kgf * STANDARD_GRAVITY;
-        let force_n = (sensor.force_noise_n.powi(2) + resolution_n.powi(2) / 12.0).sqrt();
+        let force = &scenario.sensor.force;
+        let force_n = (force.noise_std.powi(2) + force.resolution.powi(2) / 12.0).sqrt();
         Self {
             // An exact sensor is weighted as the paper's resolution would be.
             force_n: if force_n > 0.0 {
                 force_n
             } else {
-                0.01 * STANDARD_GRAVITY / 12f64.sqrt()
+                SensorConfig::default().force.resolution / 12f64.sqrt()
             },
             position_m: encoder_sigma_m(scenario).max(POSITION_SIGMA_M),
             onset_s: scenario.period_s(),

@@ -35,8 +35,6 @@ pub const ON_BOUND: f64 = 1e-3;
 pub struct SearchedKey {
     /// The scenario key.
     pub key: String,
-    /// Its bounds, as the identification file gives them.
-    pub bounds: Dimension,
     /// The window the search moves it in (its bounds, or less for the latency).
     pub window: Dimension,
 }
@@ -75,24 +73,9 @@ impl Problem<'_> {
             .collect()
     }
 
-    /// The open-loop replays of `runs` on the cell at `point`, or why it has none.
-    pub fn replay(
-        &self,
-        point: &[f64],
-        runs: &[Recording],
-    ) -> Result<Vec<Vec<SimulatedRow>>, String> {
-        replay(self.base, &self.changes(point), runs)
-    }
-
-    /// The weighted residuals of `runs` at `point`, run by run.
-    pub fn residuals(&self, point: &[f64], runs: &[Recording]) -> Result<Vec<Vec<f64>>, String> {
-        residuals(self.base, &self.changes(point), runs, &self.weights)
-    }
-
-    /// The discrepancy of `runs` at `point`.
-    pub fn discrepancy(&self, point: &[f64], runs: &[Recording]) -> Result<Discrepancy, String> {
-        self.residuals(point, runs)
-            .map(|residuals| discrepancy::summarise(&residuals))
+    /// `runs` replayed on the cell at `point`, or why it cannot be.
+    pub fn replayed(&self, point: &[f64], runs: &[Recording]) -> Result<Replayed, String> {
+        replayed(self.base, &self.changes(point), runs, &self.weights)
     }
 
     /// What the search minimises at `point`: the training discrepancy, plus the squared
@@ -100,23 +83,19 @@ impl Problem<'_> {
     pub fn cost(&self, point: &[f64]) -> f64 {
         let inside: Vec<f64> = point.iter().map(|u| u.clamp(0.0, 1.0)).collect();
         let value = self
-            .discrepancy(&inside, self.runs)
-            .map_or(FAILED_COST, |d| d.total);
+            .replayed(&inside, self.runs)
+            .map_or(FAILED_COST, |r| r.discrepancy().total);
         value + outside_squared(point)
     }
 
     /// The training residuals at `point`, all runs end to end, or `None` if it has none.
     fn stacked(&self, point: &[f64]) -> Option<DVector<f64>> {
-        let residuals = self.residuals(point, self.runs).ok()?;
-        Some(DVector::from_iterator(
-            residuals.iter().map(Vec::len).sum(),
-            residuals.into_iter().flatten(),
-        ))
+        self.replayed(point, self.runs).ok().map(|r| r.stacked())
     }
 
-    /// The training residuals at `point` and their Jacobian in coordinates, by central
+    /// The Jacobian in coordinates of the training residuals at `point`, by central
     /// differences (one-sided at a bound), the replays on the worker threads.
-    fn jacobian(&self, point: &[f64]) -> Option<(DVector<f64>, DMatrix<f64>)> {
+    fn jacobian(&self, point: &[f64]) -> Option<DMatrix<f64>> {
         let shifted: Vec<(usize, f64)> = (0..point.len())
             .flat_map(|i| {
                 let up = (point[i] + DIFFERENCE_STEP).min(1.0);
@@ -124,22 +103,46 @@ impl Problem<'_> {
                 [(i, up), (i, down)]
             })
             .collect();
-        let mut all = crate::parallel::map(&shifted, self.jobs, |&(i, u)| {
+        let moved = crate::parallel::map(&shifted, self.jobs, |&(i, u)| {
             let mut moved = point.to_vec();
             moved[i] = u;
             self.stacked(&moved)
         });
-        all.push(self.stacked(point));
-        let centre = all.pop().flatten()?;
-        let mut jacobian = DMatrix::zeros(centre.len(), point.len());
-        for (i, pair) in all.chunks(2).enumerate() {
+        let rows = moved.first()?.as_ref()?.len();
+        let mut jacobian = DMatrix::zeros(rows, point.len());
+        for (i, pair) in moved.chunks(2).enumerate() {
             let (Some(up), Some(down)) = (&pair[0], &pair[1]) else {
                 return None;
             };
             let width = shifted[2 * i].1 - shifted[2 * i + 1].1;
             jacobian.set_column(i, &((up - down) / width));
         }
-        Some((centre, jacobian))
+        Some(jacobian)
+    }
+}
+
+/// Runs replayed on one cell: what each measured, period by period, and its weighted
+/// residuals against its recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replayed {
+    /// Each run's replay.
+    pub simulated: Vec<Vec<SimulatedRow>>,
+    /// Each run's weighted residuals ([`discrepancy::residuals`]).
+    pub residuals: Vec<Vec<f64>>,
+}
+
+impl Replayed {
+    /// The discrepancy over every run.
+    pub fn discrepancy(&self) -> Discrepancy {
+        discrepancy::summarise(&self.residuals)
+    }
+
+    /// Every run's residuals end to end.
+    pub fn stacked(&self) -> DVector<f64> {
+        DVector::from_iterator(
+            self.residuals.iter().map(Vec::len).sum(),
+            self.residuals.iter().flatten().copied(),
+        )
     }
 }
 
@@ -155,18 +158,23 @@ pub fn replay(
         .collect()
 }
 
-/// The weighted residuals of `runs` on `base` with `changes`, run by run.
-pub fn residuals(
+/// `runs` replayed on `base` with `changes`, with their residuals weighted by `weights`.
+pub fn replayed(
     base: &Scenario,
     changes: &[(String, toml::Value)],
     runs: &[Recording],
     weights: &Weights,
-) -> Result<Vec<Vec<f64>>, String> {
-    Ok(replay(base, changes, runs)?
+) -> Result<Replayed, String> {
+    let simulated = replay(base, changes, runs)?;
+    let residuals = simulated
         .iter()
         .zip(runs)
         .map(|(simulated, run)| discrepancy::residuals(run.rows(), simulated, weights))
-        .collect())
+        .collect();
+    Ok(Replayed {
+        simulated,
+        residuals,
+    })
 }
 
 /// Where the global search ended.
@@ -265,7 +273,7 @@ pub fn refine(problem: &Problem, start: &[f64], iterations: usize) -> Refined {
     let mut damping = 1e-3;
     let mut accepted = 0;
     for _ in 0..iterations {
-        let Some((_, jacobian)) = problem.jacobian(&point) else {
+        let Some(jacobian) = problem.jacobian(&point) else {
             break;
         };
         let normal = jacobian.transpose() * &jacobian;
@@ -322,10 +330,11 @@ pub struct Curvature {
     pub scale: f64,
 }
 
-/// The Gauss–Newton covariance s²(JᵀJ)⁻¹ at `point`, with every eigen-direction of JᵀJ
-/// below 1e-14 of its largest taken as flat (infinite variance for the keys on it).
-pub fn curvature(problem: &Problem, point: &[f64]) -> Option<Curvature> {
-    let (residuals, jacobian) = problem.jacobian(point)?;
+/// The Gauss–Newton covariance s²(JᵀJ)⁻¹ at `point`, where the training residuals are
+/// `residuals`, with every eigen-direction of JᵀJ below 1e-14 of its largest taken as flat
+/// (infinite variance for the keys on it).
+pub fn curvature(problem: &Problem, point: &[f64], residuals: &DVector<f64>) -> Option<Curvature> {
+    let jacobian = problem.jacobian(point)?;
     let p = point.len();
     let freedom = residuals.len().saturating_sub(p).max(1) as f64;
     let scale = (residuals.norm_squared() / freedom).max(1.0);

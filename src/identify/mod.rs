@@ -32,7 +32,6 @@ use serde::{Deserialize, Serialize};
 use crate::output::{self, OutputError};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::tune::search::{Dimension, Search, SearchError, Told};
-use crate::units::STANDARD_GRAVITY;
 use discrepancy::Weights;
 use fit::{Problem, SearchedKey};
 use recording::Recording;
@@ -140,7 +139,7 @@ pub fn identify(
     let mut state = claim(path, out, &spec)?;
     let weights = Weights::of(&scenario);
     let believed =
-        fit::residuals(&scenario, &[], &training, &weights).map_err(replay_error(path))?;
+        fit::replayed(&scenario, &[], &training, &weights).map_err(replay_error(path))?;
 
     let Searched { keys, start, delay } =
         searched_keys(&spec, &roles, &scenario, &training[0], path, progress)?;
@@ -171,7 +170,14 @@ pub fn identify(
             &mut state.told,
             &mut |told| {
                 if saved.is_ok() {
-                    saved = save(out, kept_spec, kept_traces, told);
+                    saved = save(
+                        out,
+                        &SearchState {
+                            spec: kept_spec.clone(),
+                            traces: kept_traces.clone(),
+                            told: told.to_vec(),
+                        },
+                    );
                 }
                 if let Some(best) = told
                     .last()
@@ -193,27 +199,30 @@ pub fn identify(
         progress(&Progress::Refined { cost: refined.cost });
         (refined.point.clone(), Some((outcome, refined)))
     };
+    let fitted = problem
+        .replayed(&point, &training)
+        .map_err(replay_error(path))?;
     let curvature = if point.is_empty() {
         None
     } else {
-        fit::curvature(&problem, &point)
+        fit::curvature(&problem, &point, &fitted.stacked())
     };
-    let noise = roles
-        .iter()
-        .position(|r| *r == Role::Noise)
-        .map(|i| {
-            let simulated = problem
-                .replay(&point, &training)
-                .map_err(replay_error(path))?;
-            let (recorded_s, expected_s) = sensor_axes(&training, &simulated);
-            let resolution_n = scenario.spec.sensor.force_resolution_kgf * STANDARD_GRAVITY;
-            let bounds = spec.parameters[i].bounds;
-            Ok::<_, IdentifyError>((
-                i,
-                noise::estimate(&recorded_s, &expected_s, resolution_n, bounds),
-            ))
-        })
-        .transpose()?;
+    let noise = roles.iter().position(|r| *r == Role::Noise).map(|i| {
+        let (recorded_s, expected_s) = sensor_axes(&training, &fitted.simulated);
+        let resolution_n = scenario.sensor.force.resolution;
+        let bounds = spec.parameters[i].bounds;
+        (
+            i,
+            noise::estimate(&recorded_s, &expected_s, resolution_n, bounds),
+        )
+    });
+    let judged = report::Judged {
+        runs: &held_out,
+        believed: fit::replayed(&scenario, &[], &held_out, &weights).map_err(replay_error(path))?,
+        fitted: problem
+            .replayed(&point, &held_out)
+            .map_err(replay_error(path))?,
+    };
 
     let found = report::Found {
         spec: &spec,
@@ -226,9 +235,12 @@ pub fn identify(
         curvature: curvature.as_ref(),
         noise,
         delay,
-        believed: &believed,
-        training: &training,
-        held_out: &held_out,
+        training: report::Judged {
+            runs: &training,
+            believed,
+            fitted,
+        },
+        held_out: judged,
     };
     let report = report::build(&found)?;
     let files = report::write(out, &report, &found)?;
@@ -284,7 +296,6 @@ fn searched_keys(
         };
         keys.push(SearchedKey {
             key: parameter.key.clone(),
-            bounds,
             window,
         });
         start.push(from);
@@ -418,19 +429,11 @@ fn claim(path: &Path, out: &Path, spec: &IdentificationSpec) -> Result<SearchSta
         traces,
         told: Vec::new(),
     };
-    save(out, &state.spec, &state.traces, &state.told)?;
+    save(out, &state)?;
     Ok(state)
 }
 
 /// Writes the fit's state into `out/search.json`, whole.
-fn save(
-    out: &Path,
-    spec: &IdentificationSpec,
-    traces: &[(PathBuf, u32)],
-    told: &[Told],
-) -> Result<(), OutputError> {
-    output::write_json(
-        &out.join("search.json"),
-        &serde_json::json!({ "spec": spec, "traces": traces, "told": told }),
-    )
+fn save(out: &Path, state: &SearchState) -> Result<(), OutputError> {
+    output::write_json(&out.join("search.json"), state)
 }

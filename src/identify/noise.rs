@@ -167,7 +167,7 @@ mod tests {
     #[test]
     fn a_noise_under_a_count_is_found_through_the_quantisation() {
         // The paper's sensor: 0.0981 N counts, 0.02 N of noise, a tenth of a count off.
-        let q = 0.01 * crate::units::STANDARD_GRAVITY;
+        let q = crate::sensor::SensorConfig::default().force.resolution;
         let (recorded, expected) = readings(0.02, 0.01, q, 4000);
         let estimate = estimate(&recorded, &expected, q, [0.001, 1.0]);
         assert!(

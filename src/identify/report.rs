@@ -14,9 +14,9 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::IdentifyError;
-use super::discrepancy::{self, Discrepancy, Weights};
+use super::discrepancy::{Discrepancy, Weights};
 use super::fit::{
-    self, Curvature, IDENTIFIABLE_FRACTION, ON_BOUND, Problem, Refined, SearchOutcome,
+    self, Curvature, IDENTIFIABLE_FRACTION, ON_BOUND, Problem, Refined, Replayed, SearchOutcome,
 };
 use super::noise::NoiseEstimate;
 use super::open_loop::SimulatedRow;
@@ -24,7 +24,7 @@ use super::recording::Recording;
 use super::spec::{IdentificationSpec, Role};
 use crate::output;
 use crate::replay;
-use crate::report::figures::{self, Panel, PanelKind};
+use crate::report::figures::{self, FigureError, Panel, PanelKind};
 use crate::report::{Metrics, ReportFilesError, table_number};
 use crate::scenario::{Scenario, keys};
 use crate::tune::search::Dimension;
@@ -51,12 +51,30 @@ pub struct Found<'a> {
     pub noise: Option<(usize, NoiseEstimate)>,
     /// The latency the cross-correlation found.
     pub delay: Option<DelayFound>,
-    /// The training residuals at the beliefs.
-    pub believed: &'a [Vec<f64>],
-    /// The training runs.
-    pub training: &'a [Recording],
-    /// The held-out runs.
-    pub held_out: &'a [Recording],
+    /// The training runs, replayed at the beliefs and at the fit.
+    pub training: Judged<'a>,
+    /// The held-out runs (perhaps none), replayed at the beliefs and at the fit.
+    pub held_out: Judged<'a>,
+}
+
+/// Runs, replayed on the cell as believed and on the fitted cell.
+pub struct Judged<'a> {
+    /// The runs.
+    pub runs: &'a [Recording],
+    /// Their replays at the scenario's beliefs.
+    pub believed: Replayed,
+    /// Their replays at the fit.
+    pub fitted: Replayed,
+}
+
+impl Judged<'_> {
+    /// The discrepancy before and after.
+    fn before_after(&self) -> BeforeAfter {
+        BeforeAfter {
+            before: self.believed.discrepancy(),
+            after: self.fitted.discrepancy(),
+        }
+    }
 }
 
 /// The latency the cross-correlation found.
@@ -219,28 +237,9 @@ const LIKELIHOOD: &str = "the noise likelihood's curvature at its peak";
 /// loop.
 pub fn build(found: &Found) -> Result<IdentifyReport, IdentifyError> {
     let parameters = estimates(found);
-    let replay_error = super::replay_error(found.path);
-    let training_discrepancy = BeforeAfter {
-        before: discrepancy::summarise(found.believed),
-        after: found
-            .problem
-            .discrepancy(found.point, found.training)
-            .map_err(&replay_error)?,
-    };
-    let held_out_discrepancy = if found.held_out.is_empty() {
-        None
-    } else {
-        let weights = &found.problem.weights;
-        Some(BeforeAfter {
-            before: fit::residuals(found.scenario, &[], found.held_out, weights)
-                .map(|r| discrepancy::summarise(&r))
-                .map_err(&replay_error)?,
-            after: found
-                .problem
-                .discrepancy(found.point, found.held_out)
-                .map_err(&replay_error)?,
-        })
-    };
+    let training_discrepancy = found.training.before_after();
+    let held_out_discrepancy =
+        (!found.held_out.runs.is_empty()).then(|| found.held_out.before_after());
     let changes: Vec<(String, toml::Value)> = parameters
         .iter()
         .filter(|e| e.identified())
@@ -257,6 +256,7 @@ pub fn build(found: &Found) -> Result<IdentifyReport, IdentifyError> {
     let compensation = replay::rig_setting(&fitted).compensation;
     let scored = found
         .held_out
+        .runs
         .iter()
         .map(|run| {
             let scored = replay::law_run(
@@ -274,8 +274,8 @@ pub fn build(found: &Found) -> Result<IdentifyReport, IdentifyError> {
         file: found.path.display().to_string(),
         scenario: found.scenario.path.display().to_string(),
         seed: found.spec.seed,
-        training: found.training.iter().map(Recording::label).collect(),
-        held_out: found.held_out.iter().map(Recording::label).collect(),
+        training: found.training.runs.iter().map(Recording::label).collect(),
+        held_out: found.held_out.runs.iter().map(Recording::label).collect(),
         weights: found.problem.weights,
         delay: found.delay,
         course: found.search.map(|(search, refined)| Course {
@@ -396,7 +396,7 @@ fn fragment(found: &Found, report: &IdentifyReport, fitted: &Scenario) -> String
          # The cell's keys as identified: paste into the scenario of the cell.\n{notes}{}",
         found.path.display(),
         found.spec.seed,
-        found.training.len(),
+        found.training.runs.len(),
         toml::to_string(&doc)
             .map_or_else(|_| String::new(), |text| format!("{}\n", text.trim_end()))
     )
@@ -421,17 +421,9 @@ pub fn write(
     output::write_atomically(&markdown, |f| f.write_all(text.as_bytes()))?;
     files.push(markdown);
     let plot = out.join("fit.png");
-    figure(&plot, found).map_err(|error| match error {
-        FigureFailure::Replay(message) => super::replay_error(found.path)(message),
-        FigureFailure::Draw(error) => IdentifyError::Report(error),
-    })?;
+    figure(&plot, found).map_err(ReportFilesError::Figure)?;
     files.push(plot);
     Ok(files)
-}
-
-enum FigureFailure {
-    Replay(String),
-    Draw(ReportFilesError),
 }
 
 /// Seconds of the run the first panel shows from just before the first contact: the
@@ -442,21 +434,15 @@ const CONTACT_WINDOW_S: (f64, f64) = (0.2, 1.5);
 /// through the first contact recorded, replayed at the beliefs and replayed fitted; what each
 /// replay leaves of the force and of the tool-centre position along the whole run; and the
 /// tool-centre path recorded and fitted.
-fn figure(path: &Path, found: &Found) -> Result<(), FigureFailure> {
-    let run = found
-        .held_out
-        .first()
-        .or_else(|| found.training.first())
-        .ok_or_else(|| FigureFailure::Replay("no run to draw".to_owned()))?;
-    let one = std::slice::from_ref(run);
-    let believed = fit::replay(found.scenario, &[], one)
-        .map_err(FigureFailure::Replay)?
-        .remove(0);
-    let fitted = found
-        .problem
-        .replay(found.point, one)
-        .map_err(FigureFailure::Replay)?
-        .remove(0);
+fn figure(path: &Path, found: &Found) -> Result<(), FigureError> {
+    let shown = if found.held_out.runs.is_empty() {
+        &found.training
+    } else {
+        &found.held_out
+    };
+    // Every trace holds a run, and the identification at least one training trace.
+    let run = &shown.runs[0];
+    let (believed, fitted) = (&shown.believed.simulated[0], &shown.fitted.simulated[0]);
     let rows = run.rows();
     let in_plane = |force: &nalgebra::Vector3<f64>| force.xy().norm();
     let along = |value: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
@@ -518,8 +504,8 @@ fn figure(path: &Path, found: &Found) -> Result<(), FigureFailure> {
             x_desc: "time, s".to_owned(),
             kind: lines(
                 vec![
-                    ("at the beliefs".to_owned(), force_left(&believed)),
-                    ("fitted".to_owned(), force_left(&fitted)),
+                    ("at the beliefs".to_owned(), force_left(believed)),
+                    ("fitted".to_owned(), force_left(fitted)),
                 ],
                 "Δ|F| in plane, N",
             ),
@@ -530,8 +516,8 @@ fn figure(path: &Path, found: &Found) -> Result<(), FigureFailure> {
             x_desc: "time, s".to_owned(),
             kind: lines(
                 vec![
-                    ("at the beliefs".to_owned(), position_left(&believed)),
-                    ("fitted".to_owned(), position_left(&fitted)),
+                    ("at the beliefs".to_owned(), position_left(believed)),
+                    ("fitted".to_owned(), position_left(fitted)),
                 ],
                 "distance, µm",
             ),
@@ -565,7 +551,6 @@ fn figure(path: &Path, found: &Found) -> Result<(), FigureFailure> {
         ),
         &panels,
     )
-    .map_err(|e| FigureFailure::Draw(ReportFilesError::Figure(e)))
 }
 
 /// `run`'s file by its last two path components, and its law.
