@@ -33,6 +33,25 @@ pub trait ControllerSource: Sync {
     fn is_built_in(&self) -> bool {
         false
     }
+
+    /// Who makes these controllers, when the controller's own name and this program's `run`
+    /// do not say it (a Python factory): a sweep's results and report name it, and replay a
+    /// variant with it. `None`, the default: the controller's name says it, and this
+    /// program's `run FILE` replays it.
+    fn origin(&self) -> Option<ControllerOrigin> {
+        None
+    }
+}
+
+/// Who made a run's controller, beyond the name the controller gives itself.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ControllerOrigin {
+    /// The name results print (for a Python factory, its qualified name and a digest of its
+    /// parameters).
+    pub name: String,
+    /// The command that replays one variant with it, `{scenario}` standing for the variant's
+    /// scenario file.
+    pub replay: String,
 }
 
 /// The scenario's own controllers: `[controller] law`, then with `report.compare_laws` the

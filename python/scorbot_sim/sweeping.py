@@ -14,11 +14,51 @@ world, as ``scorbot-sim sweep run`` does, each result bit for bit the one it get
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
+import pickle
 from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Optional
 
 from . import _core
+
+
+def controller_origin(factory: Callable) -> tuple[str, str]:
+    """How a sweep's results name ``factory`` and replay a variant with it: ``(name,
+    replay)``. The name is the factory's qualified name (``module.QualName``; a
+    :func:`functools.partial`'s function) and the first 12 hex digits of the SHA-256 of its
+    pickle, which holds its parameters (a partial's arguments, an instance's attributes), or
+    ``unpicklable``. The replay is a shell command, ``{scenario}`` standing for the variant's
+    scenario file; a factory with parameters must be rebuilt with them, which the command says.
+    """
+    function = factory.func if isinstance(factory, functools.partial) else factory
+    if not hasattr(function, "__qualname__"):
+        function = type(function)
+    module = getattr(function, "__module__", None) or "__main__"
+    qualified = f"{module}.{function.__qualname__}"
+    try:
+        digest = hashlib.sha256(pickle.dumps(factory, protocol=4)).hexdigest()[:12]
+    except Exception:
+        digest = "unpicklable"
+    name = f"python {qualified} (sha256 {digest})"
+    rebuilt = (
+        qualified
+        if function is factory and module != "__main__" and "<" not in qualified
+        else None
+    )
+    if rebuilt is None:
+        replay = (
+            f"rebuild the factory {qualified} (sha256 {digest}) and run "
+            "scorbot_sim.run('{scenario}', factory(scorbot_sim.Scenario.load('{scenario}')))"
+        )
+    else:
+        replay = (
+            f"python3 -c \"import scorbot_sim, {module}; "
+            "scenario = scorbot_sim.Scenario.load('{scenario}'); "
+            f"scorbot_sim.run(scenario, {qualified}(scenario), out='runs/replay')\""
+        )
+    return name, replay
 
 
 def sweep_status(directory: str | os.PathLike) -> dict:
@@ -44,7 +84,10 @@ def run_sweep(
     ``factory`` must be picklable for ``workers > 1`` (a class or a function defined at a
     module's top level), as for any process pool. A controller that raises or answers with
     a command the rig cannot apply makes a variant that could not run (listed under
-    ``failed``); the rest go on.
+    ``failed``); the rest go on. Each result names the factory (:func:`controller_origin`),
+    and ``scorbot-sim sweep report`` gives the command that replays a variant with it.
+    Ctrl-C stops every run under way at its next period, keeps no result for them (they run
+    again next time) and raises ``KeyboardInterrupt``.
     """
     directory = os.fspath(directory)
     status = _core.sweep_status(directory)

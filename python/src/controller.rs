@@ -8,9 +8,10 @@ use std::sync::{Arc, Mutex};
 
 use pyo3::prelude::*;
 use scorbot_sim::controller::{BoxedController, ControlStep, Controller, Measurement};
-use scorbot_sim::replay::ControllerSource;
+use scorbot_sim::replay::{ControllerOrigin, ControllerSource};
 
 use crate::command::{Context, RecoveringSince, read_step};
+use crate::interrupt::{Interrupt, interrupted_step, is_operators};
 use crate::measurement;
 use crate::scenario::Scenario;
 
@@ -24,7 +25,10 @@ pub type Failure = Arc<Mutex<Option<PyErr>>>;
 /// (default: the scenario's) and `setpoint_n` (default: the scenario's). Every period:
 /// `update(measurement)`. When `update` raises or answers with no command, the period's
 /// failure is kept in [`Failure`] and the run ends there as any controller that fails the
-/// rig does (`controller: panicked at t = … s: …`, the rig's words for it).
+/// rig does (`controller: panicked at t = … s: …`, the rig's words for it). When `update`
+/// raises what is no `Exception` (Ctrl-C's `KeyboardInterrupt`), or another controller of its
+/// [`Interrupt`] was interrupted, the run stops there as the operator's, the exception kept
+/// in the `Interrupt`.
 pub struct PyController {
     object: Py<PyAny>,
     name: String,
@@ -32,15 +36,18 @@ pub struct PyController {
     setpoint_n: f64,
     since: RecoveringSince,
     failure: Failure,
+    interrupt: Interrupt,
 }
 
 impl PyController {
-    /// Wraps `object` for a run of `scenario`; `failure` receives its first failure.
+    /// Wraps `object` for a run of `scenario`; `failure` receives its first failure,
+    /// `interrupt` the operator's interrupt.
     pub fn new(
         py: Python<'_>,
         object: Py<PyAny>,
         scenario: &scorbot_sim::scenario::Scenario,
         failure: Failure,
+        interrupt: Interrupt,
     ) -> PyResult<Self> {
         let bound = object.bind(py);
         if !bound.hasattr("update")? {
@@ -65,6 +72,7 @@ impl PyController {
             setpoint_n: number("setpoint_n", scenario.setpoint_n())?,
             since: RecoveringSince::default(),
             failure,
+            interrupt,
             object,
         })
     }
@@ -91,6 +99,9 @@ impl Controller for PyController {
     }
 
     fn update(&mut self, m: &Measurement) -> ControlStep {
+        if self.interrupt.arrived() {
+            return interrupted_step(m, self.setpoint_n, self.period_s);
+        }
         let answered = Python::attach(|py| {
             let context = Context {
                 measurement: m,
@@ -102,17 +113,22 @@ impl Controller for PyController {
                 .call_method1("update", (measurement::Measurement { inner: *m },))
                 .and_then(|answer| read_step(&answer, &context, &mut self.since))
                 .map_err(|error| {
+                    if is_operators(py, &error) {
+                        self.interrupt.keep(error);
+                        return None;
+                    }
                     let message = describe(py, &error);
                     let mut failure = self.failure.lock().unwrap_or_else(|p| p.into_inner());
                     failure.get_or_insert(error);
-                    message
+                    Some(message)
                 })
         });
         match answered {
             Ok(step) => step,
+            Err(None) => interrupted_step(m, self.setpoint_n, self.period_s),
             // The run loop ends the run on a controller that unwinds, with this message; no
             // panic hook runs, and the unwinding stays inside the run loop's guard.
-            Err(message) => panic::resume_unwind(Box::new(message)),
+            Err(Some(message)) => panic::resume_unwind(Box::new(message)),
         }
     }
 }
@@ -127,12 +143,20 @@ pub fn describe(py: Python<'_>, error: &PyErr) -> String {
 }
 
 /// Python controllers for sweeps: `factory(scenario)` makes a fresh controller for each
-/// variant's scenario.
+/// variant's scenario; `origin` names the factory in the results (its qualified name and
+/// parameter digest, and the command that replays a variant with it); all its controllers
+/// share one `interrupt`.
 pub struct PyControllerSource {
     pub factory: Py<PyAny>,
+    pub origin: ControllerOrigin,
+    pub interrupt: Interrupt,
 }
 
 impl ControllerSource for PyControllerSource {
+    fn origin(&self) -> Option<ControllerOrigin> {
+        Some(self.origin.clone())
+    }
+
     fn controllers(
         &self,
         scenario: &scorbot_sim::scenario::Scenario,
@@ -144,7 +168,8 @@ impl ControllerSource for PyControllerSource {
                 .call1((Scenario::new(scenario.clone()),))
                 .and_then(|object| {
                     let failure = Failure::default();
-                    PyController::new(py, object.unbind(), scenario, failure)
+                    let interrupt = self.interrupt.clone();
+                    PyController::new(py, object.unbind(), scenario, failure, interrupt)
                 });
             match made {
                 Ok(controller) => Ok(vec![Box::new(controller) as BoxedController]),

@@ -14,6 +14,7 @@ mod boundary;
 mod builtin;
 mod command;
 mod controller;
+mod interrupt;
 mod measurement;
 mod rig;
 mod running;
@@ -34,6 +35,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("CommandError", py.get_type::<boundary::CommandError>())?;
     m.add("InternalError", py.get_type::<boundary::InternalError>())?;
+    m.add(
+        "MAX_TOOL_SPEED_M_S",
+        scorbot_sim::runner::MAX_TOOL_SPEED_M_S,
+    )?;
     m.add_class::<scenario::Scenario>()?;
     m.add_class::<measurement::Measurement>()?;
     m.add_class::<command::Command>()?;

@@ -16,6 +16,7 @@ use scorbot_sim::trace::csv::{COLUMNS, Cell, CellKind, rows};
 
 use crate::boundary::{ControllerError, InternalError, RigError, guarded};
 use crate::controller::{Failure, PyController, describe};
+use crate::interrupt::{Interrupt, Interruptible};
 use crate::scenario::scenario_argument;
 
 /// What a run produced, in the numbers `scorbot-sim run` writes.
@@ -133,8 +134,9 @@ fn trace_columns<'py>(
 /// writes into that folder (`trace.csv`, `metrics.json`, the figures and, with `recording`,
 /// `recording.rrd`).
 ///
-/// Raises `ControllerError` (its `.result` the run up to there, outputs written) when the
-/// Python controller raised, answered with something that is no command, or a command the
+/// Raises `KeyboardInterrupt` when Ctrl-C arrives during the run: the run stops at the next
+/// period. Raises `ControllerError` (its `.result` the run up to there, outputs written) when
+/// the Python controller raised, answered with something that is no command, or a command the
 /// rig cannot apply; `RigError` when the plant could not be built or an output not written.
 /// The world steps with the interpreter released, so rigs run in threads side by side.
 #[pyfunction]
@@ -150,14 +152,20 @@ pub fn run(
     guarded(|| {
         let scenario = &*scenario.get().inner;
         let failure = Failure::default();
+        let interrupt = Interrupt::default();
         let python_controller = controller.is_some();
         let controllers: Vec<BoxedController> = match controller {
-            None => scenario.controllers(),
+            None => scenario
+                .controllers()
+                .into_iter()
+                .map(|law| Interruptible::wrap(law, interrupt.clone()))
+                .collect(),
             Some(object) => vec![Box::new(PyController::new(
                 py,
                 object,
                 scenario,
                 failure.clone(),
+                interrupt.clone(),
             )?)],
         };
         let replayed = py.detach(|| match &out {
@@ -188,6 +196,7 @@ pub fn run(
                 .map_err(|e| e.to_string())
             }
         });
+        interrupt.raise()?;
         let (runs, files) = replayed.map_err(RigError::new_err)?;
         let result = RunResult::new(py, scenario, &runs, files)?;
         let raised = failure.lock().unwrap_or_else(|p| p.into_inner()).take();

@@ -10,6 +10,8 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PySequence, PyString, 
 
 use numpy::PyArray1;
 use scorbot_sim::controller::TravelDirection;
+use scorbot_sim::sweep::SweepSpec;
+use scorbot_sim::sweep::plan::variant_on;
 
 use crate::boundary::{ScenarioError, guarded};
 
@@ -17,6 +19,31 @@ use crate::boundary::{ScenarioError, guarded};
 ///
 /// Keys are dotted and in the file's own units (`plant.friction`, `controller.setpoint_kgf`,
 /// `workpiece.segments[0].line_mm`); the properties ending in `_m`, `_n`, `_s` are SI.
+/// `(name, text)` of a file of the repository's `scenarios/`.
+macro_rules! shipped {
+    ($name:literal) => {
+        (
+            $name,
+            include_str!(concat!("../../scenarios/", $name, ".toml")),
+        )
+    };
+}
+
+/// The repository's scenarios, compiled in: [`Scenario::shipped`].
+const SHIPPED: &[(&str, &str)] = &[
+    shipped!("fig07_fuzzy_vs_constant"),
+    shipped!("fig08_friction"),
+    shipped!("fig08_friction_uncompensated"),
+    shipped!("fig08_path"),
+    shipped!("fig08_real_arm"),
+    shipped!("fig09_point_a"),
+    shipped!("fig10_point_b"),
+    shipped!("fig11_point_c"),
+    shipped!("fig12_point_d"),
+    shipped!("fig13_point_e"),
+    shipped!("user_contour_example"),
+];
+
 #[pyclass(module = "scorbot_sim", frozen)]
 pub struct Scenario {
     pub inner: Arc<scorbot_sim::scenario::Scenario>,
@@ -188,6 +215,22 @@ impl Scenario {
         })
     }
 
+    /// A copy with variant `index` of the sweep file at `sweep` drawn on it, as
+    /// `scorbot-sim sweep plan` draws that index on the sweep's own base: the sweep's `[set]`,
+    /// then each perturbation from the stream numbered `index` of the sweep's seed, and that
+    /// variant's seed. Any index is a variant (also past the sweep's `count`), so a fresh index
+    /// per episode is domain randomisation by the sweep's own rules. Raises `ScenarioError`
+    /// naming the sweep file and the key (a perturbation this scenario has no number for).
+    fn with_sweep_variant(&self, sweep: PathBuf, index: usize) -> PyResult<Self> {
+        guarded(|| {
+            let spec =
+                SweepSpec::load(&sweep).map_err(|e| ScenarioError::new_err(e.to_string()))?;
+            variant_on(&spec, &sweep, &self.inner, index)
+                .map(Self::new)
+                .map_err(|e| ScenarioError::new_err(e.to_string()))
+        })
+    }
+
     /// The whole scenario as a TOML file would hold it, defaults filled in.
     fn to_toml(&self) -> String {
         toml::to_string(&self.inner.spec).unwrap_or_default()
@@ -200,6 +243,21 @@ impl Scenario {
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (PathBuf, String))> {
         let from_toml = py.get_type::<Self>().getattr("_from_toml")?;
         Ok((from_toml, (self.inner.path.clone(), self.to_toml())))
+    }
+
+    /// The repository's scenario `name` (`fig08_path`, …: the files of `scenarios/`, compiled
+    /// into the package when it was built, so they load where the repository is not), its
+    /// path `scenarios/<name>.toml`. Raises `ScenarioError` naming the scenarios there are.
+    #[staticmethod]
+    fn shipped(name: &str) -> PyResult<Self> {
+        let Some((_, text)) = SHIPPED.iter().find(|(shipped, _)| *shipped == name) else {
+            let names: Vec<&str> = SHIPPED.iter().map(|(name, _)| *name).collect();
+            return Err(ScenarioError::new_err(format!(
+                "no shipped scenario {name:?}; there are {}",
+                names.join(", ")
+            )));
+        };
+        Self::_from_toml(PathBuf::from(format!("scenarios/{name}.toml")), text)
     }
 
     /// The scenario `text` validated as the file at `path` would be: what unpickling calls.

@@ -9,17 +9,20 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use scorbot_sim::lockstep;
+use scorbot_sim::replay::ControllerOrigin;
 use scorbot_sim::sweep::outcome::SweepDir;
 
 use crate::boundary::{RigError, ScenarioError, guarded};
 use crate::controller::PyControllerSource;
+use crate::interrupt::Interrupt;
 
 /// Runs variant `index` of the sweep planned in `directory` (by `scorbot-sim sweep plan`)
 /// with the controller `factory(scenario)` makes, unless it has a result already; writes
 /// `results/<index>.json` as `sweep run-one` does. Returns `(result, ran_now)`, `result` the
 /// JSON document as a dict. A controller that raises or fails the rig counts as a variant
 /// whose run could not be made, as in `sweep run`; with `retry_failed` such a variant runs
-/// again.
+/// again. The result names the factory as `scorbot_sim.sweeping.controller_origin` does. Ctrl-C
+/// stops the run at the next period, keeps no result and raises `KeyboardInterrupt`.
 #[pyfunction]
 #[pyo3(signature = (directory, index, factory, retry_failed = false))]
 pub fn sweep_run_one(
@@ -32,10 +35,10 @@ pub fn sweep_run_one(
     guarded(|| {
         let sweep = SweepDir::open_for_one(&directory)
             .map_err(|e| ScenarioError::new_err(e.to_string()))?;
-        let source = PyControllerSource { factory };
-        let (result, ran) = py
-            .detach(|| sweep.run_one(index, &source, retry_failed))
-            .map_err(|e| RigError::new_err(e.to_string()))?;
+        let source = source(py, factory)?;
+        let ran = py.detach(|| sweep.run_one(index, &source, retry_failed));
+        source.interrupt.raise()?;
+        let (result, ran) = ran.map_err(|e| RigError::new_err(e.to_string()))?;
         let text = serde_json::to_string(&result).map_err(|e| RigError::new_err(e.to_string()))?;
         let dict = py
             .import("json")?
@@ -51,7 +54,9 @@ pub fn sweep_run_one(
 /// `results/<index>.json` as its variant ends; a variant with a result is skipped (unless
 /// `retry_failed` and its run could not be made). Returns
 /// `(index, passed, ran_now)` for each, in the order they ended. Raises `RigError` for the
-/// first variant whose result could not be kept, after the others are done.
+/// first variant whose result could not be kept, after the others are done; on Ctrl-C, every
+/// run under way stops at its next period, keeps no result, and `KeyboardInterrupt` is
+/// raised. Results name the factory as for `sweep_run_one`.
 #[pyfunction]
 #[pyo3(signature = (directory, indices, factory, batch = lockstep::MAX_BATCH, retry_failed = false))]
 pub fn sweep_run_batch(
@@ -71,7 +76,7 @@ pub fn sweep_run_batch(
         }
         let sweep = SweepDir::open_for_one(&directory)
             .map_err(|e| ScenarioError::new_err(e.to_string()))?;
-        let source = PyControllerSource { factory };
+        let source = source(py, factory)?;
         let (ended, first_error) =
             py.detach(|| {
                 let (mut ended, mut first_error) = (Vec::new(), None);
@@ -85,10 +90,26 @@ pub fn sweep_run_batch(
                 });
                 (ended, first_error)
             });
+        source.interrupt.raise()?;
         match first_error {
             Some(error) => Err(RigError::new_err(error)),
             None => Ok(ended),
         }
+    })
+}
+
+/// The controllers `factory` makes, named as `scorbot_sim.sweeping.controller_origin` names
+/// them (their qualified name, a digest of their parameters, the replay command).
+fn source(py: Python<'_>, factory: Py<PyAny>) -> PyResult<PyControllerSource> {
+    let (name, replay) = py
+        .import("scorbot_sim.sweeping")?
+        .getattr("controller_origin")?
+        .call1((factory.bind(py),))?
+        .extract()?;
+    Ok(PyControllerSource {
+        factory,
+        origin: ControllerOrigin { name, replay },
+        interrupt: Interrupt::default(),
     })
 }
 

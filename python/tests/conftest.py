@@ -1,6 +1,6 @@
 """Shared fixtures: the repository's scenarios and the CLI binary the Python results are
 held against (``SCORBOT_SIM_BIN``, default ``target/release/scorbot-sim``, which
-``cargo test --release`` builds)."""
+``cargo test --release`` builds); and a law that presses Ctrl-C."""
 
 from __future__ import annotations
 
@@ -11,9 +11,12 @@ import os
 import subprocess
 from pathlib import Path
 
+import _thread
+
 import pytest
 
 import scorbot_sim
+from scorbot_sim.pi_law import PiLaw
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
@@ -62,3 +65,18 @@ def fig08() -> scorbot_sim.Scenario:
 @pytest.fixture(scope="session")
 def fig08_ideal(fig08) -> scorbot_sim.Scenario:
     return fig08.with_changes({"plant.kind": "ideal"})
+
+
+class PressesCtrlC:
+    """The PI law that presses Ctrl-C (``_thread.interrupt_main()``, what the interpreter does
+    on SIGINT) at its 100th period, and would run on after it."""
+
+    def __init__(self, scenario):
+        self.law = PiLaw(scenario)
+        self.periods = 0
+
+    def update(self, m):
+        self.periods += 1
+        if self.periods == 100:
+            _thread.interrupt_main()
+        return self.law.update(m)

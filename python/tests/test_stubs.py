@@ -25,9 +25,12 @@ def test_the_wheel_ships_the_stubs_and_the_typed_marker():
     assert (PACKAGE / "py.typed").is_file()
 
 
-def test_the_stubs_name_every_public_class_and_function_of_the_extension():
+def test_the_stubs_name_every_public_class_function_and_constant_of_the_extension():
     tree = stub_tree()
     stubbed = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    stubbed |= {
+        n.target.id for n in tree.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
+    }
     # `Controller` is a protocol for type checkers only: what `run` accepts.
     assert public(stubbed) - {"Controller"} == public(dir(_core))
 

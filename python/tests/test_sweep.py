@@ -5,11 +5,12 @@ counted as a variant that could not run."""
 from __future__ import annotations
 
 import json
+import subprocess
 
 import pytest
 
 import scorbot_sim
-from conftest import ROOT, run_cli
+from conftest import ROOT, PressesCtrlC, run_cli
 from scorbot_sim.pi_law import PiLaw
 
 SWEEP = """
@@ -131,3 +132,59 @@ def test_a_variant_that_could_not_run_runs_again_when_asked(tmp_path, cli):
     assert status == {"count": 3, "done": 3, "passed": 3, "failed": [], "missing": []}
     result = json.loads((directory / "results" / "1.json").read_text())
     assert result["error"] is None and result["completed"]
+
+
+def test_ctrl_c_stops_a_sweep_keeps_no_result_and_the_variants_run_again(tmp_path, cli):
+    directory = plan(tmp_path, cli, count=3)
+    with pytest.raises(KeyboardInterrupt):
+        scorbot_sim.run_sweep(directory, PressesCtrlC, workers=1, batch=3)
+    # Interrupted, not failed: no result kept, so each variant runs on the next call.
+    assert scorbot_sim.sweep_status(directory) == {
+        "count": 3, "done": 0, "passed": 0, "failed": [], "missing": [0, 1, 2]
+    }
+    status = scorbot_sim.run_sweep(directory, Mended, workers=1)
+    assert status["done"] == 3 and status["failed"] == []
+
+
+def test_results_and_reports_name_the_controller_and_replay_with_it(tmp_path, cli):
+    (tmp_path / "python").mkdir()
+    (tmp_path / "builtin").mkdir()
+    by_python = plan(tmp_path / "python", cli, count=2)
+    by_builtin = plan(tmp_path / "builtin", cli, count=2)
+    scorbot_sim.run_sweep(by_python, PiLaw, workers=1)
+    run_cli(cli, "sweep", "run", str(by_builtin))
+    name, replay = scorbot_sim.sweeping.controller_origin(PiLaw)
+    assert name.startswith("python scorbot_sim.pi_law.PiLaw (sha256 ")
+    assert "scorbot_sim.pi_law.PiLaw(scenario)" in replay
+    result = json.loads((by_python / "results" / "0.json").read_text())
+    assert result["controller"] == name and result["replay_with"] == replay
+    builtin = json.loads((by_builtin / "results" / "0.json").read_text())
+    assert builtin["controller"] == "fuzzy" and builtin["replay_with"] is None
+    # The report names it and replays each worst variant with it, not with the built-in law.
+    run_cli(cli, "sweep", "report", str(by_python))
+    report = (by_python / "report.md").read_text()
+    assert f"controller: {name}" in report
+    variant = by_python / "scenarios" / "0.toml"
+    assert replay.replace("{scenario}", str(variant)) in report
+    assert f"run {variant} --spawn" not in report
+    # The replay line replays it: the same run, its force RMS to the last digit.
+    replayed = subprocess.run(
+        replay.replace("{scenario}", str(variant)), shell=True, cwd=tmp_path, capture_output=True, text=True
+    )
+    assert replayed.returncode == 0, replayed.stderr
+    metrics = json.loads((tmp_path / "runs" / "replay" / "metrics.json").read_text())
+    assert metrics["force"]["rms_error_n"] == result["metrics"]["force_rms_error_n"]
+    # Two sweeps of one file tell apart in a comparison: by folder and by controller.
+    table = run_cli(cli, "sweep", "compare", str(by_python), str(by_builtin)).stdout
+    rows = [line for line in table.splitlines() if line.startswith("| py_sweep")]
+    assert len(rows) == 2 and str(by_python) in rows[0] and name in rows[0]
+    assert str(by_builtin) in rows[1] and "| fuzzy |" in rows[1]
+
+
+def test_a_factory_with_parameters_is_named_by_its_digest():
+    import functools
+
+    pi = functools.partial(PiLaw)
+    other = functools.partial(Mended)
+    assert scorbot_sim.sweeping.controller_origin(pi)[0] != scorbot_sim.sweeping.controller_origin(other)[0]
+    assert "rebuild the factory" in scorbot_sim.sweeping.controller_origin(pi)[1]

@@ -9,10 +9,11 @@ use serde::{Deserialize, Serialize};
 
 use super::plan::{MANIFEST, SWEEP, Variant, scenario_file};
 use super::spec::{PassCriterion, SweepSpec};
+use crate::controller::StopReason;
 use crate::lockstep;
 use crate::output::{self, OutputError};
 use crate::qualify;
-use crate::replay::{ControllerSource, LawRun, run_first};
+use crate::replay::{ControllerOrigin, ControllerSource, LawRun, run_first};
 use crate::runner::RunEnd;
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -123,11 +124,21 @@ pub struct VariantResult {
     /// Why the run could not be made (a plant error, a controller that could not be made or
     /// failed the rig), if it could not.
     pub error: Option<String>,
+    /// The controller that made the run: the name it gave itself (the scenario's law, such as
+    /// `fuzzy`), or its source's ([`ControllerOrigin::name`], a Python factory's); absent
+    /// when no controller was made, and in results written before it was recorded.
+    #[serde(default)]
+    pub controller: Option<String>,
+    /// How to replay the variant with that controller when `run FILE` would not (a Python
+    /// factory's): a command, `{scenario}` standing for the variant's scenario file.
+    #[serde(default)]
+    pub replay_with: Option<String>,
 }
 
 impl VariantResult {
-    /// A variant whose run could not be made, for `error`.
-    fn could_not_run(index: usize, error: String) -> Self {
+    /// A variant whose run could not be made, for `error`, by a controller from `origin`.
+    fn could_not_run(index: usize, error: String, origin: Option<ControllerOrigin>) -> Self {
+        let (controller, replay_with) = named(origin, None);
         Self {
             index,
             completed: false,
@@ -136,7 +147,21 @@ impl VariantResult {
             failures: vec!["the run could not be made".to_owned()],
             metrics: None,
             error: Some(error),
+            controller,
+            replay_with,
         }
+    }
+}
+
+/// A result's controller name and replay command: `origin`'s when there is one, else the
+/// name the controller of `run` gave itself.
+fn named(
+    origin: Option<ControllerOrigin>,
+    run: Option<&LawRun>,
+) -> (Option<String>, Option<String>) {
+    match origin {
+        Some(origin) => (Some(origin.name), Some(origin.replay)),
+        None => (run.map(|run| run.law.clone()), None),
     }
 }
 
@@ -159,6 +184,14 @@ pub enum OutcomeError {
     /// The result could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// The operator stopped the run (Ctrl-C): no result is kept, so the variant runs again.
+    #[error("{}: variant {index} was interrupted by the operator; no result kept", dir.display())]
+    Interrupted {
+        /// The sweep folder.
+        dir: PathBuf,
+        /// The variant interrupted.
+        index: usize,
+    },
 }
 
 /// A planned sweep folder: the sweep and its variants.
@@ -269,7 +302,7 @@ impl SweepDir {
         let run = self
             .prepared(index)?
             .and_then(|scenario| run_first(&scenario, source));
-        Ok((self.keep(index, run)?, true))
+        Ok((self.keep(index, run, source)?, true))
     }
 
     /// Runs the variants `indices` as [`Self::run_one`] does (`retry_failed` as there), but up
@@ -292,7 +325,10 @@ impl SweepDir {
                 Err(error) => done(index, Err(error)),
                 Ok(None) => match self.prepared(index) {
                     Err(error) => done(index, Err(error)),
-                    Ok(Err(error)) => done(index, self.keep(index, Err(error)).map(|r| (r, true))),
+                    Ok(Err(error)) => done(
+                        index,
+                        self.keep(index, Err(error), source).map(|r| (r, true)),
+                    ),
                     Ok(Ok(scenario)) => {
                         todo.push(index);
                         scenarios.push(scenario);
@@ -302,7 +338,10 @@ impl SweepDir {
         }
         lockstep::replay_first(&scenarios, source, batch, |k, run| {
             let index = todo[k];
-            done(index, self.keep(index, run).map(|result| (result, true)));
+            done(
+                index,
+                self.keep(index, run, source).map(|result| (result, true)),
+            );
         });
     }
 
@@ -336,15 +375,25 @@ impl SweepDir {
         })
     }
 
-    /// Judges variant `index`'s `run` and writes its result whole.
+    /// Judges variant `index`'s `run` by a controller of `source` and writes its result
+    /// whole; a run the operator interrupted is not judged and leaves no result.
     fn keep(
         &self,
         index: usize,
         run: Result<LawRun, String>,
+        source: &dyn ControllerSource,
     ) -> Result<VariantResult, OutcomeError> {
+        if let Ok(run) = &run
+            && run.record.end == RunEnd::Stopped(StopReason::Interrupted)
+        {
+            return Err(OutcomeError::Interrupted {
+                dir: self.dir.clone(),
+                index,
+            });
+        }
         let result = match run {
-            Ok(run) => judge(index, &run, &self.sweep.pass),
-            Err(error) => VariantResult::could_not_run(index, error),
+            Ok(run) => judge(index, &run, &self.sweep.pass, source.origin()),
+            Err(error) => VariantResult::could_not_run(index, error, source.origin()),
         };
         let text = serde_json::to_string_pretty(&result).unwrap_or_default();
         // The results folder is made again if a user deleted it to start the sweep over.
@@ -414,8 +463,13 @@ pub fn array_syntax(indices: &[usize]) -> String {
     parts.join(",")
 }
 
-/// Scores a run against the pass criterion.
-fn judge(index: usize, run: &LawRun, pass: &PassCriterion) -> VariantResult {
+/// Scores a run, by a controller from `origin`, against the pass criterion.
+fn judge(
+    index: usize,
+    run: &LawRun,
+    pass: &PassCriterion,
+    origin: Option<ControllerOrigin>,
+) -> VariantResult {
     let metrics = VariantMetrics::of(run);
     let mut failures = Vec::new();
     if pass.completed && !run.metrics.completed {
@@ -470,6 +524,7 @@ fn judge(index: usize, run: &LawRun, pass: &PassCriterion) -> VariantResult {
         RunEnd::Controller(_) => run.metrics.stop_reason.clone(),
         _ => None,
     };
+    let (controller, replay_with) = named(origin, Some(run));
     VariantResult {
         index,
         completed: run.metrics.completed,
@@ -478,6 +533,8 @@ fn judge(index: usize, run: &LawRun, pass: &PassCriterion) -> VariantResult {
         failures,
         metrics: Some(metrics),
         error,
+        controller,
+        replay_with,
     }
 }
 

@@ -74,11 +74,63 @@ pub fn variants(
         }
         Err(error) => return Err(error),
     };
-    let mut base_doc = toml::Value::try_from(&base).map_err(|e| invalid(sweep_path, "base", &e))?;
+    let base_doc = with_set(sweep, sweep_path, &base)?;
+    (0..sweep.count)
+        .map(|index| {
+            let file = dir.join(scenario_file(index));
+            draw(sweep, sweep_path, &base_doc, &base, index, &file).map(|(variant, _)| variant)
+        })
+        .collect()
+}
+
+/// Variant `index` of `sweep` (read from `sweep_path`) drawn on `base` in place of the sweep's
+/// own base: `base` with the sweep's `[set]` and its perturbations drawn as `plan` draws them
+/// for that index (any index, also past the sweep's count). A fresh variant for every episode
+/// of a learner (domain randomisation) comes from a fresh index. An error names the sweep
+/// file and the variant.
+pub fn variant_on(
+    sweep: &SweepSpec,
+    sweep_path: &Path,
+    base: &Scenario,
+    index: usize,
+) -> Result<Scenario, ScenarioError> {
+    let base_doc = with_set(sweep, sweep_path, &base.spec)?;
+    draw(sweep, sweep_path, &base_doc, &base.spec, index, &base.path)
+        .map(|(_, scenario)| scenario)
+        .map_err(|error| {
+            // The sweep file is what to mend: name it, and the variant's own error in one line.
+            let message = error.to_string();
+            let message: Vec<&str> = message.split_whitespace().collect();
+            invalid(sweep_path, &format!("variant {index}"), &message.join(" "))
+        })
+}
+
+/// `base` as a document with the sweep's `[set]` applied.
+fn with_set(
+    sweep: &SweepSpec,
+    sweep_path: &Path,
+    base: &ScenarioSpec,
+) -> Result<toml::Value, ScenarioError> {
+    let mut base_doc = toml::Value::try_from(base).map_err(|e| invalid(sweep_path, "base", &e))?;
     for (key, value) in &sweep.set {
         keys::set(&mut base_doc, key, value.clone())
             .map_err(|message| invalid(sweep_path, &format!("set.{key}"), &message))?;
     }
+    Ok(base_doc)
+}
+
+/// Draws variant `index` on `base_doc` (the base with the sweep's `[set]`; `base` the base
+/// itself, for the variant's description): its seed and perturbed values from the ChaCha8
+/// stream `index` of the sweep's seed; with it the scenario it makes, validated at `file` (so
+/// no bad variant reaches a cluster).
+fn draw(
+    sweep: &SweepSpec,
+    sweep_path: &Path,
+    base_doc: &toml::Value,
+    base: &ScenarioSpec,
+    index: usize,
+    file: &Path,
+) -> Result<(Variant, Scenario), ScenarioError> {
     let grids: Vec<usize> = sweep
         .perturbations
         .iter()
@@ -87,90 +139,83 @@ pub fn variants(
             _ => None,
         })
         .collect();
-    (0..sweep.count)
-        .map(|index| {
-            let mut rng = ChaCha8Rng::seed_from_u64(sweep.seed);
-            rng.set_stream(index as u64);
-            // TOML integers are i64: a seed of 63 bits.
-            let seed = rng.next_u64() >> 1;
-            let mut doc = base_doc.clone();
-            let mut values = BTreeMap::new();
-            let mut grid_index = index;
-            let mut grid = grids.iter();
-            for (i, p) in sweep.perturbations.iter().enumerate() {
-                let Some((apply, distribution)) = p.rule() else {
-                    continue;
-                };
-                let drawn = match distribution {
-                    Distribution::Uniform([low, high]) => {
-                        if low == high {
-                            *low
-                        } else {
-                            rng.random_range(*low..=*high)
-                        }
-                    }
-                    Distribution::Normal { mean, sd } => {
-                        Normal::new(*mean, *sd).map_or(*mean, |normal| normal.sample(&mut rng))
-                    }
-                    Distribution::Values(list) => list[rng.random_range(0..list.len())],
-                    Distribution::Grid { from, to, steps } => {
-                        let radix = *grid.next().unwrap_or(steps);
-                        let k = grid_index % radix;
-                        grid_index /= radix;
-                        from + (to - from) * k as f64 / (steps - 1) as f64
-                    }
-                };
-                let base_key = p.relative_to.as_deref().unwrap_or(&p.key);
-                let value = match apply {
-                    Apply::Set => drawn,
-                    Apply::Offset | Apply::Scale => {
-                        let base_value = keys::get_number(&doc, base_key).ok_or_else(|| {
-                            invalid(
-                                sweep_path,
-                                &format!("perturbation[{i}]"),
-                                &format!("the base scenario has no number at `{base_key}`"),
-                            )
-                        })?;
-                        if apply == Apply::Offset {
-                            base_value + drawn
-                        } else {
-                            base_value * drawn
-                        }
-                    }
-                };
-                keys::set_number(&mut doc, &p.key, value).map_err(|message| {
-                    invalid(sweep_path, &format!("perturbation[{i}].key"), &message)
+    let mut rng = ChaCha8Rng::seed_from_u64(sweep.seed);
+    rng.set_stream(index as u64);
+    // TOML integers are i64: a seed of 63 bits.
+    let seed = rng.next_u64() >> 1;
+    let mut doc = base_doc.clone();
+    let mut values = BTreeMap::new();
+    let mut grid_index = index;
+    let mut grid = grids.iter();
+    for (i, p) in sweep.perturbations.iter().enumerate() {
+        let Some((apply, distribution)) = p.rule() else {
+            continue;
+        };
+        let drawn = match distribution {
+            Distribution::Uniform([low, high]) => {
+                if low == high {
+                    *low
+                } else {
+                    rng.random_range(*low..=*high)
+                }
+            }
+            Distribution::Normal { mean, sd } => {
+                Normal::new(*mean, *sd).map_or(*mean, |normal| normal.sample(&mut rng))
+            }
+            Distribution::Values(list) => list[rng.random_range(0..list.len())],
+            Distribution::Grid { from, to, steps } => {
+                let radix = *grid.next().unwrap_or(steps);
+                let k = grid_index % radix;
+                grid_index /= radix;
+                from + (to - from) * k as f64 / (steps - 1) as f64
+            }
+        };
+        let base_key = p.relative_to.as_deref().unwrap_or(&p.key);
+        let value = match apply {
+            Apply::Set => drawn,
+            Apply::Offset | Apply::Scale => {
+                let base_value = keys::get_number(&doc, base_key).ok_or_else(|| {
+                    invalid(
+                        sweep_path,
+                        &format!("perturbation[{i}]"),
+                        &format!("the base scenario has no number at `{base_key}`"),
+                    )
                 })?;
-                values.insert(p.key.clone(), value);
+                if apply == Apply::Offset {
+                    base_value + drawn
+                } else {
+                    base_value * drawn
+                }
             }
-            let scenario_file = scenario_file(index);
-            let file = dir.join(&scenario_file);
-            let description = variant_description(sweep, index, &values, &base);
-            let seed_value = toml::Value::Integer(i64::try_from(seed).unwrap_or(i64::MAX));
-            for (key, value) in [
-                (
-                    "name",
-                    toml::Value::String(format!("{}_{index}", sweep.name)),
-                ),
-                ("description", toml::Value::String(description)),
-                ("seed", seed_value),
-            ] {
-                keys::set(&mut doc, key, value).map_err(|e| invalid(&file, key, &e))?;
-            }
-            let scenario: ScenarioSpec = doc
-                .try_into()
-                .map_err(|e: toml::de::Error| invalid(&file, "scenario", &e))?;
-            // Validated now, so no bad variant reaches a cluster.
-            Scenario::from_spec(&file, scenario.clone())?;
-            Ok(Variant {
-                index,
-                seed,
-                values,
-                scenario_file,
-                scenario,
-            })
-        })
-        .collect()
+        };
+        keys::set_number(&mut doc, &p.key, value)
+            .map_err(|message| invalid(sweep_path, &format!("perturbation[{i}].key"), &message))?;
+        values.insert(p.key.clone(), value);
+    }
+    let description = variant_description(sweep, index, &values, base);
+    let seed_value = toml::Value::Integer(i64::try_from(seed).unwrap_or(i64::MAX));
+    for (key, value) in [
+        (
+            "name",
+            toml::Value::String(format!("{}_{index}", sweep.name)),
+        ),
+        ("description", toml::Value::String(description)),
+        ("seed", seed_value),
+    ] {
+        keys::set(&mut doc, key, value).map_err(|e| invalid(file, key, &e))?;
+    }
+    let scenario: ScenarioSpec = doc
+        .try_into()
+        .map_err(|e: toml::de::Error| invalid(file, "scenario", &e))?;
+    let validated = Scenario::from_spec(file, scenario.clone())?;
+    let variant = Variant {
+        index,
+        seed,
+        values,
+        scenario_file: scenario_file(index),
+        scenario,
+    };
+    Ok((variant, validated))
 }
 
 /// Plans `sweep` (read from `sweep_path`) into `dir`: its variants, written by [`write`].

@@ -4,7 +4,7 @@
 //! to non-linear but monotone effects), and the worst ten variants with the command that
 //! replays each alone. Written as `report.json`, `report.md` (the table) and two PNG figures.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -42,7 +42,10 @@ pub struct Worst {
     pub path_away_max_mm: Option<f64>,
     /// Its perturbed values.
     pub values: BTreeMap<String, f64>,
-    /// The command that replays it alone, with the viewer.
+    /// The controller that made its run (see [`VariantResult::controller`]).
+    pub controller: Option<String>,
+    /// The command that replays it alone with that controller (with the viewer, for the
+    /// scenario's own law).
     pub replay: String,
 }
 
@@ -51,6 +54,10 @@ pub struct Worst {
 pub struct SweepReport {
     /// The sweep's name.
     pub name: String,
+    /// The sweep's folder, as it was given.
+    pub dir: PathBuf,
+    /// The controllers whose runs the results hold, each named once, in order of name.
+    pub controllers: Vec<String>,
     /// Variants planned.
     pub variants: usize,
     /// Variants with a result.
@@ -146,18 +153,18 @@ pub fn build(sweep: &SweepDir, results: &[VariantResult], exe: &Path) -> SweepRe
             force_rms_error_n: r.metrics.as_ref().map(|m| m.force_rms_error_n),
             path_away_max_mm: r.metrics.as_ref().map(|m| m.path_away_max_mm),
             values: sweep.variants[*index].values.clone(),
-            replay: format!(
-                "{} run {} --spawn",
-                exe.display(),
-                sweep
-                    .dir
-                    .join(&sweep.variants[*index].scenario_file)
-                    .display()
-            ),
+            controller: r.controller.clone(),
+            replay: replay_command(sweep, *index, r, exe),
         })
+        .collect();
+    let controllers: BTreeSet<String> = results
+        .iter()
+        .filter_map(|(_, r)| r.controller.clone())
         .collect();
     SweepReport {
         name: sweep.sweep.name.clone(),
+        dir: sweep.dir.clone(),
+        controllers: controllers.into_iter().collect(),
         variants: sweep.variants.len(),
         done,
         failed,
@@ -172,6 +179,16 @@ pub fn build(sweep: &SweepDir, results: &[VariantResult], exe: &Path) -> SweepRe
         figures,
         sensitivity,
         worst,
+    }
+}
+
+/// The command that replays variant `index` alone with the controller of its `result`: its
+/// own replay command (a Python factory's), else `exe run FILE --spawn`, the viewer open.
+fn replay_command(sweep: &SweepDir, index: usize, result: &VariantResult, exe: &Path) -> String {
+    let file = sweep.dir.join(&sweep.variants[index].scenario_file);
+    match &result.replay_with {
+        Some(command) => command.replace("{scenario}", &file.display().to_string()),
+        None => format!("{} run {} --spawn", exe.display(), file.display()),
     }
 }
 
@@ -290,6 +307,7 @@ pub fn table(report: &SweepReport) -> String {
         100.0 * report.pass_rate_ci95[0],
         100.0 * report.pass_rate_ci95[1],
     ));
+    out.push_str(&format!("controller: {}\n\n", controllers(report)));
     out.push_str("| figure | p50 | p95 | p99 | max |\n|---|---|---|---|---|\n");
     let cell = |v: f64| {
         if v.is_finite() {
@@ -423,12 +441,22 @@ fn ranks(values: &[f64]) -> Vec<f64> {
     ranks
 }
 
-/// The Markdown table that puts sweeps side by side: for each, its variants done, the pass
-/// rate with its 95 % interval, and the path away from sharp corners and the force RMS at
-/// their median and 95th percentile.
+/// The controllers a report's results name, joined; `—` when none does.
+fn controllers(report: &SweepReport) -> String {
+    if report.controllers.is_empty() {
+        "—".to_owned()
+    } else {
+        report.controllers.join(", ")
+    }
+}
+
+/// The Markdown table that puts sweeps side by side: for each (named by its sweep, its folder
+/// and its controllers, so two runs of one sweep file tell apart), its variants done, the
+/// pass rate with its 95 % interval, and the path away from sharp corners and the force RMS
+/// at their median and 95th percentile.
 pub fn comparison(reports: &[SweepReport]) -> String {
     let mut text = String::from(
-        "| sweep | done | passed | pass rate (95 % CI) | path away max p50 / p95 mm | force RMS p50 / p95 N |\n|---|---|---|---|---|---|\n",
+        "| sweep | folder | controller | done | passed | pass rate (95 % CI) | path away max p50 / p95 mm | force RMS p50 / p95 N |\n|---|---|---|---|---|---|---|---|\n",
     );
     let percentiles = |report: &SweepReport, figure: &str| {
         report
@@ -439,8 +467,10 @@ pub fn comparison(reports: &[SweepReport]) -> String {
     for report in reports {
         let [low, high] = report.pass_rate_ci95;
         text += &format!(
-            "| {} | {} of {} | {} | {:.1} % ({:.1}–{:.1} %) | {} | {} |\n",
+            "| {} | {} | {} | {} of {} | {} | {:.1} % ({:.1}–{:.1} %) | {} | {} |\n",
             report.name,
+            report.dir.display(),
+            controllers(report),
             report.done,
             report.variants,
             report.passed,

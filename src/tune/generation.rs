@@ -365,6 +365,8 @@ mod tests {
                 wall_time_s: 0.3,
             }),
             error: None,
+            controller: Some("pi".to_owned()),
+            replay_with: None,
         }
     }
 

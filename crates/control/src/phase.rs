@@ -59,6 +59,9 @@ pub enum StopReason {
         /// How long it has been lost, s.
         duration_s: f64,
     },
+    /// The operator stopped the run (Ctrl-C, an emergency stop): not the law's decision and
+    /// not a fault of the law, so a sweep keeps no result for it and runs it again.
+    Interrupted,
     /// A reason of a controller's own, in words (for laws other than the paper's).
     Other(&'static str),
 }
@@ -80,6 +83,7 @@ impl std::fmt::Display for StopReason {
             Self::ContactLost { duration_s } => {
                 write!(f, "contact lost for {duration_s:.3} s")
             }
+            Self::Interrupted => f.write_str("interrupted by the operator"),
             Self::Other(reason) => f.write_str(reason),
         }
     }
