@@ -11,7 +11,10 @@ run goes through the same run loop, scoring, trace, figures and recording as
 - :class:`Rig`: the plant step by step (``read`` a :class:`Measurement`, ``write`` a
   :class:`Command`, ``truth()``, ``score()``).
 - :func:`run_sweep`: a planned sweep's variants with your controller on every core.
-- :mod:`scorbot_sim.env`: a Gymnasium environment (``pip install scorbot-sim[gym]``).
+- :mod:`scorbot_sim.env`: Gymnasium environments (``pip install "scorbot-sim[gym]"``),
+  registered as ``scorbot_sim/ContourTracking-v0`` and ``scorbot_sim/ResidualContourTracking-v0``
+  when gymnasium is installed; :mod:`scorbot_sim.policy_io` what a policy observes and does,
+  :mod:`scorbot_sim.policy_law` a trained policy as a controller.
 - :mod:`scorbot_sim.pi_law` and :mod:`scorbot_sim.fuzzy_law`: two controllers in Python.
 
 SI units (m, N, s, rad) everywhere but in scenario keys, which keep the file's units (their
@@ -40,6 +43,7 @@ from ._core import (
     run,
 )
 from .sweeping import run_sweep, sweep_status
+from . import _registration
 
 __all__ = [
     "BuiltinController",

@@ -93,6 +93,7 @@ class Command:
         feed_m_s: Optional[float] = None,
         travelled_m: Optional[float] = None,
     ) -> None: ...
+    def corrected(self, delta_t: _Vector) -> Command: ...
 
 class Controller(Protocol):
     """What `run` and `Rig` drive: `update` is required, the attributes optional."""
@@ -116,11 +117,18 @@ class BuiltinController:
     def period_s(self) -> float: ...
     @property
     def setpoint_n(self) -> float: ...
+    @property
+    def friction_compensation(self) -> str: ...
     def update(self, measurement: Measurement) -> Command: ...
 
 class Rig:
     def __init__(
-        self, scenario: _ScenarioLike, *, law: str = "python", setpoint_n: Optional[float] = None
+        self,
+        scenario: _ScenarioLike,
+        *,
+        law: str = "python",
+        setpoint_n: Optional[float] = None,
+        friction_compensation: str = "none",
     ) -> None: ...
     @property
     def period_s(self) -> float: ...

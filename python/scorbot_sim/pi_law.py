@@ -24,51 +24,29 @@ from typing import Optional
 
 import numpy as np
 
-from . import Command, _core
+from . import Command
+from .tracking import LoopClosure, TrackingSettings, travel_tangent
 
 #: The tool's approach speed before the first contact, m/s.
 APPROACH_M_S = 0.005
-#: How far the tool must get from its first settled contact before coming back closes the
-#: loop, m.
-ARM_DISTANCE_M = 0.010
-#: How near it must come back, m.
-CLOSE_DISTANCE_M = 0.001
-#: The share of the set point within which the first contact counts as settled.
-SETTLED_FRACTION = 0.05
 
 
-def tangent(normal: np.ndarray, direction: str) -> np.ndarray:
-    """The travel tangent for a wall normal (unit, from the wall into the pocket)."""
-    if direction == "ccw":
-        return np.array([normal[1], -normal[0]])
-    return np.array([-normal[1], normal[0]])
-
-
-class PiLaw:
+class PiLaw(TrackingSettings):
     """PI force control with the paper's tangent-from-force tracking (see the module)."""
 
     name = "pi_python"
 
     def __init__(self, scenario) -> None:
         """``scenario``: a :class:`Scenario`, or the path of a scenario file."""
-        settings = _core._as_scenario(scenario).controller_settings()
-        self.period_s: float = settings["period_s"]
-        self.setpoint_n: float = settings["setpoint_n"]
-        self.contact_n: float = settings["contact_threshold_n"]
-        self.max_force_n: float = settings["max_force_n"]
-        self.max_loss_s: float = settings["max_contact_loss_s"]
-        self.feed_m_s: float = settings["feed_max_speed_m_s"]
-        self.direction: str = settings["direction"]
-        self.search_t = np.asarray(settings["search_direction_t"], dtype=float)
-        k = settings["believed_stiffness_n_per_m"]
+        super().__init__(scenario)
+        k = self.believed_stiffness_n_per_m
         self.kp = 0.3 / (k * self.period_s)
         self.ki = self.kp * 0.03 / self.period_s
         self.integral_limit_n_s = 0.005 / self.ki
         self.integral_n_s = 0.0
         self.normal_t = np.zeros(2)
         self.lost_since_s: Optional[float] = None
-        self.reference_t: Optional[np.ndarray] = None
-        self.armed = False
+        self.closure = LoopClosure(self.setpoint_n)
         self.done: Optional[Command] = None
 
     def _normal_velocity(self, error_n: float, in_contact: bool) -> float:
@@ -81,13 +59,6 @@ class PiLaw:
                 )
             )
         return self.kp * error_n + self.ki * self.integral_n_s
-
-    def _closed(self, position: np.ndarray) -> bool:
-        if self.reference_t is None:
-            return False
-        distance = float(np.linalg.norm(position - self.reference_t))
-        self.armed |= distance > ARM_DISTANCE_M
-        return self.armed and distance < CLOSE_DISTANCE_M
 
     def _end(self, phase: str, reason: Optional[str] = None) -> Command:
         self.done = Command(np.zeros(3), phase, stop_reason=reason)
@@ -107,12 +78,10 @@ class PiLaw:
             self.normal_t = force_t / force_n
             self.lost_since_s = None
             phase = "tracking"
-            if self.reference_t is None and abs(error_n) < SETTLED_FRACTION * self.setpoint_n:
-                self.reference_t = position.copy()
-            if self._closed(position):
+            if self.closure.closed(position, error_n):
                 return self._end("loop_closed")
             v_n = self._normal_velocity(error_n, True)
-            step = (-self.normal_t * v_n + tangent(self.normal_t, self.direction) * self.feed_m_s)
+            step = (-self.normal_t * v_n + travel_tangent(self.normal_t, self.direction) * self.feed_m_s)
         elif not self.normal_t.any():
             phase = "approach"
             step = self.search_t * APPROACH_M_S

@@ -65,6 +65,13 @@ impl BuiltinController {
         self.inner().setpoint_n()
     }
 
+    /// How the law finds the wall normal under friction: `"none"`, `"velocity"` or
+    /// `"estimated"` (the scenario's `controller.friction_compensation`).
+    #[getter]
+    fn friction_compensation(&mut self) -> &'static str {
+        self.inner().friction_compensation().name()
+    }
+
     /// The law's command for the next period from `measurement`, every field of its step
     /// filled in.
     fn update(&mut self, py: Python<'_>, measurement: &Measurement) -> PyResult<Command> {

@@ -36,18 +36,34 @@ pub const PHASES: [&str; 6] = [
 /// normal `wall_normal_t` (unit, from the wall into the pocket, shape (2,); the force's
 /// direction), `normal_step_m` (the displacement's part toward the wall) and `feed_m_s` (its
 /// part along the wall, per second), and `travelled_m` (0).
-#[pyclass(module = "scorbot_sim", frozen, get_all)]
+///
+/// A built-in law's command (`BuiltinController.update`) also carries what its law estimated
+/// (friction, contact stiffness), which the rig's path rebuild reads and a command built in
+/// Python cannot state; `corrected(delta_t)` moves such a command and keeps it.
+#[pyclass(module = "scorbot_sim", frozen)]
 pub struct Command {
+    #[pyo3(get)]
     displacement_t: Py<PyAny>,
+    #[pyo3(get)]
     phase: String,
+    #[pyo3(get)]
     duration_s: Option<f64>,
+    #[pyo3(get)]
     stop_reason: Option<String>,
+    #[pyo3(get)]
     wall_normal_t: Option<Py<PyAny>>,
+    #[pyo3(get)]
     normal_force_n: Option<f64>,
+    #[pyo3(get)]
     error_n: Option<f64>,
+    #[pyo3(get)]
     normal_step_m: Option<f64>,
+    #[pyo3(get)]
     feed_m_s: Option<f64>,
+    #[pyo3(get)]
     travelled_m: Option<f64>,
+    /// The built-in law's whole step, when the command is one (not seen from Python).
+    law_step: Option<ControlStep>,
 }
 
 #[pymethods]
@@ -85,7 +101,33 @@ impl Command {
             normal_step_m,
             feed_m_s,
             travelled_m,
+            law_step: None,
         })
+    }
+
+    /// This built-in law's command moved by `delta_t` (m, task frame T, shape (3,)) over the
+    /// same period: the displacement `delta_t` more, the normal step and the feed moved by
+    /// its parts toward the wall and along it (the law's wall normal), and everything else
+    /// the law reported kept, its friction and stiffness estimates included: how a residual
+    /// corrects a law. A `ValueError` for a command that is no built-in law's.
+    fn corrected(&self, py: Python<'_>, delta_t: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let Some(mut step) = self.law_step else {
+            return Err(PyValueError::new_err(
+                "only a built-in law's command (BuiltinController.update) can be corrected",
+            ));
+        };
+        let delta = Vector3::from(vector::<3>(delta_t, "delta_t")?);
+        let normal = step.wall_normal_t;
+        let along_wall = |d: &Vector3<f64>| {
+            let d = d.xy();
+            (d - normal * d.dot(&normal)).norm()
+        };
+        let before = along_wall(&step.command.displacement_t);
+        step.command.displacement_t += delta;
+        step.normal_step_m -= delta.xy().dot(&normal);
+        step.feed_m_s +=
+            (along_wall(&step.command.displacement_t) - before) / step.command.duration_s;
+        Self::from_step(py, &step)
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {
@@ -202,6 +244,12 @@ pub fn read_step(
     if let Some(travelled) = number("travelled_m")? {
         step.travelled_m = travelled;
     }
+    if let Ok(command) = answer.cast::<Command>()
+        && let Some(law) = command.get().law_step
+    {
+        step.friction = law.friction;
+        step.stiffness = law.stiffness;
+    }
     Ok(step)
 }
 
@@ -290,6 +338,7 @@ impl Command {
             normal_step_m: Some(step.normal_step_m),
             feed_m_s: Some(step.feed_m_s),
             travelled_m: Some(step.travelled_m),
+            law_step: Some(*step),
         })
     }
 }

@@ -7,7 +7,9 @@ use std::panic;
 use std::sync::{Arc, Mutex};
 
 use pyo3::prelude::*;
-use scorbot_sim::controller::{BoxedController, ControlStep, Controller, Measurement};
+use scorbot_sim::controller::{
+    BoxedController, ControlStep, Controller, FrictionCompensation, Measurement,
+};
 use scorbot_sim::replay::{ControllerOrigin, ControllerSource};
 
 use crate::command::{Context, RecoveringSince, read_step};
@@ -22,7 +24,9 @@ pub type Failure = Arc<Mutex<Option<PyErr>>>;
 /// A Python object driven as a [`Controller`].
 ///
 /// Read once, when the run starts: `name` (default: the object's class name), `period_s`
-/// (default: the scenario's) and `setpoint_n` (default: the scenario's). Every period:
+/// (default: the scenario's), `setpoint_n` (default: the scenario's) and
+/// `friction_compensation` (`"none"`, the default, `"velocity"` or `"estimated"`: how the law
+/// finds the wall normal under friction, for the metrics' friction figures). Every period:
 /// `update(measurement)`. When `update` raises or answers with no command, the period's
 /// failure is kept in [`Failure`] and the run ends there as any controller that fails the
 /// rig does (`controller: panicked at t = … s: …`, the rig's words for it). When `update`
@@ -34,6 +38,7 @@ pub struct PyController {
     name: String,
     period_s: f64,
     setpoint_n: f64,
+    compensation: FrictionCompensation,
     since: RecoveringSince,
     failure: Failure,
     interrupt: Interrupt,
@@ -66,16 +71,38 @@ impl PyController {
                 _ => Ok(default),
             }
         };
+        let compensation = match bound.getattr("friction_compensation") {
+            Ok(value) if !value.is_none() => compensation_named(&value.str()?.to_string())?,
+            _ => FrictionCompensation::None,
+        };
         Ok(Self {
             name,
             period_s: number("period_s", scenario.period_s())?,
             setpoint_n: number("setpoint_n", scenario.setpoint_n())?,
+            compensation,
             since: RecoveringSince::default(),
             failure,
             interrupt,
             object,
         })
     }
+}
+
+/// The friction compensation called `name` (`none`, `velocity`, `estimated`), or a
+/// `ValueError` listing them.
+pub fn compensation_named(name: &str) -> PyResult<FrictionCompensation> {
+    let all = [
+        FrictionCompensation::None,
+        FrictionCompensation::Velocity,
+        FrictionCompensation::Estimated,
+    ];
+    all.into_iter().find(|c| c.name() == name).ok_or_else(|| {
+        let names: Vec<&str> = all.iter().map(|c| c.name()).collect();
+        pyo3::exceptions::PyValueError::new_err(format!(
+            "friction_compensation {name:?} is not one of {}",
+            names.join(", ")
+        ))
+    })
 }
 
 fn type_name(object: &Bound<'_, PyAny>) -> String {
@@ -96,6 +123,10 @@ impl Controller for PyController {
 
     fn setpoint_n(&self) -> f64 {
         self.setpoint_n
+    }
+
+    fn friction_compensation(&self) -> FrictionCompensation {
+        self.compensation
     }
 
     fn update(&mut self, m: &Measurement) -> ControlStep {

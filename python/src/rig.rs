@@ -15,6 +15,7 @@ use scorbot_sim::runner::{GroundTruth, RunEnd, Session};
 
 use crate::boundary::{CommandError, RigError, guarded};
 use crate::command::{Context, RecoveringSince, read_step};
+use crate::controller::compensation_named;
 use crate::measurement;
 use crate::running::RunResult;
 use crate::scenario::{Scenario, scenario_argument};
@@ -34,6 +35,8 @@ pub struct Rig {
     scenario: Py<Scenario>,
     law: String,
     setpoint_n: f64,
+    /// How the law driving it finds the wall normal under friction.
+    compensation: FrictionCompensation,
     /// What the calls change, behind a lock that a second thread's call finds taken.
     state: Mutex<RigState>,
 }
@@ -82,15 +85,19 @@ impl Rig {
     /// Opens the plant of `scenario` (a `Scenario`, or the path of a scenario file) at its
     /// start (the rapier world settled and tared).
     /// `law` names the run in the trace and the metrics; `setpoint_n` is the force the run
-    /// is scored against (default: the scenario's).
+    /// is scored against (default: the scenario's); `friction_compensation` (`"none"`,
+    /// `"velocity"`, `"estimated"`) is how the law driving it finds the wall normal, for the
+    /// metrics' friction figures.
     #[new]
-    #[pyo3(signature = (scenario, *, law = "python".to_owned(), setpoint_n = None))]
+    #[pyo3(signature = (scenario, *, law = "python".to_owned(), setpoint_n = None, friction_compensation = "none"))]
     fn new(
         py: Python<'_>,
         scenario: &Bound<'_, PyAny>,
         law: String,
         setpoint_n: Option<f64>,
+        friction_compensation: &str,
     ) -> PyResult<Self> {
+        let compensation = compensation_named(friction_compensation)?;
         let scenario = scenario_argument(scenario, "scenario")?;
         guarded(|| {
             let inner = scenario.get().inner.clone();
@@ -106,6 +113,7 @@ impl Rig {
                 scenario,
                 law,
                 setpoint_n,
+                compensation,
                 state: Mutex::new(RigState {
                     session: Some(session),
                     since: RecoveringSince::default(),
@@ -256,7 +264,7 @@ impl Rig {
             let run = replay::law_run(
                 &scenario,
                 law,
-                FrictionCompensation::None,
+                self.compensation,
                 session.record(),
                 Some(cost),
             );
