@@ -65,3 +65,19 @@ def test_a_trained_policy_is_saved_loaded_and_run_as_a_law(tmp_path, cli, fig08)
     assert status["done"] == 2 and status["failed"] == []
     kept = json.loads((directory / "results" / "0.json").read_text())
     assert kept["controller"].startswith("python scorbot_sim.policy_law.PolicyLaw.load (sha256 ")
+
+
+BASELINE = ROOT / "python" / "examples" / "baseline"
+
+
+def test_the_shipped_baseline_gives_the_figures_the_docs_quote():
+    pytest.importorskip("stable_baselines3", reason='the rl extra: pip install "./python[rl]"')
+    sys.path.insert(0, str(TRAIN.parent))
+    from train import training_scenarios
+
+    evaluation = json.loads((BASELINE / "evaluation.json").read_text())
+    for name, scenario in training_scenarios():
+        result = scorbot_sim.run(scenario, PolicyLaw.load(scenario, BASELINE / "policy.zip"))
+        quoted = evaluation["trained"][name]
+        assert result.metrics["force"]["rms_error_n"] == quoted["force_rms_error_n"], name
+        assert result.metrics["sim_time_s"] == quoted["sim_time_s"], name
