@@ -69,15 +69,13 @@ import numpy as np
 from gymnasium import spaces
 
 from . import Rig, RigError, Scenario, _core
+from ._registration import DIRECT_ID, RESIDUAL_ID
 from .policy_io import PolicyIO
 
 #: The largest seed a scenario holds (TOML integers are signed 64-bit).
 _SEED_LIMIT = 2**63 - 1
 #: How many sweep variants an episode draws from.
 _VARIANT_LIMIT = 2**32
-#: The registered ids.
-DIRECT_ID = "scorbot_sim/ContourTracking-v0"
-RESIDUAL_ID = "scorbot_sim/ResidualContourTracking-v0"
 
 
 def default_scenario() -> Scenario:
@@ -155,8 +153,10 @@ class ContourTrackingEnv(gymnasium.Env):
         return {"scenario": self.scenario, **self._arguments}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        # The base class's own __init__: the state names the residual mode itself, whatever
+        # the subclass's arguments call it.
         state = dict(state)
-        self.__init__(state.pop("scenario"), **state)
+        ContourTrackingEnv.__init__(self, state.pop("scenario"), **state)
 
     # -- episode ------------------------------------------------------------------------
 
@@ -176,7 +176,6 @@ class ContourTrackingEnv(gymnasium.Env):
         self._tolerance_n = 0.1 * self._io.setpoint_n if tolerance_n is None else tolerance_n
         law = f"residual {self._io.residual}" if self._io.residual else "policy"
         self._rig = Rig(scenario, law=law, friction_compensation=self._io.friction_compensation)
-        self._feed_m_s = scenario.controller_settings()["feed_max_speed_m_s"]
         self._perimeter_m = scenario.perimeter_m
         self.measurement = self._rig.read()
         observation = self._io.observe(self.measurement)
@@ -253,7 +252,7 @@ class ContourTrackingEnv(gymnasium.Env):
         if io.in_contact:
             normal_n = abs(float(np.dot(truth["contact_force_t"][:2], truth["wall_normal_t"][:2])))
             reward -= min(abs(io.setpoint_n - normal_n) / self._tolerance_n, 1.0)
-            nominal_m = self._feed_m_s * io.period_s
+            nominal_m = io.feed_m_s * io.period_s
             reward += arguments["progress_weight"] * float(np.clip(advance_m / nominal_m, -1, 1))
         elif was_contacted:
             reward -= 1.0
@@ -284,8 +283,3 @@ class ResidualContourTrackingEnv(ContourTrackingEnv):
     def __init__(self, scenario=None, *, base: str = "fuzzy", **arguments) -> None:
         arguments.pop("residual", None)
         super().__init__(scenario, residual=base, **arguments)
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        state = dict(state)
-        scenario, base = state.pop("scenario"), state.pop("residual")
-        ContourTrackingEnv.__init__(self, scenario, residual=base, **state)

@@ -110,6 +110,8 @@ class PolicyIO(TrackingSettings):
         self.friction_compensation = self.base.friction_compensation if self.base else "none"
         self.normal_t = -self.search_t[:2] / np.linalg.norm(self.search_t[:2])
         self.size = 14 if residual else 12
+        # Fixed for the run: computed once, not every period.
+        self._low, self._high = self._bounds()
         self.contacted = False
         self.in_contact = False
         self.travelled_m = 0.0
@@ -131,6 +133,9 @@ class PolicyIO(TrackingSettings):
         the force up to the safety stop's ``max_force_n`` (a reading beyond ends the run, so
         it is clipped there), the steps and the travel at the rig's top tool speed
         (``MAX_TOOL_SPEED_M_S``) over a period and over the time limit."""
+        return self._low, self._high
+
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         force = self.max_force_n / self.setpoint_n
         step = _core.MAX_TOOL_SPEED_M_S * self.period_s / self.max_step_m
         travel = _core.MAX_TOOL_SPEED_M_S * self.max_duration_s / TRAVEL_SCALE_M
@@ -240,5 +245,4 @@ class PolicyIO(TrackingSettings):
                 float(base @ -self.normal_t) / self.max_step_m,
                 float(base @ tangent) / self.max_step_m,
             ]
-        low, high = self.observation_bounds()
-        return np.clip(np.array(entries, dtype=np.float32), low, high)
+        return np.clip(np.array(entries, dtype=np.float32), self._low, self._high)

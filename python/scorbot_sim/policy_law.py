@@ -26,7 +26,7 @@ import os
 from pathlib import Path
 from typing import Any, Optional
 
-from . import Command, _core
+from . import Command
 from .policy_io import PolicyIO
 
 #: The Stable-Baselines3 algorithms ``load`` knows.
@@ -46,7 +46,6 @@ class PolicyLaw:
         residual_bound_m: float = 0.02e-3,
         name: Optional[str] = None,
     ) -> None:
-        scenario = _core._as_scenario(scenario)
         if not callable(getattr(policy, "predict", None)):
             raise TypeError(f"a policy needs a predict(observation) method; {policy!r} has none")
         self.policy = policy

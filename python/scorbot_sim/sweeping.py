@@ -42,12 +42,8 @@ def controller_origin(factory: Callable) -> tuple[str, str]:
     except Exception:
         digest = "unpicklable"
     name = f"python {qualified} (sha256 {digest})"
-    rebuilt = (
-        qualified
-        if function is factory and module != "__main__" and "<" not in qualified
-        else None
-    )
-    if rebuilt is None:
+    importable = function is factory and module != "__main__" and "<" not in qualified
+    if not importable:
         replay = (
             f"rebuild the factory {qualified} (sha256 {digest}) and run "
             "scorbot_sim.run('{scenario}', factory(scorbot_sim.Scenario.load('{scenario}')))"

@@ -76,6 +76,13 @@ impl RunResult {
     }
 }
 
+/// Whether the calling thread is the interpreter's main thread, the one signals reach.
+fn on_main_thread(py: Python<'_>) -> PyResult<bool> {
+    let threading = py.import("threading")?;
+    let main = threading.call_method0("main_thread")?;
+    Ok(threading.call_method0("current_thread")?.is(&main))
+}
+
 /// `trace.csv`'s columns as numpy arrays, by name.
 fn trace_columns<'py>(
     py: Python<'py>,
@@ -155,11 +162,14 @@ pub fn run(
         let interrupt = Interrupt::default();
         let python_controller = controller.is_some();
         let controllers: Vec<BoxedController> = match controller {
-            None => scenario
+            // Python delivers signals to the main thread only: a run in another thread has
+            // none to ask for, and would only take the interpreter's lock every period.
+            None if on_main_thread(py)? => scenario
                 .controllers()
                 .into_iter()
                 .map(|law| Interruptible::wrap(law, interrupt.clone()))
                 .collect(),
+            None => scenario.controllers(),
             Some(object) => vec![Box::new(PyController::new(
                 py,
                 object,
